@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled because VTK 9.1's CMake package needs MPI_C (see shared/design/PLATFORM.md).
+project(sphx VERSION 0.1.0 DESCRIPTION "SPH pressure-force error explorer" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SPHX_WERROR "Treat compiler warnings as errors" OFF)
+option(SPHX_BUILD_TESTS "Build the test suite" ON)
+option(SPHX_BUILD_BENCH "Build the Google Benchmark suite" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(SphxWarnings)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(CLI11 REQUIRED)
+find_package(nanoflann REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(app)
+
+if(SPHX_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SPHX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,45 @@
+// sphx: the command-line front end over sphx_core.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "atomic_output.hpp"
+#include "commands.hpp"
+#include "csv.hpp"
+#include "options.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"sphx: how well SPH approximates the pressure force grad P/rho on a Plummer sphere "
+               "(Capuzzo-Dolcetta & Di Lisio)", "sphx"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "sphx 0.1.0");
+  sphx::cli::addSampleCommand(app);
+  sphx::cli::addFieldCommand(app);
+  sphx::cli::addSummaryCommand(app);
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
+    if (!known) {
+      std::cerr << "sphx: error: unknown subcommand '" << argv[1] << "' (expected sample, field or summary; see sphx --help)\n";
+      return 2;
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "sphx: error: " << e.what() << " (see sphx --help)\n";
+    return 2;
+  } catch (const sphx::cli::UsageError& e) {
+    std::cerr << "sphx: error: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "sphx: error: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,81 @@
+#include "options.hpp"
+
+#include <charconv>
+#include <cmath>
+
+#include "csv.hpp"
+
+namespace sphx::cli {
+
+namespace {
+bool parseDecimal(std::string_view s, double& v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty()) return false;
+  const auto [end, err] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return err == std::errc() && end == s.data() + s.size();
+}
+}  // namespace
+
+double parseReal(const std::string& text) {
+  const auto slash = text.find('/');
+  double v = 0.0;
+  if (slash == std::string::npos) {
+    if (!parseDecimal(text, v)) throw UsageError("'" + text + "' is not a number");
+  } else {
+    double num = 0.0;
+    double den = 0.0;
+    if (!parseDecimal(std::string_view(text).substr(0, slash), num) ||
+        !parseDecimal(std::string_view(text).substr(slash + 1), den))
+      throw UsageError("'" + text + "' is not a number or a fraction like 5/3");
+    if (den == 0.0) throw UsageError("'" + text + "' divides by zero");
+    v = num / den;
+  }
+  if (!std::isfinite(v)) throw UsageError("'" + text + "' is not a finite number");
+  return v;
+}
+
+CLI::Validator positiveReal() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        try {
+          const double v = parseReal(value);
+          if (!(v > 0.0)) return "must be > 0, got " + value;
+          value = formatNumber(v);
+          return {};
+        } catch (const UsageError& e) {
+          return e.what();
+        }
+      },
+      "NUMBER>0", "positiveReal");
+}
+
+IdList parseIdList(const std::string& text) {
+  IdList ids;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string_view item = std::string_view(text).substr(start, comma - start);
+    unsigned long long v = 0;
+    const auto [end, err] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty() || err != std::errc() || end != item.data() + item.size())
+      throw UsageError("--probes: '" + std::string(item) + "' is not a particle id (ids are whole numbers >= 0, "
+                       "separated by commas)");
+    if (v > 0xffffffffULL) throw UsageError("--probes: particle id " + std::string(item) + " is too large");
+    ids.push_back(static_cast<ParticleId>(v));
+    start = comma + 1;
+  }
+  return ids;
+}
+
+void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {
+  auto* rc = cmd.add_option("--rc", opts.rc, "Plummer radius r_c of eq. (12)")->transform(positiveReal());
+  if (rcRequired) rc->required(); else rc->capture_default_str();
+  cmd.add_option("--mass", opts.mass, "total mass M; each particle has M/N")
+      ->transform(positiveReal())
+      ->capture_default_str();
+  cmd.add_option("--truncation", opts.truncation,
+                 "truncation radius r_t of the sphere (default: none, as in the paper)")
+      ->transform(positiveReal());
+}
+
+}  // namespace sphx::cli

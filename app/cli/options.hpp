@@ -1,0 +1,35 @@
+#pragma once
+// Option parsing shared by the subcommands.
+#include <CLI/CLI.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "sphx/types.hpp"
+
+namespace sphx::cli {
+
+// A command-line value that is wrong in itself (exit code 2, like a parse error).
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// "1.5", "1e-3" or a fraction "5/3"; nullopt-like failure is reported by throwing UsageError.
+double parseReal(const std::string& text);
+
+// A CLI11 validator for a finite number > 0 that also accepts fractions ("5/3"); the option then
+// receives the exact double as a round-trip decimal string.
+CLI::Validator positiveReal();
+
+// "3,17,42" → {3, 17, 42}. Throws UsageError for anything that is not a list of whole numbers ≥ 0.
+IdList parseIdList(const std::string& text);
+
+// The Plummer model's options, shared by every command that needs one.
+struct ModelOptions {
+  double rc = 0.25;
+  double mass = 1.0;
+  double truncation = 0.0;  // 0: none, as in the paper
+};
+// Adds --rc (required unless rcDefault), --mass and --truncation.
+void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired);
+
+}  // namespace sphx::cli

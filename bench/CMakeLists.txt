@@ -1,0 +1,5 @@
+# Google Benchmark suite for the kernels and estimator loops (not run by ctest: benchmarks are not tests).
+find_package(benchmark REQUIRED)
+add_executable(sphx_bench_kernels bench_kernels.cpp)
+target_link_libraries(sphx_bench_kernels PRIVATE sphx_core benchmark::benchmark)
+sphx_set_warnings(sphx_bench_kernels)

@@ -1,0 +1,67 @@
+// Kernel and estimator micro-benchmarks: build/release/bench/sphx_bench_kernels
+#include <benchmark/benchmark.h>
+
+#include "sphx/estimators.hpp"
+#include "sphx/sampler.hpp"
+
+namespace {
+
+using namespace sphx;
+
+void BM_CubicSplineEvaluate(benchmark::State& state) {
+  double r = 0.0;
+  double acc = 0.0;
+  for (auto _ : state) {
+    const KernelValue k = CubicSpline::evaluate(r, 1.0);
+    acc += k.w + k.dwdr;
+    r = r < 2.0 ? r + 1e-3 : 0.0;
+    benchmark::DoNotOptimize(acc);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CubicSplineEvaluate);
+
+const ParticleSet& plummer10k() {
+  static const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(0.25), 10000, 1), 1.0);
+  return ps;
+}
+
+void BM_TreeBuild(benchmark::State& state) {
+  const Positions x = samplePlummer(PlummerModel(0.25), static_cast<std::size_t>(state.range(0)), 1);
+  for (auto _ : state) benchmark::DoNotOptimize(NeighbourIndex(x));
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_TreeBuild)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// Whole field at N = 10⁴ and one h (the bench sweep of issue 3 measures the rest).
+void BM_WholeFieldUniformH(benchmark::State& state) {
+  const double h = static_cast<double>(state.range(0)) / 1000.0;
+  const ParticleSet& ps = plummer10k();
+  const IdList all = allParticles(ps.size());
+  std::size_t pairs = 0;
+  for (auto _ : state) {
+    const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{h}, all);
+    pairs = 0;
+    for (const auto n : f.neighbours) pairs += n + 1;
+    benchmark::DoNotOptimize(f.field.data());
+  }
+  state.counters["pairs"] = static_cast<double>(pairs);
+  state.counters["pairs_per_s"] =
+      benchmark::Counter(2.0 * static_cast<double>(pairs), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_WholeFieldUniformH)->Arg(50)->Arg(150)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_WholeFieldFixedNeighbours(benchmark::State& state) {
+  const ParticleSet& ps = plummer10k();
+  const IdList all = allParticles(ps.size());
+  for (auto _ : state) {
+    const FieldEstimate f =
+        sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{static_cast<std::size_t>(state.range(0))}, all);
+    benchmark::DoNotOptimize(f.field.data());
+  }
+}
+BENCHMARK(BM_WholeFieldFixedNeighbours)->Arg(64)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

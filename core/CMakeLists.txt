@@ -1,0 +1,18 @@
+# sphx_core: physics and numbers only. Eigen, OpenMP and nanoflann; never Qt or VTK.
+add_library(sphx_core
+  src/plummer.cpp
+  src/sampler.cpp
+  src/neighbours.cpp
+  src/smoothing.cpp
+  src/estimators.cpp
+  src/errors.cpp
+  src/stats.cpp
+)
+add_library(sphx::core ALIAS sphx_core)
+target_include_directories(sphx_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sphx_core
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+  PRIVATE nanoflann::nanoflann)
+sphx_set_warnings(sphx_core)
+# The sampler promises bit-identical particles on any compiler: no fused multiply-add contraction.
+set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -1,0 +1,63 @@
+#pragma once
+// SPH estimators of the density, eq. (4), and of the pressure field ∇P/ρ, eq. (3), and the
+// Monte-Carlo estimator of eq. (14).
+#include <cstdint>
+#include <vector>
+
+#include "sphx/eos.hpp"
+#include "sphx/kernel.hpp"
+#include "sphx/neighbours.hpp"
+#include "sphx/plummer.hpp"
+#include "sphx/smoothing.hpp"
+#include "sphx/types.hpp"
+
+namespace sphx {
+
+// Positions, masses and the neighbour index built over them.
+class ParticleSet {
+ public:
+  // Throws std::invalid_argument for an empty set, a size mismatch, non-finite positions or
+  // masses that are not finite and > 0.
+  ParticleSet(Positions positions, Eigen::VectorXd masses);
+  // Every particle gets totalMass / N.
+  static ParticleSet equalMass(Positions positions, double totalMass = 1.0);
+
+  std::size_t size() const noexcept { return m_index.size(); }
+  const Positions& positions() const noexcept { return m_index.points(); }
+  const Eigen::VectorXd& masses() const noexcept { return m_masses; }
+  const NeighbourIndex& index() const noexcept { return m_index; }
+
+ private:
+  NeighbourIndex m_index;
+  Eigen::VectorXd m_masses;
+};
+
+// eq. (4) with the self term: ρ_i = Σ_j m_j W(r_ij, h_i), for each listed particle with its own h.
+template <SmoothingKernel K = CubicSpline>
+std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which,
+                               const std::vector<double>& h);
+
+struct FieldEstimate {
+  IdList ids;                            // the probes, in the order asked
+  std::vector<double> h;                 // each probe's kernel size
+  std::vector<std::uint32_t> neighbours;  // N_n: other particles with r_ij < 2h
+  std::vector<double> rho;               // SPH density of the probe, eq. (4)
+  Positions field;                       // SPH ∇P/ρ, one column per probe, eq. (3)
+};
+
+// eq. (3) with the masses restored, in gather form:
+//   (∇P/ρ)_i = Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇_i W(r_i − r_j, h_i),
+// where every ρ is the SPH density of eq. (4) with that particle's own h. Only the probes and their
+// neighbours get a density; nothing else is computed. Throws std::invalid_argument for ids ≥ N or a
+// rule that does not fit N.
+template <SmoothingKernel K = CubicSpline>
+FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,
+                               const SmoothingRule& rule, const IdList& probes);
+
+// eq. (14), the Monte-Carlo estimate at arbitrary points: Σ_i m_i ∇P(r_i)/ρ(r_i)² W(r − r_i, h), with
+// the exact ρ and ∇P of the model at the particles (the paper's 1/N is m_i for M = 1).
+template <SmoothingKernel K = CubicSpline>
+Positions monteCarloField(const ParticleSet& particles, const PlummerModel& model, const Polytrope& eos,
+                          double h, const Positions& at);
+
+}  // namespace sphx

@@ -1,0 +1,229 @@
+// The sphx binary end to end: good runs give the library's numbers; every bad input gives one clear
+// line on stderr, exit code 1 or 2, and leaves the output path untouched.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "csv.hpp"
+#include "sphx/errors.hpp"
+#include "sphx/estimators.hpp"
+#include "sphx/sampler.hpp"
+
+namespace sphx::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    m_dir = fs::temp_directory_path() /
+            ("sphx_cli_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+
+  CliRun sphx(const std::string& args) const {
+    const fs::path out = m_dir / ".stdout";
+    const fs::path err = m_dir / ".stderr";
+    const std::string cmd = std::string(SPHX_CLI_PATH) + " " + args + " >" + quote(out.string()) + " 2>" +
+                            quote(err.string()) + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+    fs::remove(out);
+    fs::remove(err);
+    return r;
+  }
+  fs::path file(const std::string& name) const { return m_dir / name; }
+  fs::path write(const std::string& name, const std::string& text) const {
+    std::ofstream(file(name), std::ios::binary) << text;
+    return file(name);
+  }
+  std::vector<std::string> listing() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(m_dir)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  fs::path m_dir;
+};
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, sep)) out.push_back(item);
+  return out;
+}
+
+TEST_F(Cli, SampleWritesTheSamplersParticles) {
+  const CliRun r = sphx("sample --N 300 --rc 0.5 --seed 9 --out " + file("p.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string text = slurp(file("p.csv"));
+  EXPECT_EQ(text.substr(0, 6), "x,y,z\n");
+  EXPECT_EQ(readParticlesCsv(file("p.csv")), samplePlummer(PlummerModel(0.5), 300, 9));  // 17 digits: exact
+}
+
+TEST_F(Cli, FieldWritesOneRowPerProbeWithTheLibrarysNumbers) {
+  ASSERT_EQ(sphx("sample --N 400 --rc 0.25 --seed 3 --out " + file("p.csv").string()).code, 0);
+  const CliRun r = sphx("field --particles " + file("p.csv").string() +
+                     " --rc 0.25 --gamma 5/3 --h 0.08 --probes 7,0,399 --out " + file("f.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = split(slurp(file("f.csv")), '\n');
+  ASSERT_EQ(lines.size(), 4U);
+  const auto header = split(lines[0], ',');
+  for (const char* col : {"id", "n_ngb", "rho", "gx", "gy", "gz", "ex", "ey", "ez", "E_r", "E_mod", "E_dir", "flags"})
+    EXPECT_NE(std::find(header.begin(), header.end(), col), header.end()) << col;
+  const auto column = [&header](const char* name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+
+  const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(0.25), 400, 3), 1.0);
+  const IdList probes = {7, 0, 399};
+  const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, probes);
+  for (std::size_t k = 0; k < probes.size(); ++k) {
+    const auto row = split(lines[k + 1], ',');
+    ASSERT_EQ(row.size(), header.size());
+    EXPECT_EQ(std::stoul(row[column("id")]), probes[k]);
+    EXPECT_EQ(std::stoul(row[column("n_ngb")]), f.neighbours[k]);
+    EXPECT_EQ(std::stod(row[column("rho")]), f.rho[k]);
+    EXPECT_EQ(std::stod(row[column("gx")]), f.field(0, static_cast<Eigen::Index>(k)));
+    EXPECT_EQ(std::stod(row[column("gz")]), f.field(2, static_cast<Eigen::Index>(k)));
+    const Vec3 e = exactPressureField(PlummerModel(0.25), Polytrope{5.0 / 3.0}, ps.positions().col(probes[k]));
+    EXPECT_EQ(std::stod(row[column("ey")]), e.y());
+    EXPECT_EQ(std::stod(row[column("E_r")]), decomposeError(e, f.field.col(static_cast<Eigen::Index>(k))).eR);
+    EXPECT_EQ(row[column("flags")], "ok");
+  }
+}
+
+TEST_F(Cli, FieldWithoutProbesCoversEveryParticleAndFlagsTheUndefined) {
+  write("p.csv", "x,y,z,label\n0,0,0,centre\n0.1,0,0,a\n5,5,5,far\n");
+  const CliRun r = sphx("field --particles " + file("p.csv").string() + " --rc 0.25 --gamma 1.4 --h 0.2 --out " +
+                     file("f.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = split(slurp(file("f.csv")), '\n');
+  ASSERT_EQ(lines.size(), 4U);
+  EXPECT_NE(lines[1].find(",nan,"), std::string::npos);
+  EXPECT_NE(lines[1].find("exact_zero"), std::string::npos);  // at the centre
+  EXPECT_NE(lines[3].find("zero_estimate"), std::string::npos);  // no neighbours
+  EXPECT_EQ(lines[1].substr(0, 2), "0,");
+  EXPECT_EQ(lines[3].substr(0, 2), "2,");
+}
+
+TEST_F(Cli, EverySubcommandHasHelp) {
+  for (const char* sub : {"sample", "field", "summary"}) {
+    const CliRun r = sphx(std::string(sub) + " --help");
+    EXPECT_EQ(r.code, 0) << sub;
+    EXPECT_NE(r.out.find("--"), std::string::npos) << sub;
+  }
+  EXPECT_EQ(sphx("--help").code, 0);
+}
+
+struct BadCase {
+  const char* name;
+  std::string args;   // {P} is a good particle file, {D} the test folder, {O} the output path
+  const char* says;   // a piece of the one-line message
+};
+
+TEST_F(Cli, BadInputIsRefusedCleanly) {
+  write("good.csv", "x,y,z\n0,0,0.1\n0.1,0,0\n0,0.2,0\n0.3,0.1,0\n");
+  write("empty.csv", "");
+  write("header.csv", "x,y,z\n");
+  write("nocol.csv", "x,y\n1,2\n");
+  write("text.csv", "x,y,z\n1,2,3\n1,two,3\n");
+  write("inf.csv", "x,y,z\n1,2,inf\n");
+  write("ragged.csv", "x,y,z\n1,2,3\n4,5\n");
+  fs::create_directory(file("adir.csv"));
+  const std::vector<BadCase> cases = {
+      {"missing file", "field --particles {D}/none.csv --rc 1 --gamma 2 --h 1 --out {O}", "no such file"},
+      {"unreadable (a folder)", "field --particles {D}/adir.csv --rc 1 --gamma 2 --h 1 --out {O}", "is a directory"},
+      {"empty file", "field --particles {D}/empty.csv --rc 1 --gamma 2 --h 1 --out {O}", "empty"},
+      {"header only", "field --particles {D}/header.csv --rc 1 --gamma 2 --h 1 --out {O}", "no particles"},
+      {"missing column", "field --particles {D}/nocol.csv --rc 1 --gamma 2 --h 1 --out {O}", "nocol.csv:1:"},
+      {"non-numeric", "field --particles {D}/text.csv --rc 1 --gamma 2 --h 1 --out {O}", "text.csv:3:"},
+      {"non-finite", "field --particles {D}/inf.csv --rc 1 --gamma 2 --h 1 --out {O}", "inf.csv:2:"},
+      {"ragged row", "field --particles {D}/ragged.csv --rc 1 --gamma 2 --h 1 --out {O}", "ragged.csv:3:"},
+      {"N = 0", "sample --N 0 --rc 1 --out {O}", "--N"},
+      {"N < 0", "sample --N -5 --rc 1 --out {O}", "--N"},
+      {"N not a number", "sample --N many --rc 1 --out {O}", "--N"},
+      {"rc = 0", "sample --N 10 --rc 0 --out {O}", "--rc"},
+      {"rc < 0", "field --particles {P} --rc -1 --gamma 2 --h 1 --out {O}", "--rc"},
+      {"h = 0", "field --particles {P} --rc 1 --gamma 2 --h 0 --out {O}", "--h"},
+      {"h < 0", "field --particles {P} --rc 1 --gamma 2 --h -0.1 --out {O}", "--h"},
+      {"gamma = 0", "field --particles {P} --rc 1 --gamma 0 --h 1 --out {O}", "--gamma"},
+      {"gamma < 0", "field --particles {P} --rc 1 --gamma -5/3 --h 1 --out {O}", "--gamma"},
+      {"gamma not finite", "field --particles {P} --rc 1 --gamma inf --h 1 --out {O}", "--gamma"},
+      {"probe out of range", "field --particles {P} --rc 1 --gamma 2 --h 1 --probes 0,4 --out {O}", "out of range"},
+      {"probe malformed", "field --particles {P} --rc 1 --gamma 2 --h 1 --probes 0,x --out {O}", "--probes"},
+      {"too many neighbours", "field --particles {P} --rc 1 --gamma 2 --neighbours 3 --out {O}", "neighbour"},
+      {"no h at all", "field --particles {P} --rc 1 --gamma 2 --out {O}", "--h"},
+      {"unknown option", "field --particles {P} --rc 1 --gamma 2 --h 1 --colour red --out {O}", "--colour"},
+      {"unknown subcommand", "plot --out {O}", "plot"},
+      {"missing --out", "sample --N 10 --rc 1", "--out"},
+      {"output folder missing", "sample --N 10 --rc 1 --out {D}/no/such/dir/x.csv", "does not exist"},
+      {"output is a folder", "sample --N 10 --rc 1 --out {D}/adir.csv", "is a directory"},
+  };
+  const fs::path out = file("out.csv");
+  for (const BadCase& c : cases) {
+    write("out.csv", "sentinel\n");
+    const auto before = listing();
+    std::string args = c.args;
+    for (const auto& [key, value] :
+         {std::pair<std::string, std::string>{"{P}", file("good.csv").string()}, {"{D}", m_dir.string()},
+          {"{O}", out.string()}}) {
+      for (std::size_t pos; (pos = args.find(key)) != std::string::npos;) args.replace(pos, key.size(), value);
+    }
+    const CliRun r = sphx(args);
+    EXPECT_TRUE(r.code == 1 || r.code == 2) << c.name << ": exit " << r.code;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_EQ(slurp(out), "sentinel\n") << c.name << ": the existing output was touched";
+    EXPECT_EQ(listing(), before) << c.name << ": a file was left behind";
+  }
+}
+
+// An output that cannot be created (a folder without write permission; root bypasses permissions, so
+// a path under a regular file is used) fails before any work and writes nothing.
+TEST_F(Cli, UnwritableOutputFailsCleanly) {
+  write("plain", "not a folder\n");
+  const CliRun r = sphx("sample --N 10 --rc 1 --out " + (file("plain") / "x.csv").string());
+  EXPECT_TRUE(r.code == 1 || r.code == 2);
+  EXPECT_NE(r.err.find("cannot write"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(file("plain")), "not a folder\n");
+}
+
+TEST_F(Cli, SummaryRunsTheDefaultJob) {
+  const CliRun r = sphx("summary --N 2000 --neighbours 32");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("N = 2000"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[0.5, 1.5)"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace sphx::cli

@@ -1,0 +1,130 @@
+// The tree-based estimators against the brute-force oracle, for uniform and per-particle h.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+
+#include "oracle/brute_force.hpp"
+#include "sphx/estimators.hpp"
+#include "sphx/sampler.hpp"
+
+namespace sphx {
+namespace {
+
+constexpr double kRc = 0.25;
+
+ParticleSet plummerSet(std::size_t n, std::uint64_t seed) {
+  return ParticleSet::equalMass(samplePlummer(PlummerModel(kRc), n, seed), 1.0);
+}
+
+// ρ, N_n and the field, column by column; the field's tolerance is relative to Σ|terms|, the size of
+// what cancels in the sum (the tree visits neighbours in another order than the oracle).
+void expectMatchesOracle(const ParticleSet& ps, const FieldEstimate& f, const std::vector<double>& h,
+                         double gamma) {
+  const oracle::Field o = oracle::pressureField(ps.positions(), ps.masses(), h, gamma);
+  const std::vector<double> rho = oracle::density(ps.positions(), ps.masses(), h);
+  for (std::size_t k = 0; k < f.ids.size(); ++k) {
+    const ParticleId i = f.ids[k];
+    EXPECT_NEAR(f.h[k], h[i], 1e-15 * h[i]);
+    EXPECT_NEAR(f.rho[k], rho[i], 1e-12 * rho[i]) << "particle " << i;
+    EXPECT_EQ(f.neighbours[k], o.neighbours[i]) << "particle " << i;
+    const double err = (f.field.col(static_cast<Eigen::Index>(k)) - o.value.col(i)).norm();
+    EXPECT_LE(err, 1e-12 * o.scale[i]) << "particle " << i << " |field| " << o.value.col(i).norm();
+  }
+}
+
+TEST(Estimators, UniformHMatchesOracle) {
+  const ParticleSet ps = plummerSet(600, 21);
+  for (const double h : {0.02, 0.08, 0.4, 3.0}) {
+    for (const double gamma : {1.4, 5.0 / 3.0, 2.0}) {
+      const FieldEstimate f = sphPressureField(ps, Polytrope{gamma}, UniformH{h}, allParticles(ps.size()));
+      expectMatchesOracle(ps, f, std::vector<double>(ps.size(), h), gamma);
+    }
+  }
+}
+
+TEST(Estimators, FixedNeighbourCountMatchesOracle) {
+  const ParticleSet ps = plummerSet(600, 22);
+  for (const std::size_t count : {1UL, 8UL, 60UL, 400UL}) {
+    const std::vector<double> h = oracle::fixedNeighbourH(ps.positions(), count);
+    const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{count}, allParticles(ps.size()));
+    expectMatchesOracle(ps, f, h, 5.0 / 3.0);
+    for (const std::uint32_t nn : f.neighbours) EXPECT_EQ(nn, count);
+  }
+}
+
+TEST(Estimators, DensityMatchesOracle) {
+  const ParticleSet ps = plummerSet(500, 23);
+  const std::vector<double> h = oracle::fixedNeighbourH(ps.positions(), 32);
+  const std::vector<double> rho = sphDensity(ps, allParticles(ps.size()), h);
+  const std::vector<double> expected = oracle::density(ps.positions(), ps.masses(), h);
+  for (std::size_t i = 0; i < rho.size(); ++i) EXPECT_NEAR(rho[i], expected[i], 1e-13 * expected[i]);
+}
+
+// A probe subset computes densities only around the probes, yet gives the same bits as the whole field.
+TEST(Estimators, ProbeSubsetGivesTheWholeFieldValues) {
+  const ParticleSet ps = plummerSet(2000, 24);
+  const IdList probes = {5, 1999, 0, 777, 5};
+  for (const SmoothingRule& rule : {SmoothingRule{UniformH{0.05}}, SmoothingRule{FixedNeighbours{40}}}) {
+    const FieldEstimate all = sphPressureField(ps, Polytrope{1.4}, rule, allParticles(ps.size()));
+    const FieldEstimate sub = sphPressureField(ps, Polytrope{1.4}, rule, probes);
+    ASSERT_EQ(sub.ids, probes);
+    for (std::size_t k = 0; k < probes.size(); ++k) {
+      EXPECT_EQ(sub.field.col(static_cast<Eigen::Index>(k)), all.field.col(probes[k]));
+      EXPECT_EQ(sub.rho[k], all.rho[probes[k]]);
+      EXPECT_EQ(sub.neighbours[k], all.neighbours[probes[k]]);
+    }
+  }
+}
+
+TEST(Estimators, OneAndTwoThreadsGiveIdenticalBits) {
+  const ParticleSet ps = plummerSet(3000, 25);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const FieldEstimate one = sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{50}, allParticles(ps.size()));
+  omp_set_num_threads(2);
+  const FieldEstimate two = sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{50}, allParticles(ps.size()));
+  omp_set_num_threads(saved);
+  EXPECT_EQ(one.field, two.field);  // each sum runs on one thread in tree order: tolerance 0
+  EXPECT_EQ(one.rho, two.rho);
+}
+
+TEST(Estimators, CoincidentParticlesAreValidInput) {
+  Positions x = samplePlummer(PlummerModel(kRc), 300, 26);
+  x.col(1) = x.col(0);
+  x.col(2) = x.col(0);
+  const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
+  const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.1}, allParticles(ps.size()));
+  EXPECT_TRUE(f.field.allFinite());
+  expectMatchesOracle(ps, f, std::vector<double>(ps.size(), 0.1), 5.0 / 3.0);
+  // Three particles in one place: h for 1 neighbour would be 0, which is refused.
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{1}, {0}), std::invalid_argument);
+}
+
+TEST(Estimators, MonteCarloMatchesOracle) {
+  const ParticleSet ps = plummerSet(800, 27);
+  const PlummerModel model(kRc);
+  Positions at(3, 4);
+  at << 0.0, 0.1, -0.3, 0.02, 0.0, 0.05, 0.2, 0.0, 0.0, 0.0, 0.1, -0.6;
+  for (const double gamma : {1.4, 2.0}) {
+    const Positions mc = monteCarloField(ps, model, Polytrope{gamma}, 0.15, at);
+    const Positions expected = oracle::monteCarlo(ps.positions(), ps.masses(), 0.15, gamma, kRc, 1.0, at);
+    for (Eigen::Index k = 0; k < at.cols(); ++k)
+      EXPECT_LE((mc.col(k) - expected.col(k)).norm(), 1e-12 * (1.0 + expected.col(k).norm()));
+  }
+}
+
+TEST(Estimators, RejectBadInput) {
+  const ParticleSet ps = plummerSet(100, 28);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{1.4}, UniformH{0.1}, {100}), std::invalid_argument);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{1.4}, UniformH{0.0}, {0}), std::invalid_argument);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{1.4}, FixedNeighbours{0}, {0}), std::invalid_argument);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{1.4}, FixedNeighbours{99}, {0}), std::invalid_argument);
+  Positions bad = Positions::Zero(3, 2);
+  bad(0, 1) = std::nan("");
+  EXPECT_THROW(ParticleSet::equalMass(bad), std::invalid_argument);
+  EXPECT_THROW(ParticleSet::equalMass(Positions(3, 0)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sphx
