@@ -30,7 +30,10 @@ ErrorTerms decomposeError(const Vec3& exact, const Vec3& approx) noexcept {
 std::string errorFlagNames(std::uint32_t flags) {
   if (flags == kErrorOk) return "ok";
   std::string s;
-  const auto add = [&s](const char* name) { s += s.empty() ? name : std::string("|") + name; };
+  const auto add = [&s](const char* name) {
+    if (!s.empty()) s.push_back('|');
+    s.append(name);
+  };
   if ((flags & kExactZero) != 0U) add("exact_zero");
   if ((flags & kZeroEstimate) != 0U) add("zero_estimate");
   if ((flags & kNonFinite) != 0U) add("non_finite");
