@@ -21,6 +21,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 REQUIRED)
 find_package(nanoflann REQUIRED)
+find_package(Boost 1.74 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(app)

@@ -7,12 +7,17 @@ add_library(sphx_core
   src/estimators.cpp
   src/errors.cpp
   src/stats.cpp
+  src/probes.cpp
+  src/sweep_geometry.cpp
+  src/sweep_density.cpp
+  src/sweep_field.cpp
+  src/study.cpp
 )
 add_library(sphx::core ALIAS sphx_core)
 target_include_directories(sphx_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sphx_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE nanoflann::nanoflann)
+  PRIVATE nanoflann::nanoflann Boost::headers)
 sphx_set_warnings(sphx_core)
 # The sampler promises bit-identical particles on any compiler: no fused multiply-add contraction.
 set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -8,12 +8,10 @@
 namespace sphx {
 
 // Why a quantity is undefined. Undefined numbers are NaN and always come with a flag.
-enum ErrorFlag : std::uint32_t {
-  kErrorOk = 0,
-  kExactZero = 1U << 0U,     // |exact| = 0 (the centre): every relative error is undefined
-  kZeroEstimate = 1U << 1U,  // the estimate is exactly 0 (no neighbours): n_a, E_dir, cos Θ undefined
-  kNonFinite = 1U << 2U,     // an input vector is not finite: nothing is defined
-};
+inline constexpr std::uint32_t kErrorOk = 0;
+inline constexpr std::uint32_t kExactZero = 1U << 0U;     // |exact| = 0 (the centre): relative errors undefined
+inline constexpr std::uint32_t kZeroEstimate = 1U << 1U;  // estimate exactly 0 (no neighbours): n_a, E_dir undefined
+inline constexpr std::uint32_t kNonFinite = 1U << 2U;     // an input vector is not finite: nothing is defined
 
 struct ErrorTerms {
   double eR;        // eq. (9):  |e − a| / |e|

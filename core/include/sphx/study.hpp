@@ -1,0 +1,79 @@
+#pragma once
+// A study is a small cache of stages (ARCHITECTURE.md, "Data flow"): each keeps its result with the
+// parameters it depends on, and a change recomputes only what lies downstream of it.
+//   particles(N, r_c, seed, M) → probes(r_c, spec) → geometry(h-values) → densities → pressure(γ)
+//   → curves(r_c, γ) → optima → double kernel(k, modulus rule)
+// Moving γ re-samples nothing, searches no neighbours and recomputes no density; moving k redoes no
+// optimum search. The stage counters say what ran, for tests and for the GUI's status bar.
+#include <memory>
+#include <optional>
+#include <variant>
+#include <vector>
+
+#include "sphx/probes.hpp"
+#include "sphx/sweep.hpp"
+
+namespace sphx {
+
+struct ModulusFromEmod {  // h_mod is the E_mod-optimal h of each probe (the paper's Sect. 3.1)
+  bool operator==(const ModulusFromEmod&) const = default;
+};
+struct ModulusFromCount {  // h_mod gives each probe this many neighbours (the paper's 10 % recipe)
+  std::size_t neighbours = 1000;
+  bool operator==(const ModulusFromCount&) const = default;
+};
+using ModulusRule = std::variant<ModulusFromEmod, ModulusFromCount>;
+
+struct StudyParams {
+  std::size_t n = 10000;
+  double rc = 0.25;
+  std::uint64_t seed = 1;
+  double mass = 1.0;
+  double gamma = 5.0 / 3.0;
+  double K = 1.0;
+  ProbeSpec probes = ShellProbes{};
+  std::size_t hValues = 200;
+  double ratio = 2.0;  // k = h_dir / h_mod
+  ModulusRule modulus = ModulusFromEmod{};
+};
+
+struct StageCounts {
+  int particles = 0, probes = 0, geometry = 0, densities = 0, pressure = 0, curves = 0, optima = 0,
+      doubleKernel = 0;
+};
+
+class Study {
+ public:
+  explicit Study(StudyParams params = {});
+  ~Study();
+  Study(const Study&) = delete;
+  Study& operator=(const Study&) = delete;
+
+  // Nothing is computed here; the next accessor recomputes what the change invalidated.
+  // Throws std::invalid_argument for values out of range (N < 3, r_c, M, γ, K, k ≤ 0, hValues < 2).
+  void setParams(const StudyParams& params);
+  const StudyParams& params() const noexcept { return m_params; }
+  // Study these particles instead of a sample (params().n and seed are then not used).
+  void setParticles(Positions positions);
+
+  const PlummerModel& model() const noexcept;
+  const ParticleSet& particles();
+  const ProbeSet& probes();
+  const SweepGeometry& geometry();
+  const DensityTable& densities();
+  const PressureTable& pressure();
+  const std::vector<ProbeCurves>& curves();
+  const std::vector<ProbeOptima>& optima();
+  const std::vector<DoubleKernelEstimate>& doubleKernel();
+
+  const StageCounts& counts() const noexcept { return m_counts; }
+
+ private:
+  struct Stages;
+  SweepContext context();
+  StudyParams m_params;
+  StageCounts m_counts;
+  std::unique_ptr<Stages> m_stages;
+};
+
+}  // namespace sphx

@@ -1,0 +1,155 @@
+#pragma once
+// The paper's study (Sect. 3.1): the error of the SPH ∇P/ρ at a probe as a function of one h shared by
+// all particles, over a log grid of h, and the h that minimises E_r and E_mod.
+//
+// The stages, each reusable when only later parameters change:
+//   geometry  — the h grid and each probe's neighbours sorted by distance (particles, probes, grid size)
+//   densities — ln ρ_j(h_k) and d ln ρ_j/d ln h at every grid value for every particle (no γ)
+//   pressure  — P_j/ρ_j² = K ρ_j^(γ−2) where a probe needs it (γ)
+//   curves    — E_r, E_mod, E_dir, cos Θ and N_n on the grid (γ, the exact field)
+//   optima    — the grid minimum refined by Brent inside its grid cells
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "sphx/eos.hpp"
+#include "sphx/errors.hpp"
+#include "sphx/estimators.hpp"
+#include "sphx/plummer.hpp"
+#include "sphx/types.hpp"
+
+namespace sphx {
+
+// h_k = h_0 2^(k/m), k = 0 … size−1, with h_{k+m} = 2 h_k exactly: the support 2h_k of a grid value is
+// itself a grid boundary, which lets ρ(h) at every grid value come from one histogram per particle.
+class HGrid {
+ public:
+  HGrid() = default;
+  // h0 > 0, perOctave ≥ 1, mainSize ≥ 2, totalSize ≥ mainSize.
+  HGrid(double h0, int perOctave, std::size_t mainSize, std::size_t totalSize);
+
+  std::size_t size() const noexcept { return m_totalSize; }      // the grid with its extension
+  std::size_t mainSize() const noexcept { return m_mainSize; }   // the requested --h-values
+  int perOctave() const noexcept { return m_perOctave; }
+  double h(std::size_t k) const noexcept { return m_bound[k]; }
+  // Boundaries h_b for b = 0 … size + perOctave − 1 (the supports of every grid value) and their squares.
+  const std::vector<double>& bounds() const noexcept { return m_bound; }
+  const std::vector<double>& bounds2() const noexcept { return m_bound2; }
+  // The k with h_k ≤ h < h_{k+1} (k + 1 < size), or npos outside [h_0, h_{size−1}).
+  std::size_t cellOf(double h) const noexcept;
+  static constexpr std::size_t npos = std::numeric_limits<std::size_t>::max();
+
+ private:
+  double m_h0 = 0.0;
+  int m_perOctave = 1;
+  std::size_t m_mainSize = 0;
+  std::size_t m_totalSize = 0;
+  std::vector<double> m_bound, m_bound2;
+};
+
+// A probe's neighbours up to the largest support, nearest first.
+struct ProbeNeighbourhood {
+  ParticleId id = 0;
+  std::vector<ParticleId> j;         // the other particles, by increasing distance
+  std::vector<double> d2;            // |x_i − x_j|²
+  std::vector<double> r;             // |x_i − x_j|
+  Positions u;                       // (x_i − x_j)/r, 0 for coincident particles
+  std::vector<double> m;             // m_j
+  std::vector<std::uint32_t> inside;  // inside[k]: neighbours with r < 2h_k (N_n at h_k)
+};
+
+struct SweepGeometry {
+  HGrid grid;
+  std::vector<ProbeNeighbourhood> probes;
+  std::vector<std::uint32_t> firstNeeded;  // per particle: the first k at which some probe needs ρ_j(h_k)
+};
+
+// The grid runs log-spaced from the smallest h that gives a probe one neighbour to the largest h that
+// gives a probe 50 % of N, in `hValues` values, then on at the same spacing until every probe has 99 %
+// of N (the extension where optima at very large h are found). Throws for N < 3 or hValues < 2.
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues);
+
+// ln ρ_j(h_k) (eq. (4), self term included) and its slope d ln ρ/d ln h, exact at every grid value.
+// Stored k-major: value(k, j) = lnRho[k·n + j].
+struct DensityTable {
+  std::size_t n = 0;
+  std::size_t k = 0;
+  std::vector<double> lnRho;
+  std::vector<double> slope;
+  double lnRhoAt(std::size_t kk, std::size_t j) const noexcept { return lnRho[kk * n + j]; }
+  double slopeAt(std::size_t kk, std::size_t j) const noexcept { return slope[kk * n + j]; }
+};
+DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid);
+
+// K ρ_j(h_k)^(γ−2) for every (k, j) some probe needs (NaN elsewhere), k-major like DensityTable.
+struct PressureTable {
+  std::size_t n = 0;
+  std::vector<double> a;
+  double at(std::size_t k, std::size_t j) const noexcept { return a[k * n + j]; }
+};
+PressureTable buildPressureTable(const DensityTable& rho, const SweepGeometry& geometry, const Polytrope& eos);
+
+// Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
+inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
+inline constexpr std::uint32_t kOptimumAtHighEdge = 1U << 9U;  // the largest, even after the extension
+inline constexpr std::uint32_t kOptimumUndefined = 1U << 10U;  // undefined everywhere (a probe at the centre)
+
+struct ErrorCurve {
+  std::size_t computed = 0;  // grid values evaluated: the main grid, plus the extension while needed
+  std::vector<double> eR, eMod, eDir, cosTheta;
+  std::vector<std::uint32_t> nNgb, flags;
+};
+
+struct Optimum {
+  double h = std::numeric_limits<double>::quiet_NaN();
+  ErrorTerms errors{};
+  std::uint32_t nNgb = 0;
+  std::uint32_t flags = 0;  // kOptimum… | the error flags at the optimum
+};
+
+struct ProbeCurves {
+  Vec3 exact = Vec3::Zero();  // the exact ∇P/ρ at the probe
+  ErrorCurve curve;
+};
+
+// One evaluation context: everything the field of a probe at any h needs.
+struct SweepContext {
+  const ParticleSet& particles;
+  const SweepGeometry& geometry;
+  const DensityTable& density;
+  const PressureTable& pressure;
+  Polytrope eos;
+};
+
+// eq. (3) at probe p and grid value k, with ρ exact on the grid.
+Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k);
+// eq. (3) at probe p and any h inside the grid: between grid values ln ρ_j is interpolated in ln h by
+// cubic Hermite polynomials from the exact values and slopes at the nodes (error bounded in the tests).
+// NaN outside [h_0, h_{size−1}).
+Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h);
+// N_n: other particles within 2h of probe p.
+std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
+
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model);
+
+struct ProbeOptima {
+  Optimum byEr;    // min E_r, eq. (9)
+  Optimum byEmod;  // min E_mod, eq. (11)
+};
+// Global minimum over the evaluated grid, refined by Brent's method between the grid neighbours of the
+// minimum to better than 1e-3 relative in h.
+std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves);
+
+// The double-kernel estimate at probe p: the modulus of eq. (3) at hMod, the direction at hDir.
+struct DoubleKernelEstimate {
+  double hMod = 0.0;
+  double hDir = 0.0;
+  Vec3 field = Vec3::Zero();
+  ErrorTerms errors{};
+  std::uint32_t nNgbMod = 0;
+  std::uint32_t nNgbDir = 0;
+};
+DoubleKernelEstimate doubleKernelAt(const SweepContext& c, std::size_t p, const Vec3& exact, double hMod,
+                                    double hDir);
+
+}  // namespace sphx

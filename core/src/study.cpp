@@ -1,0 +1,163 @@
+#include "sphx/study.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+
+#include "sphx/sampler.hpp"
+
+namespace sphx {
+
+namespace {
+
+// One cached stage: its value, the key it was computed for, and a generation that downstream keys use.
+template <class Key, class Value>
+struct Stage {
+  std::optional<Key> key;
+  std::optional<Value> value;
+  std::uint64_t generation = 0;
+
+  template <class Compute>
+  const Value& get(const Key& k, int& counter, Compute&& compute) {
+    if (!key || !(*key == k)) {
+      value.reset();
+      value.emplace(compute());
+      key = k;
+      ++generation;
+      ++counter;
+    }
+    return *value;
+  }
+};
+
+void requirePositive(double v, const char* what) {
+  if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(std::string(what) + " must be a finite number > 0");
+}
+
+}  // namespace
+
+struct Study::Stages {
+  std::optional<Positions> external;
+  std::uint64_t externalGeneration = 0;
+  PlummerModel model{0.25};
+  Stage<std::tuple<std::size_t, double, std::uint64_t, double, std::uint64_t>, ParticleSet> particles;
+  Stage<std::tuple<std::uint64_t, double, ProbeSpec>, ProbeSet> probes;
+  Stage<std::tuple<std::uint64_t, std::size_t>, SweepGeometry> geometry;
+  Stage<std::uint64_t, DensityTable> densities;
+  Stage<std::tuple<std::uint64_t, double, double>, PressureTable> pressure;
+  Stage<std::tuple<std::uint64_t, double, double>, std::vector<ProbeCurves>> curves;
+  Stage<std::uint64_t, std::vector<ProbeOptima>> optima;
+  Stage<std::tuple<std::uint64_t, double, ModulusRule>, std::vector<DoubleKernelEstimate>> doubleKernel;
+};
+
+Study::Study(StudyParams params) : m_stages(std::make_unique<Stages>()) { setParams(params); }
+Study::~Study() = default;
+
+void Study::setParams(const StudyParams& p) {
+  requirePositive(p.rc, "r_c");
+  requirePositive(p.mass, "the mass M");
+  requirePositive(p.gamma, "gamma");
+  requirePositive(p.K, "K");
+  requirePositive(p.ratio, "the kernel ratio k");
+  if (p.n < 3) throw std::invalid_argument("a study needs N >= 3");
+  if (p.hValues < 2) throw std::invalid_argument("a study needs at least 2 values of h");
+  if (const auto* c = std::get_if<ModulusFromCount>(&p.modulus); c != nullptr && c->neighbours == 0)
+    throw std::invalid_argument("the modulus neighbour count must be >= 1");
+  m_params = p;
+  m_stages->model = PlummerModel(p.rc, p.mass);
+}
+
+void Study::setParticles(Positions positions) {
+  m_stages->external = std::move(positions);
+  ++m_stages->externalGeneration;
+}
+
+const PlummerModel& Study::model() const noexcept { return m_stages->model; }
+
+const ParticleSet& Study::particles() {
+  Stages& s = *m_stages;
+  const bool ext = s.external.has_value();
+  const auto key = std::make_tuple(ext ? 0 : m_params.n, ext ? 0.0 : m_params.rc, ext ? 0 : m_params.seed,
+                                   m_params.mass, s.externalGeneration);
+  return s.particles.get(key, m_counts.particles, [&] {
+    return ParticleSet::equalMass(ext ? *s.external : samplePlummer(s.model, m_params.n, m_params.seed),
+                                  m_params.mass);
+  });
+}
+
+const ProbeSet& Study::probes() {
+  const ParticleSet& ps = particles();
+  return m_stages->probes.get(std::make_tuple(m_stages->particles.generation, m_params.rc, m_params.probes),
+                              m_counts.probes,
+                              [&] { return selectProbes(ps.positions(), m_params.rc, m_params.probes); });
+}
+
+const SweepGeometry& Study::geometry() {
+  const ProbeSet& pr = probes();
+  return m_stages->geometry.get(std::make_tuple(m_stages->probes.generation, m_params.hValues), m_counts.geometry,
+                                [&] { return buildSweepGeometry(*m_stages->particles.value, pr.ids, m_params.hValues); });
+}
+
+const DensityTable& Study::densities() {
+  const SweepGeometry& g = geometry();
+  return m_stages->densities.get(m_stages->geometry.generation, m_counts.densities,
+                                 [&] { return buildDensityTable(*m_stages->particles.value, g.grid); });
+}
+
+const PressureTable& Study::pressure() {
+  const DensityTable& d = densities();
+  return m_stages->pressure.get(std::make_tuple(m_stages->densities.generation, m_params.gamma, m_params.K),
+                                m_counts.pressure, [&] {
+                                  return buildPressureTable(d, *m_stages->geometry.value,
+                                                            Polytrope{m_params.gamma, m_params.K});
+                                });
+}
+
+SweepContext Study::context() {
+  pressure();
+  Stages& s = *m_stages;
+  return SweepContext{*s.particles.value, *s.geometry.value, *s.densities.value, *s.pressure.value,
+                      Polytrope{m_params.gamma, m_params.K}};
+}
+
+const std::vector<ProbeCurves>& Study::curves() {
+  const SweepContext c = context();
+  return m_stages->curves.get(std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass),
+                              m_counts.curves, [&] { return computeCurves(c, m_stages->model); });
+}
+
+const std::vector<ProbeOptima>& Study::optima() {
+  const std::vector<ProbeCurves>& cv = curves();
+  const SweepContext c = context();
+  return m_stages->optima.get(m_stages->curves.generation, m_counts.optima, [&] { return findOptima(c, cv); });
+}
+
+const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
+  const bool fromEmod = std::holds_alternative<ModulusFromEmod>(m_params.modulus);
+  // The fixed-count rule needs no optimum: it depends on the curves' generation only.
+  const std::uint64_t upstream = fromEmod ? (optima(), m_stages->optima.generation) : (curves(), m_stages->curves.generation);
+  const SweepContext c = context();
+  return m_stages->doubleKernel.get(
+      std::make_tuple(upstream * 2 + (fromEmod ? 1 : 0), m_params.ratio, m_params.modulus), m_counts.doubleKernel,
+      [&] {
+        const auto& cv = *m_stages->curves.value;
+        std::vector<DoubleKernelEstimate> out(cv.size());
+#pragma omp parallel for schedule(dynamic, 1)
+        for (std::size_t p = 0; p < cv.size(); ++p) {
+          double hMod = 0.0;
+          if (fromEmod) {
+            hMod = (*m_stages->optima.value)[p].byEmod.h;
+          } else {
+            const auto& nb = c.geometry.probes[p];
+            const std::size_t want = std::get<ModulusFromCount>(m_params.modulus).neighbours;
+            const std::size_t q = std::min(want, nb.r.size() - 1);
+            hMod = 0.25 * (nb.r[q - 1] + nb.r[q]);  // 2h midway between the want-th and next neighbour
+          }
+          out[p] = doubleKernelAt(c, p, cv[p].exact, hMod, m_params.ratio * hMod);
+        }
+        return out;
+      });
+}
+
+}  // namespace sphx

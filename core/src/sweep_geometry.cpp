@@ -1,0 +1,132 @@
+// The h grid and each probe's sorted neighbourhood.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include "sphx/sweep.hpp"
+
+namespace sphx {
+
+HGrid::HGrid(double h0, int perOctave, std::size_t mainSize, std::size_t totalSize)
+    : m_h0(h0), m_perOctave(perOctave), m_mainSize(mainSize), m_totalSize(totalSize) {
+  if (!(h0 > 0.0) || perOctave < 1 || mainSize < 2 || totalSize < mainSize)
+    throw std::invalid_argument("HGrid: invalid grid");
+  const std::size_t count = totalSize + static_cast<std::size_t>(perOctave);
+  m_bound.resize(count);
+  for (std::size_t b = 0; b < count; ++b) {
+    // The first octave from exp2, every later one by exact doubling: h_{b+m} = 2 h_b.
+    m_bound[b] = b < static_cast<std::size_t>(perOctave)
+                     ? h0 * std::exp2(static_cast<double>(b) / perOctave)
+                     : 2.0 * m_bound[b - static_cast<std::size_t>(perOctave)];
+  }
+  m_bound2.resize(count);
+  for (std::size_t b = 0; b < count; ++b) m_bound2[b] = m_bound[b] * m_bound[b];
+}
+
+std::size_t HGrid::cellOf(double h) const noexcept {
+  if (!(h >= m_bound[0]) || !(h < m_bound[m_totalSize - 1])) return npos;
+  auto k = static_cast<std::size_t>(std::floor(m_perOctave * std::log2(h / m_h0)));
+  k = std::min(k, m_totalSize - 2);
+  while (k + 1 < m_totalSize - 1 && h >= m_bound[k + 1]) ++k;
+  while (k > 0 && h < m_bound[k]) --k;
+  return k;
+}
+
+namespace {
+
+// 2h such that `count` others lie within it: midway between the count-th and (count+1)-th distance.
+double hForCount(const std::vector<double>& sortedR, std::size_t count) {
+  count = std::clamp<std::size_t>(count, 1, sortedR.size() - 1);
+  return 0.25 * (sortedR[count - 1] + sortedR[count]);
+}
+
+}  // namespace
+
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues) {
+  const std::size_t n = particles.size();
+  if (n < 3) throw std::invalid_argument("an h sweep needs at least 3 particles");
+  if (hValues < 2) throw std::invalid_argument("an h sweep needs at least 2 values of h");
+  if (probes.empty()) throw std::invalid_argument("an h sweep needs at least one probe");
+  for (const ParticleId id : probes)
+    if (id >= n) throw std::invalid_argument("probe id " + std::to_string(id) + " is out of range");
+  const Positions& x = particles.positions();
+
+  // Every probe's distances to every other particle, sorted: the grid's ends come from them.
+  SweepGeometry g;
+  g.probes.resize(probes.size());
+  std::vector<double> hLow(probes.size()), hHalf(probes.size()), hAll(probes.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t p = 0; p < probes.size(); ++p) {
+    ProbeNeighbourhood& nb = g.probes[p];
+    nb.id = probes[p];
+    const Vec3 xi = x.col(nb.id);
+    std::vector<double> d2(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const double dx = xi.x() - x(0, static_cast<Eigen::Index>(j));
+      const double dy = xi.y() - x(1, static_cast<Eigen::Index>(j));
+      const double dz = xi.z() - x(2, static_cast<Eigen::Index>(j));
+      d2[j] = dx * dx + dy * dy + dz * dz;  // the order a kd-tree uses, so N_n agrees bit for bit
+    }
+    std::vector<ParticleId> order;
+    order.reserve(n - 1);
+    for (std::size_t j = 0; j < n; ++j)
+      if (j != nb.id) order.push_back(static_cast<ParticleId>(j));
+    std::sort(order.begin(), order.end(), [&d2](ParticleId a, ParticleId b) { return d2[a] < d2[b] || (d2[a] == d2[b] && a < b); });
+    nb.j = std::move(order);
+    nb.d2.resize(nb.j.size());
+    nb.r.resize(nb.j.size());
+    for (std::size_t q = 0; q < nb.j.size(); ++q) {
+      nb.d2[q] = d2[nb.j[q]];
+      nb.r[q] = std::sqrt(nb.d2[q]);
+    }
+    hLow[p] = hForCount(nb.r, 1);
+    for (std::size_t q = 0; q < nb.r.size() && !(hLow[p] > 0.0); ++q) hLow[p] = 0.5 * nb.r[q];  // coincident
+    hHalf[p] = hForCount(nb.r, n / 2);
+    hAll[p] = hForCount(nb.r, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n - 1))));
+  }
+  const double h0 = *std::min_element(hLow.begin(), hLow.end());
+  const double hHi = std::max(*std::max_element(hHalf.begin(), hHalf.end()), h0 * 1.0001);
+  const double hTop = std::max(*std::max_element(hAll.begin(), hAll.end()), hHi);
+  if (!(h0 > 0.0)) throw std::invalid_argument("an h sweep needs particles that do not all coincide");
+  // m values per doubling, so that hValues values span [h0, hHi].
+  const int m = std::max(1, static_cast<int>(std::lround(static_cast<double>(hValues - 1) / std::log2(hHi / h0))));
+  const auto total = std::max(hValues, static_cast<std::size_t>(std::ceil(m * std::log2(hTop / h0))) + 2);
+  g.grid = HGrid(h0, m, hValues, total);
+
+  const std::vector<double>& b2 = g.grid.bounds2();
+  const double support2 = b2[total - 1 + static_cast<std::size_t>(m)];
+  g.firstNeeded.assign(n, static_cast<std::uint32_t>(total));
+  for (ProbeNeighbourhood& nb : g.probes) {
+    const auto keep = static_cast<std::size_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), support2) - nb.d2.begin());
+    nb.j.resize(keep);
+    nb.d2.resize(keep);
+    nb.r.resize(keep);
+    nb.u.resize(3, static_cast<Eigen::Index>(keep));
+    nb.m.resize(keep);
+    const Vec3 xi = x.col(nb.id);
+    for (std::size_t q = 0; q < keep; ++q) {
+      const auto col = static_cast<Eigen::Index>(q);
+      nb.u.col(col) = nb.r[q] > 0.0 ? Vec3((xi - x.col(nb.j[q])) / nb.r[q]) : Vec3::Zero();
+      nb.m[q] = particles.masses()[nb.j[q]];
+    }
+    nb.inside.resize(total);
+    std::size_t q = 0;
+    for (std::size_t k = 0; k < total; ++k) {
+      const double s2 = b2[k + static_cast<std::size_t>(m)];  // (2 h_k)²
+      while (q < keep && nb.d2[q] < s2) ++q;
+      nb.inside[k] = static_cast<std::uint32_t>(q);
+    }
+    // A neighbour j first enters at the first k whose support holds it; the probe itself is needed always.
+    g.firstNeeded[nb.id] = 0;
+    std::size_t k = 0;
+    for (std::size_t qq = 0; qq < keep; ++qq) {
+      while (k < total && nb.inside[k] <= qq) ++k;
+      g.firstNeeded[nb.j[qq]] = std::min(g.firstNeeded[nb.j[qq]], static_cast<std::uint32_t>(k));
+    }
+  }
+  return g;
+}
+
+}  // namespace sphx

@@ -1,0 +1,266 @@
+// The h sweep against the brute-force oracle and against direct evaluation, and the study's caching.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+
+#include "oracle/brute_force.hpp"
+#include "sphx/sampler.hpp"
+#include "sphx/study.hpp"
+
+namespace sphx {
+namespace {
+
+StudyParams smallStudy() {
+  StudyParams p;
+  p.n = 1500;
+  p.rc = 0.25;
+  p.seed = 41;
+  p.probes = ShellProbes{4};
+  p.hValues = 120;  // ~26 values per doubling of h, close to the default grid at N = 10⁴
+  return p;
+}
+
+TEST(Sweep, GridDoublesExactlyEveryOctaveAndSpansTheProbes) {
+  Study s(smallStudy());
+  const SweepGeometry& g = s.geometry();
+  const auto m = static_cast<std::size_t>(g.grid.perOctave());
+  EXPECT_EQ(g.grid.mainSize(), 120U);
+  EXPECT_GE(g.grid.size(), 60U);
+  for (std::size_t b = 0; b + m < g.grid.bounds().size(); ++b) EXPECT_EQ(g.grid.bounds()[b + m], 2.0 * g.grid.bounds()[b]);
+  for (std::size_t k = 0; k + 1 < g.grid.size(); ++k) {
+    EXPECT_EQ(g.grid.cellOf(g.grid.h(k)), k);
+    EXPECT_EQ(g.grid.cellOf(std::sqrt(g.grid.h(k) * g.grid.h(k + 1))), k);
+  }
+  // From about one neighbour (for the probe with the closest neighbour) to 50 % of N and beyond.
+  // The probe with the largest h at 50 % (the outermost) has about half of N at the main grid's top.
+  std::uint32_t fewest = UINT32_MAX, outermost = UINT32_MAX;
+  for (const auto& nb : g.probes) {
+    fewest = std::min(fewest, nb.inside[0]);
+    outermost = std::min(outermost, nb.inside[g.grid.mainSize() - 1]);
+  }
+  EXPECT_LE(fewest, 1U);
+  EXPECT_GE(outermost, 0.4 * 1500);
+  EXPECT_LE(outermost, 0.6 * 1500);
+  // The extension reaches 99 % of N for every probe.
+  for (const auto& nb : g.probes) EXPECT_GE(nb.inside[g.grid.size() - 1], 0.99 * 1499);
+}
+
+TEST(Sweep, DensityTableMatchesOracleAtEveryGridValue) {
+  Study s(smallStudy());
+  const DensityTable& t = s.densities();
+  const ParticleSet& ps = s.particles();
+  const HGrid& grid = s.geometry().grid;
+  for (std::size_t k = 0; k < grid.size(); k += 7) {
+    const std::vector<double> rho =
+        oracle::density(ps.positions(), ps.masses(), std::vector<double>(ps.size(), grid.h(k)));
+    for (std::size_t j = 0; j < ps.size(); j += 13)
+      EXPECT_NEAR(std::exp(t.lnRhoAt(k, j)) / rho[j], 1.0, 1e-12) << "k " << k << " j " << j;
+  }
+}
+
+TEST(Sweep, DensitySlopeMatchesFiniteDifferences) {
+  Study s(smallStudy());
+  const DensityTable& t = s.densities();
+  const ParticleSet& ps = s.particles();
+  const HGrid& grid = s.geometry().grid;
+  const double eps = 1e-6;
+  for (std::size_t k = 3; k < grid.size(); k += 11) {
+    const auto lnRho = [&](double h) {
+      return oracle::density(ps.positions(), ps.masses(), std::vector<double>(ps.size(), h));
+    };
+    const std::vector<double> up = lnRho(grid.h(k) * (1 + eps)), down = lnRho(grid.h(k) * (1 - eps));
+    for (std::size_t j = 0; j < ps.size(); j += 37) {
+      const double fd = (std::log(up[j]) - std::log(down[j])) / (std::log1p(eps) - std::log1p(-eps));
+      EXPECT_NEAR(t.slopeAt(k, j), fd, 1e-6 * (1.0 + std::fabs(fd))) << "k " << k << " j " << j;
+    }
+  }
+}
+
+// On the grid the sweep is eq. (3) with one h for all particles, exactly: the oracle to 1e-12 of Σ|terms|.
+TEST(Sweep, FieldOnGridMatchesOracle) {
+  Study s(smallStudy());
+  const SweepGeometry& g = s.geometry();
+  s.pressure();
+  const SweepContext c{s.particles(), g, s.densities(), s.pressure(), Polytrope{5.0 / 3.0}};
+  for (std::size_t k = 0; k < g.grid.size(); k += 9) {
+    const oracle::Field o = oracle::pressureField(s.particles().positions(), s.particles().masses(),
+                                                  std::vector<double>(s.particles().size(), g.grid.h(k)), 5.0 / 3.0);
+    for (std::size_t p = 0; p < g.probes.size(); ++p) {
+      const ParticleId i = g.probes[p].id;
+      EXPECT_LE((sweepFieldOnGrid(c, p, k) - o.value.col(i)).norm(), 1e-12 * o.scale[i]) << "k " << k << " p " << p;
+      EXPECT_EQ(g.probes[p].inside[k], o.neighbours[i]);
+    }
+  }
+}
+
+// Between grid values ρ is interpolated; the field there is checked against direct evaluation.
+// With about 26 grid values per doubling of h (the default 200 values at N = 10⁴ give ~28), the
+// interpolation error falls below 1e-6 of Σ|terms|; it shrinks as the cube of the spacing.
+TEST(Sweep, FieldBetweenGridValuesIsCloseToDirectEvaluation) {
+  Study s(smallStudy());
+  ASSERT_GE(s.geometry().grid.perOctave(), 24);
+  const SweepGeometry& g = s.geometry();
+  const SweepContext c{s.particles(), g, s.densities(), s.pressure(), Polytrope{5.0 / 3.0}};
+  double worst = 0.0;
+  for (std::size_t k = 1; k + 1 < g.grid.size(); k += 9) {
+    const double h = g.grid.h(k) * std::pow(2.0, 0.37 / g.grid.perOctave());
+    const FieldEstimate direct = sphPressureField(s.particles(), Polytrope{5.0 / 3.0}, UniformH{h}, s.probes().ids);
+    const oracle::Field o = oracle::pressureField(s.particles().positions(), s.particles().masses(),
+                                                  std::vector<double>(s.particles().size(), h), 5.0 / 3.0);
+    for (std::size_t p = 0; p < g.probes.size(); ++p) {
+      const Vec3 d = direct.field.col(static_cast<Eigen::Index>(p));
+      const double rel = (sweepFieldAt(c, p, h) - d).norm() / o.scale[g.probes[p].id];
+      worst = std::max(worst, rel);
+      EXPECT_EQ(sweepNeighbours(g, p, h), direct.neighbours[p]);
+    }
+    // At a grid value the interpolation returns the node itself.
+    for (std::size_t p = 0; p < g.probes.size(); ++p)
+      EXPECT_LE((sweepFieldAt(c, p, g.grid.h(k)) - sweepFieldOnGrid(c, p, k)).norm(),
+                1e-14 * sweepFieldOnGrid(c, p, k).norm() + 1e-300);
+  }
+  RecordProperty("worst_interpolation_error", std::to_string(worst));
+  EXPECT_LT(worst, 1e-6) << "relative to the sum of |terms|";
+}
+
+// The refined optimum is the minimum of the exact E(h) to 1e-3 relative: a direct scan of ±0.6 % around
+// it, in steps of 2e-4, finds no better h further than 1e-3 away.
+TEST(Sweep, OptimaAreRefinedToATenthOfAPercent) {
+  Study s(smallStudy());
+  const auto& opt = s.optima();
+  const auto& cv = s.curves();
+  const ProbeSet& pr = s.probes();
+  int checked = 0;
+  for (std::size_t p = 0; p < opt.size(); ++p) {
+    for (const Optimum* o : {&opt[p].byEr, &opt[p].byEmod}) {
+      if ((o->flags & (kOptimumAtLowEdge | kOptimumAtHighEdge | kOptimumUndefined)) != 0U) continue;
+      const bool byEr = o == &opt[p].byEr;
+      double bestH = o->h, bestE = INFINITY;
+      for (int i = -30; i <= 30; ++i) {
+        const double h = o->h * (1.0 + 2e-4 * i);
+        const FieldEstimate f = sphPressureField(s.particles(), Polytrope{5.0 / 3.0}, UniformH{h}, {pr.ids[p]});
+        const ErrorTerms t = decomposeError(cv[p].exact, f.field.col(0));
+        const double e = byEr ? t.eR : t.eMod;
+        if (e < bestE) {
+          bestE = e;
+          bestH = h;
+        }
+      }
+      EXPECT_LE(std::fabs(bestH / o->h - 1.0), 1e-3 + 1e-12) << "probe " << p << (byEr ? " E_r" : " E_mod");
+      // The reported errors (ρ interpolated between grid values) against direct evaluation at that h.
+      const FieldEstimate f = sphPressureField(s.particles(), Polytrope{5.0 / 3.0}, UniformH{o->h}, {pr.ids[p]});
+      const ErrorTerms direct = decomposeError(cv[p].exact, f.field.col(0));
+      EXPECT_NEAR(o->errors.eR, direct.eR, 1e-6);
+      EXPECT_NEAR(o->errors.eMod, direct.eMod, 1e-6);
+      EXPECT_EQ(o->nNgb, f.neighbours[0]);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 12);
+}
+
+TEST(Sweep, OptimumIsNoWorseThanAnyGridValue) {
+  Study s(smallStudy());
+  for (std::size_t p = 0; p < s.optima().size(); ++p) {
+    const ErrorCurve& c = s.curves()[p].curve;
+    for (std::size_t k = 0; k < c.computed; ++k) {
+      if (!std::isnan(c.eR[k])) {
+        EXPECT_LE(s.optima()[p].byEr.errors.eR, c.eR[k] * (1 + 1e-9));
+      }
+      if (!std::isnan(c.eMod[k])) {
+        EXPECT_LE(s.optima()[p].byEmod.errors.eMod, c.eMod[k] * (1 + 1e-9));
+      }
+    }
+  }
+}
+
+TEST(Sweep, DoubleKernelTakesModulusAndDirectionFromTheirOwnKernels) {
+  Study s(smallStudy());
+  const SweepGeometry& g = s.geometry();
+  const SweepContext c{s.particles(), g, s.densities(), s.pressure(), Polytrope{5.0 / 3.0}};
+  const std::size_t k = g.grid.mainSize() / 2;
+  const std::size_t kDir = k + static_cast<std::size_t>(g.grid.perOctave());  // h_dir = 2 h_mod exactly
+  for (std::size_t p = 0; p < g.probes.size(); ++p) {
+    const Vec3 exact = s.curves()[p].exact;
+    const DoubleKernelEstimate d = doubleKernelAt(c, p, exact, g.grid.h(k), g.grid.h(kDir));
+    const Vec3 mod = sweepFieldOnGrid(c, p, k), dir = sweepFieldOnGrid(c, p, kDir);
+    EXPECT_NEAR(d.field.norm(), mod.norm(), 1e-13 * mod.norm());
+    EXPECT_NEAR(d.field.normalized().dot(dir.normalized()), 1.0, 1e-13);
+    EXPECT_EQ(d.nNgbDir, g.probes[p].inside[kDir]);
+  }
+}
+
+TEST(Study, EachParameterRecomputesOnlyWhatDependsOnIt) {
+  Study s(smallStudy());
+  s.doubleKernel();
+  const StageCounts first = s.counts();
+  EXPECT_EQ(first.particles, 1);
+  EXPECT_EQ(first.densities, 1);
+  EXPECT_EQ(first.optima, 1);
+  s.doubleKernel();  // nothing changed: nothing recomputed
+  EXPECT_EQ(s.counts().optima, 1);
+  EXPECT_EQ(s.counts().doubleKernel, 1);
+
+  StudyParams p = s.params();
+  p.gamma = 1.4;
+  s.setParams(p);
+  s.doubleKernel();
+  StageCounts c = s.counts();
+  EXPECT_EQ(c.particles, 1);
+  EXPECT_EQ(c.probes, 1);
+  EXPECT_EQ(c.geometry, 1);   // no neighbour search
+  EXPECT_EQ(c.densities, 1);  // no density: ρ does not depend on γ
+  EXPECT_EQ(c.pressure, 2);
+  EXPECT_EQ(c.curves, 2);
+  EXPECT_EQ(c.optima, 2);
+  EXPECT_EQ(c.doubleKernel, 2);
+
+  p.ratio = std::cbrt(2.0);
+  s.setParams(p);
+  s.doubleKernel();
+  c = s.counts();
+  EXPECT_EQ(c.optima, 2);  // no h_opt search
+  EXPECT_EQ(c.doubleKernel, 3);
+
+  p.modulus = ModulusFromCount{150};
+  s.setParams(p);
+  s.doubleKernel();
+  EXPECT_EQ(s.counts().optima, 2);
+  EXPECT_EQ(s.counts().doubleKernel, 4);
+
+  p.hValues = 40;
+  s.setParams(p);
+  s.optima();
+  c = s.counts();
+  EXPECT_EQ(c.particles, 1);
+  EXPECT_EQ(c.geometry, 2);
+  EXPECT_EQ(c.densities, 2);
+
+  p.rc = 0.5;
+  s.setParams(p);
+  s.optima();
+  EXPECT_EQ(s.counts().particles, 2);
+}
+
+TEST(Sweep, OneAndTwoThreadsGiveIdenticalBits) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  Study one(smallStudy());
+  one.optima();
+  omp_set_num_threads(2);
+  Study two(smallStudy());
+  two.optima();
+  omp_set_num_threads(saved);
+  EXPECT_EQ(one.densities().lnRho, two.densities().lnRho);
+  for (std::size_t p = 0; p < one.curves().size(); ++p) {
+    const auto& a = one.curves()[p].curve.eR;
+    const auto& b = two.curves()[p].curve.eR;
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) EXPECT_TRUE(a[k] == b[k] || (std::isnan(a[k]) && std::isnan(b[k])));
+    EXPECT_EQ(one.optima()[p].byEr.h, two.optima()[p].byEr.h);
+    EXPECT_EQ(one.optima()[p].byEmod.h, two.optima()[p].byEmod.h);
+  }
+}
+
+}  // namespace
+}  // namespace sphx
