@@ -19,5 +19,10 @@ target_link_libraries(sphx_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nanoflann::nanoflann Boost::headers)
 sphx_set_warnings(sphx_core)
+# errno from libm is never read; without it sqrt vectorises and needs no error branch.
+target_compile_options(sphx_core PRIVATE -fno-math-errno)
 # The sampler promises bit-identical particles on any compiler: no fused multiply-add contraction.
 set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# The density pass has AVX clones; without contraction every clone computes the same d² bits as the
+# scalar neighbour lists and the oracle.
+set_source_files_properties(src/sweep_density.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

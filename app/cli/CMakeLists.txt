@@ -6,6 +6,8 @@ add_library(sphx_cli_lib STATIC
   cmd_sample.cpp
   cmd_field.cpp
   cmd_summary.cpp
+  cmd_sweep.cpp
+  cmd_bench.cpp
 )
 target_include_directories(sphx_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sphx_cli_lib PUBLIC sphx_core CLI11::CLI11)

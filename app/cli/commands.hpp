@@ -8,5 +8,7 @@ namespace sphx::cli {
 void addSampleCommand(CLI::App& app);
 void addFieldCommand(CLI::App& app);
 void addSummaryCommand(CLI::App& app);
+void addSweepCommand(CLI::App& app);
+void addBenchCommand(CLI::App& app);
 
 }  // namespace sphx::cli

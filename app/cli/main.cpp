@@ -15,11 +15,13 @@ int main(int argc, char** argv) {
   sphx::cli::addSampleCommand(app);
   sphx::cli::addFieldCommand(app);
   sphx::cli::addSummaryCommand(app);
+  sphx::cli::addSweepCommand(app);
+  sphx::cli::addBenchCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
-      std::cerr << "sphx: error: unknown subcommand '" << argv[1] << "' (expected sample, field or summary; see sphx --help)\n";
+      std::cerr << "sphx: error: unknown subcommand '" << argv[1] << "' (expected sample, field, sweep, summary or bench; see sphx --help)\n";
       return 2;
     }
   }

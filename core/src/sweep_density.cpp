@@ -7,7 +7,9 @@
 // The slope uses d/dh [h⁻³ f(r/h)] = −h⁻⁴ (3f + v f'), also a cubic in v:
 //   3f + v f' = 3 − 15v²/2 + 9v³/2 (v < 1),  6 − 12v + 15v²/2 − 3v³/2 (1 ≤ v < 2).
 #include <bit>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "sphx/sweep.hpp"
@@ -20,13 +22,31 @@ struct Moments {
   double c = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
 };
 
-// A fast guess of floor(m · log2(r/h0)) from the bits of d²/h0²; the caller corrects it exactly.
-inline long binGuess(double scaled2, double halfM) {
+// A fast guess of floor(m · log2(r/h0)) from the bits of d²/h0² (d² ≥ 0), branch-free so the loop
+// vectorises; the caller corrects it exactly against the boundaries. Below h_0 it is meaningless.
+inline std::int32_t binGuess(double scaled2, double halfM) {
   const auto bits = std::bit_cast<std::uint64_t>(scaled2);
-  const auto e = static_cast<long>(bits >> 52U) - 1023;
+  const auto hi = static_cast<std::int32_t>(bits >> 32U);
+  const auto e = static_cast<double>((hi >> 20) - 1023);
   const double f = std::bit_cast<double>((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL) - 1.0;
-  const double log2 = static_cast<double>(e) + f * (1.3465 - 0.3465 * f);  // |error| < 0.01
-  return static_cast<long>(std::floor(halfM * log2));
+  // A least-squares quartic for log2(1 + f) on [0, 1): |error| < 2e-4, so a guess is rarely off.
+  const double log2 = e + f * (1.4385479301484034 + f * (-0.6780894558914803 +
+                                                        f * (0.32364630764016955 - 0.08429465580647866 * f)));
+  return static_cast<std::int32_t>(halfM * log2 + 4096.0) - 4096;  // floor for values above −4096
+}
+
+// Distances, their square roots and bin guesses from particle (xj, yj, zj) to every particle: the
+// vectorisable part of the pass, built for AVX-512, AVX2 and baseline x86-64 and chosen at run time.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void distancesFrom(
+    double xj, double yj, double zj, const double* px, const double* py, const double* pz, std::size_t n,
+    double inv0, double halfM, double* d2buf, double* rbuf, std::int32_t* guess) {
+  for (std::size_t l = 0; l < n; ++l) {
+    const double dx = xj - px[l], dy = yj - py[l], dz = zj - pz[l];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    d2buf[l] = d2;
+    rbuf[l] = std::sqrt(d2);
+  }
+  for (std::size_t l = 0; l < n; ++l) guess[l] = binGuess(d2buf[l] * inv0, halfM);
 }
 
 }  // namespace
@@ -39,11 +59,23 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) 
   const auto nb = static_cast<long>(b2.size());  // boundaries 0 … nb−1; bins −1 … nb−2 kept
   const double inv0 = 1.0 / b2[0];
   const double halfM = 0.5 * grid.perOctave();
-  const double far2 = b2.back();
+  // Bin i = b + 1 holds [lower[i], upper[i]): i = 0 everything below h_0, i = nb everything beyond the
+  // largest support (dropped). The infinite ends are sentinels for the correction loops.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> lower(static_cast<std::size_t>(nb) + 1), upper(static_cast<std::size_t>(nb) + 1);
+  for (std::size_t i = 0; i <= static_cast<std::size_t>(nb); ++i) {
+    lower[i] = i == 0 ? -kInf : b2[i - 1];
+    upper[i] = i == static_cast<std::size_t>(nb) ? kInf : b2[i];
+  }
+  const auto nbi = static_cast<std::int32_t>(nb);
   const Positions& x = particles.positions();
   const Eigen::VectorXd& mass = particles.masses();
   // Structure of arrays, so the distance loop streams three contiguous arrays.
   const Eigen::VectorXd px = x.row(0).transpose(), py = x.row(1).transpose(), pz = x.row(2).transpose();
+  const double* pxd = px.data();
+  const double* pyd = py.data();
+  const double* pzd = pz.data();
+  const double* massd = mass.data();
 
   DensityTable t;
   t.n = n;
@@ -52,26 +84,45 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) 
   t.slope.resize(n * kCount);
 #pragma omp parallel
   {
-    std::vector<Moments> hist(static_cast<std::size_t>(nb));  // hist[b + 1]: bin b, hist[0]: below h_0
+    // kCopies interleaved histograms, so consecutive distances in one bin do not wait on each other's
+    // stores; hist[b + 1]: bin b, hist[0]: below h_0.
+    constexpr std::size_t kCopies = 4;
+    std::vector<Moments> copies(kCopies * (static_cast<std::size_t>(nb) + 1));  // + the overflow bin
+    std::vector<Moments> hist(static_cast<std::size_t>(nb));
+    std::vector<double> d2buf(n);
+    std::vector<double> rbuf(n);
+    std::vector<std::int32_t> guess(n);
 #pragma omp for schedule(dynamic, 16)
     for (std::size_t j = 0; j < n; ++j) {
-      std::fill(hist.begin(), hist.end(), Moments{});
+      std::fill(copies.begin(), copies.end(), Moments{});
       const double xj = px[static_cast<Eigen::Index>(j)], yj = py[static_cast<Eigen::Index>(j)],
                    zj = pz[static_cast<Eigen::Index>(j)];
-      for (Eigen::Index l = 0; l < static_cast<Eigen::Index>(n); ++l) {
-        const double dx = xj - px[l], dy = yj - py[l], dz = zj - pz[l];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 >= far2) continue;
-        long b = d2 < b2[0] ? -1 : std::min(binGuess(d2 * inv0, halfM), nb - 2);
-        while (b + 1 < nb - 1 && d2 >= b2[static_cast<std::size_t>(b + 1)]) ++b;
-        while (b >= 0 && d2 < b2[static_cast<std::size_t>(b)]) --b;
-        Moments& h = hist[static_cast<std::size_t>(b + 1)];
-        const double ml = mass[l];
-        const double r = std::sqrt(d2);
+      // Two passes the compiler can vectorise (distances, then a bin guess from their bits), then the
+      // exact bin and the moments.
+      distancesFrom(xj, yj, zj, pxd, pyd, pzd, n, inv0, halfM, d2buf.data(), rbuf.data(), guess.data());
+      for (std::size_t l = 0; l < n; ++l) {
+        const double d2 = d2buf[l];
+        auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
+        while (d2 >= upper[i]) ++i;  // the sentinels end both loops
+        while (d2 < lower[i]) --i;
+        Moments& h = copies[i * kCopies + (l % kCopies)];
+        const double ml = massd[l];
+        const double r = rbuf[l];
         h.c += ml;
         h.s1 += ml * r;
         h.s2 += ml * d2;
         h.s3 += ml * r * d2;
+      }
+      for (std::size_t i = 0; i < hist.size(); ++i) {
+        Moments sum;
+        for (std::size_t c = 0; c < kCopies; ++c) {
+          const Moments& part = copies[i * kCopies + c];
+          sum.c += part.c;
+          sum.s1 += part.s1;
+          sum.s2 += part.s2;
+          sum.s3 += part.s3;
+        }
+        hist[i] = sum;
       }
       // Prefix sums: hist[i] then holds the moments of every distance below h_i (i ≥ 0 … boundary i).
       for (std::size_t i = 1; i < hist.size(); ++i) {

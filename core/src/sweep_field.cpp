@@ -1,8 +1,10 @@
 // The γ-dependent stages of the sweep: P/ρ², the field on and between grid values, curves and optima.
 #include <algorithm>
 #include <boost/math/tools/minima.hpp>
+#include <boost/math/tools/roots.hpp>
 #include <cmath>
 #include <limits>
+#include <tuple>
 #include <numbers>
 
 #include "sphx/kernel.hpp"
@@ -18,6 +20,16 @@ constexpr int kBrentBits = 13;
 constexpr std::size_t kInteriorMargin = 3;
 }  // namespace
 
+std::string optimumFlagNames(std::uint32_t flags) {
+  std::string s;
+  for (const auto& [bit, name] : {std::pair{kOptimumAtLowEdge, "low_edge"}, std::pair{kOptimumAtHighEdge, "high_edge"},
+                                  std::pair{kOptimumUndefined, "undefined"}})
+    if ((flags & bit) != 0U) s.append(s.empty() ? "" : "|").append(name);
+  const std::uint32_t errors = flags & 0xffU;
+  if (errors != 0U) s.append(s.empty() ? "" : "|").append(errorFlagNames(errors));
+  return s.empty() ? "ok" : s;
+}
+
 PressureTable buildPressureTable(const DensityTable& rho, const SweepGeometry& geometry, const Polytrope& eos) {
   PressureTable t;
   t.n = rho.n;
@@ -30,20 +42,45 @@ PressureTable buildPressureTable(const DensityTable& rho, const SweepGeometry& g
   return t;
 }
 
+namespace {
+
+// Σ_q (a_i + a_j) f'(r_q/h) m_j u_q over the neighbours q < end of a probe, with f' of eq. (2) written
+// as its two polynomial pieces (q < split: r < h; then h ≤ r < 2h), so both loops are branch-free.
+// Built for AVX-512, AVX2 and baseline x86-64, chosen at run time.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void pressureSum(
+    const double* r, const double* mux, const double* muy, const double* muz, const ParticleId* j,
+    const double* a, double ai, std::size_t split, std::size_t end, double ih, double out[3]) {
+  double sx = 0.0, sy = 0.0, sz = 0.0;
+  for (std::size_t q = 0; q < split; ++q) {
+    const double v = r[q] * ih;
+    const double w = (ai + a[j[q]]) * (v * (-3.0 + 2.25 * v));
+    sx += w * mux[q];
+    sy += w * muy[q];
+    sz += w * muz[q];
+  }
+  for (std::size_t q = split; q < end; ++q) {
+    const double t = 2.0 - r[q] * ih;
+    const double w = (ai + a[j[q]]) * (-0.75 * t * t);
+    sx += w * mux[q];
+    sy += w * muy[q];
+    sz += w * muz[q];
+  }
+  out[0] = sx;
+  out[1] = sy;
+  out[2] = sz;
+}
+
+}  // namespace
+
 Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k) {
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
-  const double h = c.geometry.grid.h(k);
-  const double ih = 1.0 / h;
-  const double scale = std::numbers::inv_pi * ih * ih * ih * ih;  // ∂W/∂r = f'(v)/(π h⁴)
+  const double ih = 1.0 / c.geometry.grid.h(k);
   const double* a = &c.pressure.a[k * c.pressure.n];
-  const double ai = a[nb.id];
-  Vec3 sum = Vec3::Zero();
-  for (std::uint32_t q = 0; q < nb.inside[k]; ++q) {
-    const double v = nb.r[q] * ih;
-    const double fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : -0.75 * (2.0 - v) * (2.0 - v);
-    sum += (nb.m[q] * (ai + a[nb.j[q]]) * fp * scale) * nb.u.col(q);  // eq. (3)
-  }
-  return sum;
+  double s[3];
+  pressureSum(nb.r.data(), nb.mux.data(), nb.muy.data(), nb.muz.data(), nb.j.data(), a, a[nb.id], nb.core[k],
+              nb.inside[k], ih, s);
+  // eq. (3): ∂W/∂r = f'(v)/(π h⁴)
+  return (std::numbers::inv_pi * ih * ih * ih * ih) * Vec3(s[0], s[1], s[2]);
 }
 
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
@@ -80,7 +117,7 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   for (std::uint32_t q = 0; q < inside; ++q) {
     const double v = nb.r[q] * ih;
     const double fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : -0.75 * (2.0 - v) * (2.0 - v);
-    sum += (nb.m[q] * (ai + pOverRho2(nb.j[q])) * fp * scale) * nb.u.col(q);
+    sum += ((ai + pOverRho2(nb.j[q])) * fp * scale) * Vec3(nb.mux[q], nb.muy[q], nb.muz[q]);
   }
   return sum;
 }
@@ -133,15 +170,34 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
   if (best + 1 == n && n == grid.size()) o.flags |= kOptimumAtHighEdge;
   if (best > 0 && best + 1 < grid.size()) {
     const double h0 = grid.h(best);
-    const auto f = [&](double s) {
-      const double v = decomposeError(pc.exact, sweepFieldAt(c, p, s * h0)).*objective;
-      return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
-    };
     const double lo = grid.h(best - 1) / h0;
     // The upper end stays a hair inside the last grid cell, where interpolation is defined.
     const double hi = std::min(grid.h(best + 1), std::nextafter(grid.h(grid.size() - 1), 0.0)) / h0;
-    const auto [s, value] = boost::math::tools::brent_find_minima(f, lo, hi, kBrentBits);
-    if (value < values[best]) h = s * h0;
+    bool found = false;
+    if (objective == &ErrorTerms::eMod && pc.exact.norm() > 0.0) {
+      // E_mod = |σ| with σ(h) = (|e| − |a(h)|)/|e|: where σ changes sign the minimum is its root, a kink
+      // that Brent's parabolas approach slowly; a bracketing root finder gets it in a few steps.
+      const double ne = pc.exact.norm();
+      const auto sigma = [&](double s) { return (ne - sweepFieldAt(c, p, s * h0).norm()) / ne; };
+      const double sLo = sigma(lo), sMid = (ne - sweepFieldOnGrid(c, p, best).norm()) / ne, sHi = sigma(hi);
+      for (const auto& [a, b, fa, fb] : {std::tuple{lo, 1.0, sLo, sMid}, std::tuple{1.0, hi, sMid, sHi}}) {
+        if (found || !(fa * fb < 0.0)) continue;
+        std::uintmax_t iterations = 50;
+        const auto [r0, r1] = boost::math::tools::toms748_solve(
+            sigma, a, b, fa, fb, boost::math::tools::eps_tolerance<double>(kBrentBits + 4), iterations);
+        const double root = std::fabs(sigma(r0)) <= std::fabs(sigma(r1)) ? r0 : r1;
+        if (std::fabs(sigma(root)) < values[best]) h = root * h0;
+        found = true;
+      }
+    }
+    if (!found) {
+      const auto f = [&](double s) {
+        const double v = decomposeError(pc.exact, sweepFieldAt(c, p, s * h0)).*objective;
+        return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
+      };
+      const auto [s, value] = boost::math::tools::brent_find_minima(f, lo, hi, kBrentBits);
+      if (value < values[best]) h = s * h0;
+    }
   }
   o.h = h;
   o.errors = decomposeError(pc.exact, h == grid.h(best) ? sweepFieldOnGrid(c, p, best) : sweepFieldAt(c, p, h));

@@ -103,20 +103,25 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     nb.j.resize(keep);
     nb.d2.resize(keep);
     nb.r.resize(keep);
-    nb.u.resize(3, static_cast<Eigen::Index>(keep));
-    nb.m.resize(keep);
+    nb.mux.resize(keep);
+    nb.muy.resize(keep);
+    nb.muz.resize(keep);
     const Vec3 xi = x.col(nb.id);
     for (std::size_t q = 0; q < keep; ++q) {
-      const auto col = static_cast<Eigen::Index>(q);
-      nb.u.col(col) = nb.r[q] > 0.0 ? Vec3((xi - x.col(nb.j[q])) / nb.r[q]) : Vec3::Zero();
-      nb.m[q] = particles.masses()[nb.j[q]];
+      const Vec3 mu = nb.r[q] > 0.0 ? Vec3((particles.masses()[nb.j[q]] / nb.r[q]) * (xi - x.col(nb.j[q])))
+                                    : Vec3::Zero();
+      nb.mux[q] = mu.x();
+      nb.muy[q] = mu.y();
+      nb.muz[q] = mu.z();
     }
     nb.inside.resize(total);
-    std::size_t q = 0;
-    for (std::size_t k = 0; k < total; ++k) {
+    nb.core.resize(total);
+    for (std::size_t k = 0, q = 0, c = 0; k < total; ++k) {
       const double s2 = b2[k + static_cast<std::size_t>(m)];  // (2 h_k)²
       while (q < keep && nb.d2[q] < s2) ++q;
+      while (c < keep && nb.d2[c] < b2[k]) ++c;
       nb.inside[k] = static_cast<std::uint32_t>(q);
+      nb.core[k] = static_cast<std::uint32_t>(c);
     }
     // A neighbour j first enters at the first k whose support holds it; the probe itself is needed always.
     g.firstNeeded[nb.id] = 0;

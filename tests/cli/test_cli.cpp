@@ -12,6 +12,7 @@
 #include "sphx/errors.hpp"
 #include "sphx/estimators.hpp"
 #include "sphx/sampler.hpp"
+#include "sphx/study.hpp"
 
 namespace sphx::cli {
 namespace {
@@ -216,6 +217,60 @@ TEST_F(Cli, UnwritableOutputFailsCleanly) {
   EXPECT_TRUE(r.code == 1 || r.code == 2);
   EXPECT_NE(r.err.find("cannot write"), std::string::npos) << r.err;
   EXPECT_EQ(slurp(file("plain")), "not a folder\n");
+}
+
+TEST_F(Cli, SweepWritesCurvesAndOptimaOfTheStudy) {
+  ASSERT_EQ(sphx("sample --N 800 --rc 0.25 --seed 5 --out " + file("p.csv").string()).code, 0);
+  const CliRun r = sphx("sweep --particles " + file("p.csv").string() +
+                        " --rc 0.25 --gamma 1.4 --probes-per-shell 3 --h-values 40 --out " + file("c.csv").string() +
+                        " --optima " + file("o.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  StudyParams p;
+  p.rc = 0.25;
+  p.gamma = 1.4;
+  p.probes = ShellProbes{3};
+  p.hValues = 40;
+  Study study(p);
+  study.setParticles(readParticlesCsv(file("p.csv")));
+  const auto curves = split(slurp(file("c.csv")), '\n');
+  EXPECT_EQ(curves[0], "id,shell,h,n_ngb,E_r,E_mod,E_dir,cos_theta,flags");
+  std::size_t rows = 0;
+  for (const auto& c : study.curves()) rows += c.curve.computed;
+  EXPECT_EQ(curves.size(), rows + 1);
+  const auto first = split(curves[1], ',');
+  EXPECT_EQ(std::stoul(first[0]), study.probes().ids[0]);
+  EXPECT_EQ(std::stod(first[2]), study.geometry().grid.h(0));
+  const auto optima = split(slurp(file("o.csv")), '\n');
+  ASSERT_EQ(optima.size(), 10U);
+  const auto o = split(optima[1], ',');
+  EXPECT_EQ(std::stod(o[4]), study.optima()[0].byEr.h);
+  EXPECT_EQ(std::stod(o[6]), study.optima()[0].byEr.errors.eR);
+}
+
+TEST_F(Cli, SweepRefusesBadInput) {
+  write("p.csv", "x,y,z\n0,0,0.1\n0.1,0,0\n0,0.2,0\n0.3,0.1,0\n");
+  write("out.csv", "sentinel\n");
+  const std::string base = "sweep --particles " + file("p.csv").string() + " --rc 0.25 --gamma 2 --out " + file("out.csv").string();
+  for (const auto& [extra, says] : std::vector<std::pair<std::string, std::string>>{
+           {" --probes 9", "out of range"}, {" --probes-per-shell 5", "more than"}, {" --h-values 1", "--h-values"},
+           {" --probes 1 --probes-per-shell 2", "excludes"}}) {
+    const CliRun r = sphx(base + extra);
+    EXPECT_TRUE(r.code == 1 || r.code == 2) << extra;
+    EXPECT_NE(r.err.find(says), std::string::npos) << extra << ": " << r.err;
+    EXPECT_EQ(slurp(file("out.csv")), "sentinel\n");
+  }
+}
+
+TEST_F(Cli, BenchPrintsOneJsonObjectLast) {
+  ASSERT_EQ(sphx("sample --N 500 --rc 0.25 --out " + file("p.csv").string()).code, 0);
+  const CliRun r = sphx("bench field --particles " + file("p.csv").string() + " --gamma 5/3 --h 0.05 --repeat 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = split(r.out, '\n');
+  const std::string& last = lines.back();
+  EXPECT_EQ(last.front(), '{');
+  EXPECT_EQ(last.back(), '}');
+  for (const char* key : {"\"workload\": \"field\"", "\"n\": 500", "\"pairs\"", "\"threads\"", "\"median_s\"", "\"min_s\""})
+    EXPECT_NE(last.find(key), std::string::npos) << key << " in " << last;
 }
 
 TEST_F(Cli, SummaryRunsTheDefaultJob) {

@@ -10,6 +10,7 @@
 //   optima    — the grid minimum refined by Brent inside its grid cells
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "sphx/eos.hpp"
@@ -53,9 +54,10 @@ struct ProbeNeighbourhood {
   std::vector<ParticleId> j;         // the other particles, by increasing distance
   std::vector<double> d2;            // |x_i − x_j|²
   std::vector<double> r;             // |x_i − x_j|
-  Positions u;                       // (x_i − x_j)/r, 0 for coincident particles
-  std::vector<double> m;             // m_j
+  // m_j (x_i − x_j)/r by component (0 for coincident particles), the vector weight of each term of eq. (3)
+  std::vector<double> mux, muy, muz;
   std::vector<std::uint32_t> inside;  // inside[k]: neighbours with r < 2h_k (N_n at h_k)
+  std::vector<std::uint32_t> core;    // core[k]: neighbours with r < h_k (the inner piece of eq. (2))
 };
 
 struct SweepGeometry {
@@ -93,6 +95,9 @@ PressureTable buildPressureTable(const DensityTable& rho, const SweepGeometry& g
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
 inline constexpr std::uint32_t kOptimumAtHighEdge = 1U << 9U;  // the largest, even after the extension
 inline constexpr std::uint32_t kOptimumUndefined = 1U << 10U;  // undefined everywhere (a probe at the centre)
+
+// "ok", or the optimum's flags and its error flags joined by '|' (low_edge, high_edge, undefined, …).
+std::string optimumFlagNames(std::uint32_t flags);
 
 struct ErrorCurve {
   std::size_t computed = 0;  // grid values evaluated: the main grid, plus the extension while needed

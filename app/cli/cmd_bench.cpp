@@ -1,0 +1,167 @@
+// sphx bench: timed runs of the core's workloads, side by side with the peers' scripts in bench/.
+// Every run prints one JSON object as its last line.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+#include "csv.hpp"
+#include "options.hpp"
+#include "sphx/estimators.hpp"
+#include "sphx/sampler.hpp"
+#include "sphx/stats.hpp"
+#include "sphx/study.hpp"
+
+namespace sphx::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+template <class F>
+std::vector<double> timeRuns(int repeat, F&& run) {
+  std::vector<double> t;
+  for (int i = 0; i < repeat; ++i) {
+    const auto t0 = Clock::now();
+    run(i);
+    t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  return t;
+}
+
+struct Report {
+  std::string workload;
+  std::size_t n = 0;
+  double pairs = 0;
+  std::vector<double> times;
+  std::vector<std::pair<std::string, double>> extra;
+};
+
+void print(const Report& r) {
+  const double med = median(r.times);
+  std::ostringstream os;
+  os.precision(6);
+  os << "{\"workload\": \"" << r.workload << "\", \"n\": " << r.n << ", \"pairs\": " << std::llround(r.pairs)
+     << ", \"threads\": " << omp_get_max_threads() << ", \"repeat\": " << r.times.size() << ", \"median_s\": " << med
+     << ", \"min_s\": " << *std::min_element(r.times.begin(), r.times.end())
+     << ", \"pairs_per_s\": " << (med > 0 ? r.pairs / med : 0.0);
+  for (const auto& [k, v] : r.extra) os << ", \"" << k << "\": " << v;
+  os << "}";
+  std::cout << os.str() << std::endl;
+}
+
+struct BenchArgs {
+  std::string particles;
+  double rc = 0.25;
+  double gamma = 5.0 / 3.0;
+  double h = 0.05;
+  int repeat = 5;
+  std::size_t perShell = 30;
+  std::size_t hValues = 200;
+  long long n = 1000000;
+  std::size_t neighbours = 64;
+  std::uint64_t seed = 1;
+};
+
+void benchField(const BenchArgs& a) {
+  const ParticleSet ps = ParticleSet::equalMass(readParticlesCsv(a.particles), 1.0);
+  const IdList all = allParticles(ps.size());
+  Report r{"field", ps.size(), 0, {}, {{"h", a.h}}};
+  FieldEstimate f;
+  r.times = timeRuns(a.repeat, [&](int) { f = sphPressureField(ps, Polytrope{a.gamma}, UniformH{a.h}, all); });
+  for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);  // density and force passes
+  r.extra.push_back({"mean_neighbours", r.pairs / 2.0 / static_cast<double>(ps.size()) - 1.0});
+  print(r);
+}
+
+void benchSweep(const BenchArgs& a) {
+  const Positions x = readParticlesCsv(a.particles);
+  StudyParams p;
+  p.rc = a.rc;
+  p.gamma = a.gamma;
+  p.probes = ShellProbes{a.perShell};
+  p.hValues = a.hValues;
+  Report r{"sweep", static_cast<std::size_t>(x.cols()), 0, {}, {}};
+  std::unique_ptr<Study> study;
+  r.times = timeRuns(a.repeat, [&](int) {
+    study = std::make_unique<Study>(p);
+    study->setParticles(x);
+    study->optima();
+  });
+  // Re-γ: alternate between two exponents so each run really changes γ.
+  StudyParams q = p;
+  const std::vector<double> regamma = timeRuns(a.repeat, [&](int i) {
+    q.gamma = a.gamma * (i % 2 == 0 ? 1.01 : 1.0);
+    study->setParams(q);
+    study->optima();
+  });
+  const SweepGeometry& g = study->geometry();
+  // The density pass visits every pair once; each probe's curve visits its neighbours at every grid value.
+  r.pairs = static_cast<double>(x.cols()) * static_cast<double>(x.cols());
+  for (std::size_t pr = 0; pr < g.probes.size(); ++pr)
+    for (std::size_t k = 0; k < study->curves()[pr].curve.computed; ++k) r.pairs += g.probes[pr].inside[k];
+  r.extra = {{"regamma_median_s", median(regamma)},
+             {"regamma_min_s", *std::min_element(regamma.begin(), regamma.end())},
+             {"probes", static_cast<double>(g.probes.size())},
+             {"grid_values", static_cast<double>(g.grid.size())},
+             {"per_octave", static_cast<double>(g.grid.perOctave())},
+             {"densities_recomputed_by_regamma", static_cast<double>(study->counts().densities - 1)}};
+  print(r);
+}
+
+void benchUsual(const BenchArgs& a) {
+  const auto n = static_cast<std::size_t>(a.n);
+  const Positions x = samplePlummer(PlummerModel(a.rc), n, a.seed);
+  Report r{"usual", n, 0, {}, {{"neighbours", static_cast<double>(a.neighbours)}}};
+  r.times = timeRuns(a.repeat, [&](int) {
+    const ParticleSet ps = ParticleSet::equalMass(x, 1.0);  // the tree build is part of the run
+    const FieldEstimate f = sphPressureField(ps, Polytrope{a.gamma}, FixedNeighbours{a.neighbours}, allParticles(n));
+    if (!f.field.allFinite()) throw std::runtime_error("non-finite field");
+  });
+  r.pairs = 2.0 * static_cast<double>(n) * static_cast<double>(a.neighbours + 1);
+  print(r);
+}
+
+}  // namespace
+
+void addBenchCommand(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* bench = app.add_subcommand("bench", "time the core's workloads (one JSON line per run)");
+  bench->require_subcommand(1);
+  const auto repeat = [&args](CLI::App* c) {
+    c->add_option("--repeat", args->repeat, "timed repetitions (the median is reported)")
+        ->check(CLI::Range(1, 1000))
+        ->capture_default_str();
+  };
+  CLI::App* field = bench->add_subcommand("field", "whole field: SPH density and grad P/rho at all N, one h");
+  field->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();
+  field->add_option("--gamma", args->gamma, "polytropic exponent")->required()->transform(positiveReal());
+  field->add_option("--h", args->h, "kernel size")->required()->transform(positiveReal());
+  repeat(field);
+  field->callback([args] { benchField(*args); });
+
+  CLI::App* sweep = bench->add_subcommand("sweep", "E(h) curves and both optima for the shell probes");
+  sweep->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();
+  sweep->add_option("--rc", args->rc, "Plummer radius")->required()->transform(positiveReal());
+  sweep->add_option("--gamma", args->gamma, "polytropic exponent")->required()->transform(positiveReal());
+  sweep->add_option("--probes-per-shell", args->perShell, "probes per shell")->capture_default_str();
+  sweep->add_option("--h-values", args->hValues, "grid values")->check(CLI::Range(2, 100000))->capture_default_str();
+  repeat(sweep);
+  sweep->callback([args] { benchSweep(*args); });
+
+  CLI::App* usual = bench->add_subcommand("usual", "usual SPH: per-particle h for a neighbour count, then rho and force");
+  usual->add_option("--N", args->n, "number of particles")->check(CLI::Range(3LL, 100000000LL))->capture_default_str();
+  usual->add_option("--rc", args->rc, "Plummer radius")->transform(positiveReal())->capture_default_str();
+  usual->add_option("--gamma", args->gamma, "polytropic exponent")->transform(positiveReal())->capture_default_str();
+  usual->add_option("--neighbours", args->neighbours, "neighbours per particle")->capture_default_str();
+  usual->add_option("--seed", args->seed, "sample seed")->capture_default_str();
+  repeat(usual);
+  usual->callback([args] { benchUsual(*args); });
+}
+
+}  // namespace sphx::cli

@@ -1,0 +1,114 @@
+// sphx sweep: E_r, E_mod, E_dir and N_n against h for probe particles (the paper's Sect. 3.1), and the
+// h that minimises E_r and E_mod for each.
+#include <iostream>
+#include <memory>
+
+#include "atomic_output.hpp"
+#include "commands.hpp"
+#include "csv.hpp"
+#include "options.hpp"
+#include "sphx/study.hpp"
+
+namespace sphx::cli {
+
+namespace {
+struct SweepArgs {
+  std::string particles;
+  double rc = 0.25;
+  double gamma = 0.0;
+  double mass = 1.0;
+  std::size_t perShell = 30;
+  std::string probes;
+  std::size_t hValues = 200;
+  std::string out;
+  std::string optima;
+};
+
+void writeOptimum(std::ostream& os, const Optimum& o) {
+  os << ',' << formatNumber(o.h) << ',' << o.nNgb;
+  for (const double v : {o.errors.eR, o.errors.eMod, o.errors.eDir, o.errors.cosTheta}) os << ',' << formatNumber(v);
+  os << ',' << optimumFlagNames(o.flags);
+}
+
+void runSweep(const SweepArgs& a) {
+  Positions x = readParticlesCsv(a.particles);
+  const std::size_t n = static_cast<std::size_t>(x.cols());
+  StudyParams p;
+  p.rc = a.rc;
+  p.gamma = a.gamma;
+  p.mass = a.mass;
+  p.hValues = a.hValues;
+  if (n < 3) throw UsageError(a.particles + " has " + std::to_string(n) + " particles; a sweep needs at least 3");
+  if (!a.probes.empty()) {
+    const IdList ids = parseIdList(a.probes);
+    for (const ParticleId id : ids)
+      if (id >= n)
+        throw UsageError("--probes: particle id " + std::to_string(id) + " is out of range: " + a.particles + " has " +
+                         std::to_string(n) + " particles (ids 0.." + std::to_string(n - 1) + ")");
+    p.probes = ExplicitProbes{ids};
+  } else {
+    if (a.perShell > n)
+      throw UsageError("--probes-per-shell " + std::to_string(a.perShell) + " is more than the " + std::to_string(n) +
+                       " particles of " + a.particles);
+    p.probes = ShellProbes{a.perShell};
+  }
+  Study study(p);
+  study.setParticles(std::move(x));
+
+  AtomicOutput out(a.out);
+  std::unique_ptr<AtomicOutput> opt = a.optima.empty() ? nullptr : std::make_unique<AtomicOutput>(a.optima);
+  const auto& optima = study.optima();
+  const auto& curves = study.curves();
+  const SweepGeometry& g = study.geometry();
+  const ProbeSet& probes = study.probes();
+
+  std::ostream& os = out.stream();
+  os << "id,shell,h,n_ngb,E_r,E_mod,E_dir,cos_theta,flags\n";
+  for (std::size_t q = 0; q < curves.size(); ++q) {
+    const ErrorCurve& c = curves[q].curve;
+    for (std::size_t k = 0; k < c.computed; ++k) {
+      os << probes.ids[q] << ',' << probes.shell[q] << ',' << formatNumber(g.grid.h(k)) << ',' << c.nNgb[k];
+      for (const double v : {c.eR[k], c.eMod[k], c.eDir[k], c.cosTheta[k]}) os << ',' << formatNumber(v);
+      os << ',' << errorFlagNames(c.flags[k]) << '\n';
+    }
+  }
+  if (opt) {
+    std::ostream& o = opt->stream();
+    o << "id,shell,r,r_over_rc,h_Er,n_ngb_Er,E_r_at_Er,E_mod_at_Er,E_dir_at_Er,cos_theta_at_Er,flags_Er,"
+         "h_Emod,n_ngb_Emod,E_r_at_Emod,E_mod_at_Emod,E_dir_at_Emod,cos_theta_at_Emod,flags_Emod\n";
+    for (std::size_t q = 0; q < optima.size(); ++q) {
+      const double r = study.particles().positions().col(probes.ids[q]).norm();
+      o << probes.ids[q] << ',' << probes.shell[q] << ',' << formatNumber(r) << ',' << formatNumber(r / a.rc);
+      writeOptimum(o, optima[q].byEr);
+      writeOptimum(o, optima[q].byEmod);
+      o << '\n';
+    }
+  }
+  out.commit();
+  if (opt) opt->commit();
+}
+}  // namespace
+
+void addSweepCommand(CLI::App& app) {
+  auto args = std::make_shared<SweepArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "sweep", "errors E_r, E_mod, E_dir and N_n against one h shared by all particles, and the optimal h per probe");
+  cmd->add_option("--particles", args->particles, "input CSV with a header and columns x,y,z")->required();
+  cmd->add_option("--rc", args->rc, "Plummer radius r_c (exact field and shells)")->required()->transform(positiveReal());
+  cmd->add_option("--gamma", args->gamma, "polytropic exponent (5/3 is accepted)")->required()->transform(positiveReal());
+  cmd->add_option("--mass", args->mass, "total mass M")->transform(positiveReal())->capture_default_str();
+  auto* shells = cmd->add_option("--probes-per-shell", args->perShell,
+                                 "probes nearest to each shell r/r_c = 0, 1, 2 (the paper: 30)")
+                     ->check(CLI::PositiveNumber)
+                     ->capture_default_str();
+  auto* ids = cmd->add_option("--probes", args->probes, "instead: comma-separated 0-based particle ids");
+  shells->excludes(ids);
+  cmd->add_option("--h-values", args->hValues, "log-spaced h values from ~1 neighbour to ~50 % of N")
+      ->check(CLI::Range(2, 100000))
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "curves CSV: one row per (probe, h)")->required();
+  cmd->add_option("--optima", args->optima, "optima CSV: one row per probe");
+  cmd->callback([args] { runSweep(*args); });
+}
+
+}  // namespace sphx::cli
