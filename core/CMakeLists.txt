@@ -12,6 +12,7 @@ add_library(sphx_core
   src/sweep_density.cpp
   src/sweep_field.cpp
   src/study.cpp
+  src/field_engine.cpp
 )
 add_library(sphx::core ALIAS sphx_core)
 target_include_directories(sphx_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -25,4 +26,4 @@ target_compile_options(sphx_core PRIVATE -fno-math-errno)
 set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The density pass has AVX clones; without contraction every clone computes the same d² bits as the
 # scalar neighbour lists and the oracle.
-set_source_files_properties(src/sweep_density.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

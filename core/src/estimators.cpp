@@ -1,6 +1,7 @@
 #include "sphx/estimators.hpp"
 
 #include <stdexcept>
+#include <type_traits>
 #include <string>
 
 namespace sphx {
@@ -13,6 +14,7 @@ ParticleSet::ParticleSet(Positions positions, Eigen::VectorXd masses)
   if (!m_index.points().allFinite()) throw std::invalid_argument("particle positions must be finite");
   if (!m_masses.allFinite() || !(m_masses.array() > 0.0).all())
     throw std::invalid_argument("particle masses must be finite and > 0");
+  m_buckets = std::make_shared<const BucketTree>(m_index.points(), m_masses);
 }
 
 ParticleSet ParticleSet::equalMass(Positions positions, double totalMass) {
@@ -88,6 +90,21 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
 
   FieldEstimate out;
   out.ids = probes;
+  bool everyParticle = probes.size() == n;
+  for (std::size_t k = 0; everyParticle && k < n; ++k) everyParticle = probes[k] == k;
+  if (everyParticle && std::is_same_v<K, CubicSpline>) {
+    checkSmoothingRule(rule, n);
+    const BucketTree& tree = particles.buckets();
+    std::vector<double> h = std::holds_alternative<UniformH>(rule)
+                                ? std::vector<double>(n, std::get<UniformH>(rule).h)
+                                : fixedNeighbourH(tree, std::get<FixedNeighbours>(rule).count);
+    WholeField w = wholeField(tree, eos, std::move(h));
+    out.h = std::move(w.h);
+    out.rho = std::move(w.rho);
+    out.neighbours = std::move(w.neighbours);
+    out.field = std::move(w.field);
+    return out;
+  }
   out.h = smoothingLengths(index, rule, probes);
 
   // Densities of the probes and their neighbours only (all N when every particle is a probe).

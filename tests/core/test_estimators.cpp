@@ -61,18 +61,21 @@ TEST(Estimators, DensityMatchesOracle) {
   for (std::size_t i = 0; i < rho.size(); ++i) EXPECT_NEAR(rho[i], expected[i], 1e-13 * expected[i]);
 }
 
-// A probe subset computes densities only around the probes, yet gives the same bits as the whole field.
-TEST(Estimators, ProbeSubsetGivesTheWholeFieldValues) {
+// A probe subset computes densities only around the probes (kd-tree path); every particle as a probe
+// runs the whole-field engine. Both agree to rounding: 1e-12 of the terms' size from the oracle.
+TEST(Estimators, ProbeSubsetAgreesWithTheWholeFieldEngine) {
   const ParticleSet ps = plummerSet(2000, 24);
   const IdList probes = {5, 1999, 0, 777, 5};
   for (const SmoothingRule& rule : {SmoothingRule{UniformH{0.05}}, SmoothingRule{FixedNeighbours{40}}}) {
     const FieldEstimate all = sphPressureField(ps, Polytrope{1.4}, rule, allParticles(ps.size()));
     const FieldEstimate sub = sphPressureField(ps, Polytrope{1.4}, rule, probes);
+    const oracle::Field o = oracle::pressureField(ps.positions(), ps.masses(), all.h, 1.4);
     ASSERT_EQ(sub.ids, probes);
     for (std::size_t k = 0; k < probes.size(); ++k) {
-      EXPECT_EQ(sub.field.col(static_cast<Eigen::Index>(k)), all.field.col(probes[k]));
-      EXPECT_EQ(sub.rho[k], all.rho[probes[k]]);
+      EXPECT_LE((sub.field.col(static_cast<Eigen::Index>(k)) - all.field.col(probes[k])).norm(), 1e-12 * o.scale[probes[k]]);
+      EXPECT_NEAR(sub.rho[k], all.rho[probes[k]], 1e-13 * all.rho[probes[k]]);
       EXPECT_EQ(sub.neighbours[k], all.neighbours[probes[k]]);
+      EXPECT_EQ(sub.h[k], all.h[probes[k]]);
     }
   }
 }

@@ -4,7 +4,10 @@
 #include <cstdint>
 #include <vector>
 
+#include <memory>
+
 #include "sphx/eos.hpp"
+#include "sphx/field_engine.hpp"
 #include "sphx/kernel.hpp"
 #include "sphx/neighbours.hpp"
 #include "sphx/plummer.hpp"
@@ -26,10 +29,13 @@ class ParticleSet {
   const Positions& positions() const noexcept { return m_index.points(); }
   const Eigen::VectorXd& masses() const noexcept { return m_masses; }
   const NeighbourIndex& index() const noexcept { return m_index; }
+  // The Morton-ordered buckets of the whole-field engine.
+  const BucketTree& buckets() const noexcept { return *m_buckets; }
 
  private:
   NeighbourIndex m_index;
   Eigen::VectorXd m_masses;
+  std::shared_ptr<const BucketTree> m_buckets;
 };
 
 // eq. (4) with the self term: ρ_i = Σ_j m_j W(r_ij, h_i), for each listed particle with its own h.
@@ -48,7 +54,8 @@ struct FieldEstimate {
 // eq. (3) with the masses restored, in gather form:
 //   (∇P/ρ)_i = Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇_i W(r_i − r_j, h_i),
 // where every ρ is the SPH density of eq. (4) with that particle's own h. Only the probes and their
-// neighbours get a density; nothing else is computed. Throws std::invalid_argument for ids ≥ N or a
+// neighbours get a density; nothing else is computed. With every particle as a probe (0 … N−1 in order)
+// it runs the whole-field engine instead. Throws std::invalid_argument for ids ≥ N or a
 // rule that does not fit N.
 template <SmoothingKernel K = CubicSpline>
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,

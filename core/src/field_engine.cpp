@@ -1,0 +1,323 @@
+#include "sphx/field_engine.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace sphx {
+
+namespace {
+
+// 21 bits per axis, interleaved.
+std::uint64_t spread(std::uint64_t v) {
+  v &= 0x1fffffULL;
+  v = (v | (v << 32U)) & 0x1f00000000ffffULL;
+  v = (v | (v << 16U)) & 0x1f0000ff0000ffULL;
+  v = (v | (v << 8U)) & 0x100f00f00f00f00fULL;
+  v = (v | (v << 4U)) & 0x10c30c30c30c30c3ULL;
+  v = (v | (v << 2U)) & 0x1249249249249249ULL;
+  return v;
+}
+
+double boxDistance2(const BucketTree::Node& a, const BucketTree::Node& b) {
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double gap = std::max({0.0, a.min[k] - b.max[k], b.min[k] - a.max[k]});
+    d2 += gap * gap;
+  }
+  return d2;
+}
+
+}  // namespace
+
+BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize) {
+  const auto n = static_cast<std::size_t>(x.cols());
+  if (n == 0) throw std::invalid_argument("there are no particles");
+  if (!x.allFinite()) throw std::invalid_argument("particle positions must be finite");
+  const Vec3 lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
+  const Vec3 scale = ((hi - lo).array().max(1e-300)).inverse() * 2097151.0;
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 q = (x.col(static_cast<Eigen::Index>(i)) - lo).cwiseProduct(scale);
+    key[i] = spread(static_cast<std::uint64_t>(q.x())) | (spread(static_cast<std::uint64_t>(q.y())) << 1U) |
+             (spread(static_cast<std::uint64_t>(q.z())) << 2U);
+  }
+  m_order.resize(n);
+  std::iota(m_order.begin(), m_order.end(), ParticleId{0});
+  std::sort(m_order.begin(), m_order.end(),
+            [&key](ParticleId a, ParticleId b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
+  std::vector<std::uint64_t> sortedKey(n);
+  m_x.resize(n);
+  m_y.resize(n);
+  m_z.resize(n);
+  m_m.resize(n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const auto i = static_cast<Eigen::Index>(m_order[s]);
+    sortedKey[s] = key[m_order[s]];
+    m_x[s] = x(0, i);
+    m_y[s] = x(1, i);
+    m_z[s] = x(2, i);
+    m_m[s] = m[i];
+  }
+  m_nodes.reserve(4 * n / std::max<std::size_t>(bucketSize, 1) + 4);
+  build(0, static_cast<std::uint32_t>(n), 62, sortedKey, std::max<std::size_t>(bucketSize, 1));
+}
+
+std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& keys,
+                               std::size_t bucketSize) {
+  // Split at the highest bit on which the range's keys differ: an octree cell, halved along one axis.
+  while (bit >= 0 && hi - lo > bucketSize && ((keys[lo] ^ keys[hi - 1]) >> static_cast<unsigned>(bit)) == 0U) --bit;
+  const auto id = static_cast<std::int32_t>(m_nodes.size());
+  m_nodes.push_back(Node{lo, hi, -1, -1, {}, {}});
+  if (hi - lo <= bucketSize || bit < 0) {
+    Node& node = m_nodes.back();
+    node.min[0] = *std::min_element(m_x.begin() + lo, m_x.begin() + hi);
+    node.min[1] = *std::min_element(m_y.begin() + lo, m_y.begin() + hi);
+    node.min[2] = *std::min_element(m_z.begin() + lo, m_z.begin() + hi);
+    node.max[0] = *std::max_element(m_x.begin() + lo, m_x.begin() + hi);
+    node.max[1] = *std::max_element(m_y.begin() + lo, m_y.begin() + hi);
+    node.max[2] = *std::max_element(m_z.begin() + lo, m_z.begin() + hi);
+    m_buckets.push_back(id);
+    return id;
+  }
+  const std::uint64_t mask = 1ULL << static_cast<unsigned>(bit);
+  const auto split = static_cast<std::uint32_t>(
+      std::partition_point(keys.begin() + lo, keys.begin() + hi, [mask](std::uint64_t k) { return (k & mask) == 0U; }) -
+      keys.begin());
+  const std::int32_t left = build(lo, split, bit - 1, keys, bucketSize);
+  const std::int32_t right = build(split, hi, bit - 1, keys, bucketSize);
+  Node& node = m_nodes[static_cast<std::size_t>(id)];
+  node.left = left;
+  node.right = right;
+  for (int k = 0; k < 3; ++k) {
+    node.min[k] = std::min(m_nodes[static_cast<std::size_t>(left)].min[k], m_nodes[static_cast<std::size_t>(right)].min[k]);
+    node.max[k] = std::max(m_nodes[static_cast<std::size_t>(left)].max[k], m_nodes[static_cast<std::size_t>(right)].max[k]);
+  }
+  return id;
+}
+
+void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std::uint32_t>& ranges) const {
+  ranges.clear();
+  const Node& a = m_nodes[static_cast<std::size_t>(bucket)];
+  const double r2 = radius * radius;
+  std::int32_t stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = m_nodes[static_cast<std::size_t>(stack[--top])];
+    if (boxDistance2(a, node) >= r2) continue;
+    if (node.left < 0) {
+      if (!ranges.empty() && ranges.back() == node.lo) {
+        ranges.back() = node.hi;  // adjacent along the curve: one longer contiguous run
+      } else {
+        ranges.push_back(node.lo);
+        ranges.push_back(node.hi);
+      }
+      continue;
+    }
+    stack[top++] = node.right;  // left first, so ranges come out in curve order
+    stack[top++] = node.left;
+  }
+}
+
+namespace {
+
+// Σ_j m_j f(r_ij/h) and the count of j with r_ij < 2h over a contiguous run, f of eq. (2).
+__attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void densityRun(
+    double xi, double yi, double zi, double ih, double support2, const double* x, const double* y,
+    const double* z, const double* m, std::uint32_t lo, std::uint32_t hi, double& sumOut, std::uint32_t& countOut) {
+  double sum = 0.0;
+  double count = 0.0;  // a double, so the whole loop runs in one vector type
+  for (std::uint32_t j = lo; j < hi; ++j) {
+    const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double v = std::sqrt(d2) * ih;
+    const double t = 2.0 - v;
+    const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
+    const double outer = 0.25 * t * t * t;
+    const double f = v < 1.0 ? inner : outer;
+    const double in = d2 < support2 ? 1.0 : 0.0;
+    sum += in * (m[j] * f);
+    count += in;
+  }
+  sumOut += sum;
+  countOut += static_cast<std::uint32_t>(count);
+}
+
+// Σ_j m_j (A_i + A_j) g(r_ij/h) (x_i − x_j) with g = f'(v)/v, A = P/ρ².
+__attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void forceRun(
+    double xi, double yi, double zi, double ai, double ih, double support2, const double* x, const double* y,
+    const double* z, const double* m, const double* a, std::uint32_t lo, std::uint32_t hi, double out[3]) {
+  double sx = 0.0, sy = 0.0, sz = 0.0;
+  for (std::uint32_t j = lo; j < hi; ++j) {
+    const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double v = std::sqrt(d2) * ih;
+    const double t = 2.0 - v;
+    const double inner = -3.0 + 2.25 * v;
+    const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
+    const double g = v < 1.0 ? inner : outer;
+    const double w = (d2 < support2 ? 1.0 : 0.0) * (m[j] * (ai + a[j]) * g);
+    sx += w * dx;
+    sy += w * dy;
+    sz += w * dz;
+  }
+  out[0] += sx;
+  out[1] += sy;
+  out[2] += sz;
+}
+
+}  // namespace
+
+std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
+  const std::size_t n = tree.size();
+  if (count == 0 || n < 2 || count >= n - 1)
+    throw std::invalid_argument("the neighbour count (" + std::to_string(count) + ") must be between 1 and N - 2");
+  const auto& nodes = tree.nodes();
+  const auto& buckets = tree.buckets();
+  const double* x = tree.x().data();
+  const double* y = tree.y().data();
+  const double* z = tree.z().data();
+  std::vector<double> hSorted(n);
+  std::atomic<long long> degenerate{-1};
+  const auto& root = nodes[0];
+  double rootSize = 0.0;
+  for (int k = 0; k < 3; ++k) rootSize = std::max(rootSize, root.max[k] - root.min[k]);
+  const double minReach = std::max(rootSize, 1e-300) * 1e-6;
+#pragma omp parallel
+  {
+    std::vector<std::uint32_t> ranges;
+    std::vector<double> d2;
+#pragma omp for schedule(dynamic, 4)
+    for (std::size_t b = 0; b < buckets.size(); ++b) {
+      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+      // First reach: the radius holding count + 2 particles at the bucket's own density, plus its size.
+      double diag2 = 0.0, volume = 1.0;
+      for (int k = 0; k < 3; ++k) {
+        const double e = node.max[k] - node.min[k];
+        diag2 += e * e;
+        volume *= std::max(e, 1e-300);
+      }
+      const double density = static_cast<double>(node.hi - node.lo) / volume;
+      // A bucket of one particle, or of coincident ones, has no size: start from the root box then.
+      double reach = std::cbrt(3.0 * static_cast<double>(count + 2) / (4.0 * std::numbers::pi * density)) +
+                     std::sqrt(diag2);
+      if (!(reach > minReach) || !std::isfinite(reach)) reach = minReach;
+      // Every particle of the bucket uses the same candidate ranges; a particle whose (count+1)-th
+      // neighbour is not certainly inside the reach sends the whole bucket round again, further.
+      std::vector<std::uint32_t> pending(node.hi - node.lo);
+      std::iota(pending.begin(), pending.end(), node.lo);
+      while (!pending.empty()) {
+        tree.rangesNear(buckets[b], reach, ranges);
+        std::size_t candidates = 0;
+        for (std::size_t r = 0; r < ranges.size(); r += 2) candidates += ranges[r + 1] - ranges[r];
+        std::vector<std::uint32_t> again;
+        for (const std::uint32_t i : pending) {
+          d2.resize(candidates);
+          std::size_t c = 0;
+          for (std::size_t r = 0; r < ranges.size(); r += 2)
+            for (std::uint32_t j = ranges[r]; j < ranges[r + 1]; ++j) {
+              const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+              d2[c++] = dx * dx + dy * dy + dz * dz;
+            }
+          // The (count+1)-th other inside the reach: every particle within reach of the bucket's box was
+          // visited, so none nearer to i can be missing.
+          if (candidates >= count + 2) {
+            std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(count + 1), d2.end());
+            const double outer2 = d2[count + 1];
+            if (outer2 < reach * reach || candidates == n) {
+              std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(count),
+                               d2.begin() + static_cast<std::ptrdiff_t>(count + 1));
+              hSorted[i] = 0.25 * (std::sqrt(d2[count]) + std::sqrt(outer2));
+              if (!(hSorted[i] > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
+              continue;
+            }
+          }
+          again.push_back(i);
+        }
+        pending.swap(again);
+        reach *= 1.6;
+      }
+    }
+  }
+  if (degenerate.load() >= 0)
+    throw std::invalid_argument("cannot choose h for " + std::to_string(count) + " neighbours: more than " +
+                                std::to_string(count + 1) + " particles coincide at particle " +
+                                std::to_string(degenerate.load()));
+  std::vector<double> h(n);
+  for (std::size_t s = 0; s < n; ++s) h[tree.order()[s]] = hSorted[s];
+  return h;
+}
+
+WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h) {
+  const std::size_t n = tree.size();
+  if (h.size() != n) throw std::invalid_argument("wholeField: one h per particle is needed");
+  const auto& nodes = tree.nodes();
+  const auto& buckets = tree.buckets();
+  const double* x = tree.x().data();
+  const double* y = tree.y().data();
+  const double* z = tree.z().data();
+  const double* m = tree.m().data();
+  std::vector<double> hs(n), rho(n), a(n), gx(n), gy(n), gz(n);
+  std::vector<std::uint32_t> count(n);
+  for (std::size_t s = 0; s < n; ++s) hs[s] = h[tree.order()[s]];
+  std::vector<double> reach(buckets.size());
+  for (std::size_t b = 0; b < buckets.size(); ++b) {
+    const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+    reach[b] = 2.0 * *std::max_element(hs.begin() + node.lo, hs.begin() + node.hi);
+  }
+#pragma omp parallel
+  {
+    std::vector<std::uint32_t> ranges;
+#pragma omp for schedule(dynamic, 2)
+    for (std::size_t b = 0; b < buckets.size(); ++b) {
+      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+      tree.rangesNear(buckets[b], reach[b], ranges);
+      for (std::uint32_t i = node.lo; i < node.hi; ++i) {
+        const double ih = 1.0 / hs[i];
+        const double support2 = (2.0 * hs[i]) * (2.0 * hs[i]);
+        double sum = 0.0;
+        std::uint32_t c = 0;
+        for (std::size_t r = 0; r < ranges.size(); r += 2)
+          densityRun(x[i], y[i], z[i], ih, support2, x, y, z, m, ranges[r], ranges[r + 1], sum, c);
+        rho[i] = sum * std::numbers::inv_pi * ih * ih * ih;  // eq. (4), self term included
+        a[i] = eos.pressureOverRhoSquared(rho[i]);
+        count[i] = c - 1;
+      }
+    }
+#pragma omp for schedule(dynamic, 2)
+    for (std::size_t b = 0; b < buckets.size(); ++b) {
+      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+      tree.rangesNear(buckets[b], reach[b], ranges);
+      for (std::uint32_t i = node.lo; i < node.hi; ++i) {
+        const double ih = 1.0 / hs[i];
+        const double support2 = (2.0 * hs[i]) * (2.0 * hs[i]);
+        double s[3] = {0.0, 0.0, 0.0};
+        for (std::size_t r = 0; r < ranges.size(); r += 2)
+          forceRun(x[i], y[i], z[i], a[i], ih, support2, x, y, z, m, a.data(), ranges[r], ranges[r + 1], s);
+        const double scale = std::numbers::inv_pi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
+        gx[i] = s[0] * scale;
+        gy[i] = s[1] * scale;
+        gz[i] = s[2] * scale;
+      }
+    }
+  }
+  WholeField out;
+  out.h = std::move(h);
+  out.rho.resize(n);
+  out.neighbours.resize(n);
+  out.field.resize(3, static_cast<Eigen::Index>(n));
+  for (std::size_t s = 0; s < n; ++s) {
+    const ParticleId i = tree.order()[s];
+    out.rho[i] = rho[s];
+    out.neighbours[i] = count[s];
+    out.field.col(i) = Vec3(gx[s], gy[s], gz[s]);
+  }
+  return out;
+}
+
+}  // namespace sphx
