@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <omp.h>
 #include <stdexcept>
 #include <string>
 
@@ -171,6 +172,59 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   out[2] += sz;
 }
 
+// The symmetric forms for one h shared by all particles: each pair is visited once, from the particle
+// earlier along the curve, and its term is added to both sides (j's share into accumulators).
+__attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void densityRunSym(
+    double xi, double yi, double zi, double mi, double ih, double support2, const double* __restrict x,
+    const double* __restrict y, const double* __restrict z, const double* __restrict m, std::uint32_t lo,
+    std::uint32_t hi, double* __restrict rhoAcc, double* __restrict countAcc, double& sumOut, double& countOut) {
+  double sum = 0.0;
+  double count = 0.0;
+  for (std::uint32_t j = lo; j < hi; ++j) {
+    const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double v = std::sqrt(d2) * ih;
+    const double t = 2.0 - v;
+    const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
+    const double outer = 0.25 * t * t * t;
+    const double in = d2 < support2 ? 1.0 : 0.0;
+    const double f = in * (v < 1.0 ? inner : outer);
+    sum += m[j] * f;
+    count += in;
+    rhoAcc[j] += mi * f;
+    countAcc[j] += in;
+  }
+  sumOut += sum;
+  countOut += count;
+}
+
+__attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void forceRunSym(
+    double xi, double yi, double zi, double mi, double ai, double ih, double support2, const double* __restrict x,
+    const double* __restrict y, const double* __restrict z, const double* __restrict m, const double* __restrict a,
+    std::uint32_t lo, std::uint32_t hi, double* __restrict gx, double* __restrict gy, double* __restrict gz,
+    double out[3]) {
+  double sx = 0.0, sy = 0.0, sz = 0.0;
+  for (std::uint32_t j = lo; j < hi; ++j) {
+    const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double v = std::sqrt(d2) * ih;
+    const double t = 2.0 - v;
+    const double inner = -3.0 + 2.25 * v;
+    const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
+    const double c = (d2 < support2 ? 1.0 : 0.0) * ((ai + a[j]) * (v < 1.0 ? inner : outer));
+    const double ci = m[j] * c, cj = mi * c;
+    sx += ci * dx;
+    sy += ci * dy;
+    sz += ci * dz;
+    gx[j] -= cj * dx;
+    gy[j] -= cj * dy;
+    gz[j] -= cj * dz;
+  }
+  out[0] += sx;
+  out[1] += sy;
+  out[2] += sz;
+}
+
 }  // namespace
 
 std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
@@ -253,6 +307,138 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
   return h;
 }
 
+namespace {
+
+// One bucket's candidates gathered into contiguous arrays: the bucket's own particles first, then every
+// later particle within reach, so each of its particles runs one long vector loop over j > i.
+struct Candidates {
+  std::vector<std::uint32_t> index;
+  std::vector<double> x, y, z, m, a, acc0, acc1, acc2, acc3;
+
+  void gather(const BucketTree& tree, const std::vector<std::uint32_t>& ranges, const std::vector<double>* pa) {
+    index.clear();
+    for (std::size_t r = 0; r < ranges.size(); r += 2)
+      for (std::uint32_t j = ranges[r]; j < ranges[r + 1]; ++j) index.push_back(j);
+    const std::size_t c = index.size();
+    for (auto* v : {&x, &y, &z, &m, &a}) v->resize(c);
+    for (auto* v : {&acc0, &acc1, &acc2, &acc3}) v->assign(c, 0.0);
+    for (std::size_t k = 0; k < c; ++k) {
+      const std::uint32_t j = index[k];
+      x[k] = tree.x()[j];
+      y[k] = tree.y()[j];
+      z[k] = tree.z()[j];
+      m[k] = tree.m()[j];
+      a[k] = pa != nullptr ? (*pa)[j] : 0.0;
+    }
+  }
+};
+
+// The part of `ranges` from sorted index `from` on: earlier buckets already visited those pairs.
+void clipRanges(std::vector<std::uint32_t>& ranges, std::uint32_t from) {
+  std::size_t kept = 0;
+  for (std::size_t r = 0; r < ranges.size(); r += 2) {
+    if (ranges[r + 1] <= from) continue;
+    ranges[kept++] = std::max(ranges[r], from);
+    ranges[kept++] = ranges[r + 1];
+  }
+  ranges.resize(kept);
+}
+
+// One h for every particle: pairs visited once (symmetric forms), per-thread accumulators reduced after.
+void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, std::vector<double>& rho,
+                       std::vector<double>& a, std::vector<double>& gx, std::vector<double>& gy,
+                       std::vector<double>& gz, std::vector<std::uint32_t>& count) {
+  const std::size_t n = tree.size();
+  const auto& nodes = tree.nodes();
+  const auto& buckets = tree.buckets();
+  const double ih = 1.0 / h;
+  const double support2 = (2.0 * h) * (2.0 * h);
+  std::vector<std::vector<double>> accRho, accCount, accX, accY, accZ;
+  std::vector<std::vector<std::uint32_t>> bucketRanges(buckets.size());
+#pragma omp parallel
+  {
+#pragma omp single
+    {
+      const auto threads = static_cast<std::size_t>(omp_get_num_threads());
+      for (auto* acc : {&accRho, &accCount, &accX, &accY, &accZ}) acc->assign(threads, std::vector<double>(n, 0.0));
+    }
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    Candidates cand;
+#pragma omp for schedule(dynamic, 2)
+    for (std::size_t b = 0; b < buckets.size(); ++b) {
+      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+      std::vector<std::uint32_t>& ranges = bucketRanges[b];
+      tree.rangesNear(buckets[b], 2.0 * h, ranges);
+      clipRanges(ranges, node.lo);
+      cand.gather(tree, ranges, nullptr);
+      const std::size_t c = cand.index.size();
+      for (std::uint32_t q = 0; q < node.hi - node.lo; ++q) {
+        double sum = cand.m[q], cnt = 0.0;  // the self term, f(0) = 1
+        densityRunSym(cand.x[q], cand.y[q], cand.z[q], cand.m[q], ih, support2, cand.x.data(), cand.y.data(),
+                      cand.z.data(), cand.m.data(), q + 1, static_cast<std::uint32_t>(c), cand.acc0.data(),
+                      cand.acc1.data(), sum, cnt);
+        cand.acc0[q] += sum;
+        cand.acc1[q] += cnt;
+      }
+      double* rhoAcc = accRho[t].data();
+      double* countAcc = accCount[t].data();
+      for (std::size_t k = 0; k < c; ++k) {
+        rhoAcc[cand.index[k]] += cand.acc0[k];
+        countAcc[cand.index[k]] += cand.acc1[k];
+      }
+    }
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double r = 0.0, cnt = 0.0;
+      for (std::size_t k = 0; k < accRho.size(); ++k) {
+        r += accRho[k][i];
+        cnt += accCount[k][i];
+      }
+      rho[i] = r * std::numbers::inv_pi * ih * ih * ih;  // eq. (4)
+      a[i] = eos.pressureOverRhoSquared(rho[i]);
+      count[i] = static_cast<std::uint32_t>(cnt);
+    }
+#pragma omp for schedule(dynamic, 2)
+    for (std::size_t b = 0; b < buckets.size(); ++b) {
+      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+      cand.gather(tree, bucketRanges[b], &a);
+      const std::size_t c = cand.index.size();
+      for (std::uint32_t q = 0; q < node.hi - node.lo; ++q) {
+        double s3[3] = {0.0, 0.0, 0.0};
+        forceRunSym(cand.x[q], cand.y[q], cand.z[q], cand.m[q], cand.a[q], ih, support2, cand.x.data(), cand.y.data(),
+                    cand.z.data(), cand.m.data(), cand.a.data(), q + 1, static_cast<std::uint32_t>(c), cand.acc0.data(),
+                    cand.acc1.data(), cand.acc2.data(), s3);
+        cand.acc0[q] += s3[0];
+        cand.acc1[q] += s3[1];
+        cand.acc2[q] += s3[2];
+      }
+      double* fx = accX[t].data();
+      double* fy = accY[t].data();
+      double* fz = accZ[t].data();
+      for (std::size_t k = 0; k < c; ++k) {
+        fx[cand.index[k]] += cand.acc0[k];
+        fy[cand.index[k]] += cand.acc1[k];
+        fz[cand.index[k]] += cand.acc2[k];
+      }
+    }
+    const double scale = std::numbers::inv_pi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double sx = 0.0, sy = 0.0, sz = 0.0;
+      for (std::size_t k = 0; k < accX.size(); ++k) {
+        sx += accX[k][i];
+        sy += accY[k][i];
+        sz += accZ[k][i];
+      }
+      gx[i] = sx * scale;
+      gy[i] = sy * scale;
+      gz[i] = sz * scale;
+    }
+  }
+}
+
+}  // namespace
+
 WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h) {
   const std::size_t n = tree.size();
   if (h.size() != n) throw std::invalid_argument("wholeField: one h per particle is needed");
@@ -265,6 +451,10 @@ WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<
   std::vector<double> hs(n), rho(n), a(n), gx(n), gy(n), gz(n);
   std::vector<std::uint32_t> count(n);
   for (std::size_t s = 0; s < n; ++s) hs[s] = h[tree.order()[s]];
+  const bool uniform = std::all_of(h.begin(), h.end(), [&h](double v) { return v == h[0]; });
+  if (uniform) {
+    wholeFieldUniform(tree, eos, h[0], rho, a, gx, gy, gz, count);
+  } else {
   std::vector<double> reach(buckets.size());
   for (std::size_t b = 0; b < buckets.size(); ++b) {
     const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
@@ -305,6 +495,7 @@ WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<
         gz[i] = s[2] * scale;
       }
     }
+  }
   }
   WholeField out;
   out.h = std::move(h);

@@ -14,7 +14,7 @@ namespace sphx {
 class BucketTree {
  public:
   // Throws std::invalid_argument for no particles or non-finite positions.
-  BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize = 32);
+  BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize = 16);
 
   std::size_t size() const noexcept { return m_order.size(); }
   // Curve order: sorted index s holds original particle m_order[s].
