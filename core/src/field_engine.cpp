@@ -127,6 +127,21 @@ void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std:
 
 namespace {
 
+// The two pieces of eq. (2) without branches, for the vector loops: f(v) for W = f/(π h³), and
+// g(v) = f'(v)/v for ∂W/∂r / r = g/(π h⁵). Outside the support the callers mask the value to 0.
+inline double splineF(double v) {
+  const double t = 2.0 - v;
+  const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
+  const double outer = 0.25 * t * t * t;
+  return v < 1.0 ? inner : outer;
+}
+inline double splineGOverV(double v) {
+  const double t = 2.0 - v;
+  const double inner = -3.0 + 2.25 * v;
+  const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
+  return v < 1.0 ? inner : outer;
+}
+
 // Σ_j m_j f(r_ij/h) and the count of j with r_ij < 2h over a contiguous run, f of eq. (2).
 __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void densityRun(
     double xi, double yi, double zi, double ih, double support2, const double* x, const double* y,
@@ -136,13 +151,8 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   for (std::uint32_t j = lo; j < hi; ++j) {
     const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
     const double d2 = dx * dx + dy * dy + dz * dz;
-    const double v = std::sqrt(d2) * ih;
-    const double t = 2.0 - v;
-    const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
-    const double outer = 0.25 * t * t * t;
-    const double f = v < 1.0 ? inner : outer;
     const double in = d2 < support2 ? 1.0 : 0.0;
-    sum += in * (m[j] * f);
+    sum += in * (m[j] * splineF(std::sqrt(d2) * ih));
     count += in;
   }
   sumOut += sum;
@@ -157,12 +167,7 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   for (std::uint32_t j = lo; j < hi; ++j) {
     const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
     const double d2 = dx * dx + dy * dy + dz * dz;
-    const double v = std::sqrt(d2) * ih;
-    const double t = 2.0 - v;
-    const double inner = -3.0 + 2.25 * v;
-    const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
-    const double g = v < 1.0 ? inner : outer;
-    const double w = (d2 < support2 ? 1.0 : 0.0) * (m[j] * (ai + a[j]) * g);
+    const double w = (d2 < support2 ? 1.0 : 0.0) * (m[j] * (ai + a[j]) * splineGOverV(std::sqrt(d2) * ih));
     sx += w * dx;
     sy += w * dy;
     sz += w * dz;
@@ -183,12 +188,8 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   for (std::uint32_t j = lo; j < hi; ++j) {
     const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
     const double d2 = dx * dx + dy * dy + dz * dz;
-    const double v = std::sqrt(d2) * ih;
-    const double t = 2.0 - v;
-    const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
-    const double outer = 0.25 * t * t * t;
     const double in = d2 < support2 ? 1.0 : 0.0;
-    const double f = in * (v < 1.0 ? inner : outer);
+    const double f = in * splineF(std::sqrt(d2) * ih);
     sum += m[j] * f;
     count += in;
     rhoAcc[j] += mi * f;
@@ -207,11 +208,7 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   for (std::uint32_t j = lo; j < hi; ++j) {
     const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
     const double d2 = dx * dx + dy * dy + dz * dz;
-    const double v = std::sqrt(d2) * ih;
-    const double t = 2.0 - v;
-    const double inner = -3.0 + 2.25 * v;
-    const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
-    const double c = (d2 < support2 ? 1.0 : 0.0) * ((ai + a[j]) * (v < 1.0 ? inner : outer));
+    const double c = (d2 < support2 ? 1.0 : 0.0) * ((ai + a[j]) * splineGOverV(std::sqrt(d2) * ih));
     const double ci = m[j] * c, cj = mi * c;
     sx += ci * dx;
     sy += ci * dy;
