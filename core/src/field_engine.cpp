@@ -224,15 +224,25 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
 
 }  // namespace
 
+namespace {
+
+__attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void squaredDistances(
+    double xi, double yi, double zi, const double* __restrict x, const double* __restrict y,
+    const double* __restrict z, std::size_t n, double* __restrict d2) {
+  for (std::size_t j = 0; j < n; ++j) {
+    const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+    d2[j] = dx * dx + dy * dy + dz * dz;
+  }
+}
+
+}  // namespace
+
 std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
   const std::size_t n = tree.size();
   if (count == 0 || n < 2 || count >= n - 1)
     throw std::invalid_argument("the neighbour count (" + std::to_string(count) + ") must be between 1 and N - 2");
   const auto& nodes = tree.nodes();
   const auto& buckets = tree.buckets();
-  const double* x = tree.x().data();
-  const double* y = tree.y().data();
-  const double* z = tree.z().data();
   std::vector<double> hSorted(n);
   std::atomic<long long> degenerate{-1};
   const auto& root = nodes[0];
@@ -241,8 +251,8 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
   const double minReach = std::max(rootSize, 1e-300) * 1e-6;
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges;
-    std::vector<double> d2;
+    std::vector<std::uint32_t> ranges, index;
+    std::vector<double> cx, cy, cz, d2, near;
 #pragma omp for schedule(dynamic, 4)
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
@@ -254,36 +264,45 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
         volume *= std::max(e, 1e-300);
       }
       const double density = static_cast<double>(node.hi - node.lo) / volume;
-      // A bucket of one particle, or of coincident ones, has no size: start from the root box then.
       double reach = std::cbrt(3.0 * static_cast<double>(count + 2) / (4.0 * std::numbers::pi * density)) +
                      std::sqrt(diag2);
-      if (!(reach > minReach) || !std::isfinite(reach)) reach = minReach;
-      // Every particle of the bucket uses the same candidate ranges; a particle whose (count+1)-th
-      // neighbour is not certainly inside the reach sends the whole bucket round again, further.
+      if (!(reach > minReach) || !std::isfinite(reach)) reach = minReach;  // one particle, or coincident ones
       std::vector<std::uint32_t> pending(node.hi - node.lo);
       std::iota(pending.begin(), pending.end(), node.lo);
       while (!pending.empty()) {
+        // Every particle within reach of the bucket's box, gathered once for the whole bucket.
         tree.rangesNear(buckets[b], reach, ranges);
-        std::size_t candidates = 0;
-        for (std::size_t r = 0; r < ranges.size(); r += 2) candidates += ranges[r + 1] - ranges[r];
+        cx.clear();
+        cy.clear();
+        cz.clear();
+        for (std::size_t r = 0; r < ranges.size(); r += 2)
+          for (std::uint32_t j = ranges[r]; j < ranges[r + 1]; ++j) {
+            cx.push_back(tree.x()[j]);
+            cy.push_back(tree.y()[j]);
+            cz.push_back(tree.z()[j]);
+          }
+        const std::size_t c = cx.size();
+        d2.resize(c);
         std::vector<std::uint32_t> again;
+        double guess2 = 0.0;  // (2h)² of the previous particle: its neighbours are a good first cut
         for (const std::uint32_t i : pending) {
-          d2.resize(candidates);
-          std::size_t c = 0;
-          for (std::size_t r = 0; r < ranges.size(); r += 2)
-            for (std::uint32_t j = ranges[r]; j < ranges[r + 1]; ++j) {
-              const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-              d2[c++] = dx * dx + dy * dy + dz * dz;
-            }
+          squaredDistances(tree.x()[i], tree.y()[i], tree.z()[i], cx.data(), cy.data(), cz.data(), c, d2.data());
+          // Select among the distances below 1.5 times the previous particle's support when there are enough.
+          near.clear();
+          if (guess2 > 0.0)
+            for (std::size_t k = 0; k < c; ++k)
+              if (d2[k] < 2.25 * guess2) near.push_back(d2[k]);
+          std::vector<double>& pool = near.size() >= count + 2 ? near : d2;
           // The (count+1)-th other inside the reach: every particle within reach of the bucket's box was
           // visited, so none nearer to i can be missing.
-          if (candidates >= count + 2) {
-            std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(count + 1), d2.end());
-            const double outer2 = d2[count + 1];
-            if (outer2 < reach * reach || candidates == n) {
-              std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(count),
-                               d2.begin() + static_cast<std::ptrdiff_t>(count + 1));
-              hSorted[i] = 0.25 * (std::sqrt(d2[count]) + std::sqrt(outer2));
+          if (pool.size() >= count + 2) {
+            std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(count + 1), pool.end());
+            const double outer2 = pool[count + 1];
+            if (outer2 < reach * reach || c == n) {
+              std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(count),
+                               pool.begin() + static_cast<std::ptrdiff_t>(count + 1));
+              hSorted[i] = 0.25 * (std::sqrt(pool[count]) + std::sqrt(outer2));
+              guess2 = outer2;
               if (!(hSorted[i] > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
               continue;
             }
@@ -434,66 +453,64 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
   }
 }
 
+// Per-particle h (gather form): each particle sums over the candidates of its bucket with its own h.
+void wholeFieldGather(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hs,
+                      std::vector<double>& rho, std::vector<double>& a, std::vector<double>& gx,
+                      std::vector<double>& gy, std::vector<double>& gz, std::vector<std::uint32_t>& count) {
+  const auto& nodes = tree.nodes();
+  const auto& buckets = tree.buckets();
+  std::vector<std::vector<std::uint32_t>> bucketRanges(buckets.size());
+#pragma omp parallel
+  {
+    Candidates cand;
+    for (int pass = 0; pass < 2; ++pass) {
+#pragma omp for schedule(dynamic, 2)
+      for (std::size_t b = 0; b < buckets.size(); ++b) {
+        const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
+        if (pass == 0)
+          tree.rangesNear(buckets[b], 2.0 * *std::max_element(hs.begin() + node.lo, hs.begin() + node.hi),
+                          bucketRanges[b]);
+        cand.gather(tree, bucketRanges[b], pass == 0 ? nullptr : &a);
+        const auto c = static_cast<std::uint32_t>(cand.index.size());
+        for (std::uint32_t i = node.lo; i < node.hi; ++i) {
+          const double ih = 1.0 / hs[i];
+          const double support2 = (2.0 * hs[i]) * (2.0 * hs[i]);
+          if (pass == 0) {
+            double sum = 0.0;
+            std::uint32_t k = 0;
+            densityRun(tree.x()[i], tree.y()[i], tree.z()[i], ih, support2, cand.x.data(), cand.y.data(),
+                       cand.z.data(), cand.m.data(), 0, c, sum, k);
+            rho[i] = sum * std::numbers::inv_pi * ih * ih * ih;  // eq. (4), self term included
+            a[i] = eos.pressureOverRhoSquared(rho[i]);
+            count[i] = k - 1;
+          } else {
+            double s3[3] = {0.0, 0.0, 0.0};
+            forceRun(tree.x()[i], tree.y()[i], tree.z()[i], a[i], ih, support2, cand.x.data(), cand.y.data(),
+                     cand.z.data(), cand.m.data(), cand.a.data(), 0, c, s3);
+            const double scale = std::numbers::inv_pi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
+            gx[i] = s3[0] * scale;
+            gy[i] = s3[1] * scale;
+            gz[i] = s3[2] * scale;
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h) {
   const std::size_t n = tree.size();
   if (h.size() != n) throw std::invalid_argument("wholeField: one h per particle is needed");
-  const auto& nodes = tree.nodes();
-  const auto& buckets = tree.buckets();
-  const double* x = tree.x().data();
-  const double* y = tree.y().data();
-  const double* z = tree.z().data();
-  const double* m = tree.m().data();
   std::vector<double> hs(n), rho(n), a(n), gx(n), gy(n), gz(n);
   std::vector<std::uint32_t> count(n);
   for (std::size_t s = 0; s < n; ++s) hs[s] = h[tree.order()[s]];
   const bool uniform = std::all_of(h.begin(), h.end(), [&h](double v) { return v == h[0]; });
-  if (uniform) {
+  if (uniform)
     wholeFieldUniform(tree, eos, h[0], rho, a, gx, gy, gz, count);
-  } else {
-  std::vector<double> reach(buckets.size());
-  for (std::size_t b = 0; b < buckets.size(); ++b) {
-    const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
-    reach[b] = 2.0 * *std::max_element(hs.begin() + node.lo, hs.begin() + node.hi);
-  }
-#pragma omp parallel
-  {
-    std::vector<std::uint32_t> ranges;
-#pragma omp for schedule(dynamic, 2)
-    for (std::size_t b = 0; b < buckets.size(); ++b) {
-      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
-      tree.rangesNear(buckets[b], reach[b], ranges);
-      for (std::uint32_t i = node.lo; i < node.hi; ++i) {
-        const double ih = 1.0 / hs[i];
-        const double support2 = (2.0 * hs[i]) * (2.0 * hs[i]);
-        double sum = 0.0;
-        std::uint32_t c = 0;
-        for (std::size_t r = 0; r < ranges.size(); r += 2)
-          densityRun(x[i], y[i], z[i], ih, support2, x, y, z, m, ranges[r], ranges[r + 1], sum, c);
-        rho[i] = sum * std::numbers::inv_pi * ih * ih * ih;  // eq. (4), self term included
-        a[i] = eos.pressureOverRhoSquared(rho[i]);
-        count[i] = c - 1;
-      }
-    }
-#pragma omp for schedule(dynamic, 2)
-    for (std::size_t b = 0; b < buckets.size(); ++b) {
-      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
-      tree.rangesNear(buckets[b], reach[b], ranges);
-      for (std::uint32_t i = node.lo; i < node.hi; ++i) {
-        const double ih = 1.0 / hs[i];
-        const double support2 = (2.0 * hs[i]) * (2.0 * hs[i]);
-        double s[3] = {0.0, 0.0, 0.0};
-        for (std::size_t r = 0; r < ranges.size(); r += 2)
-          forceRun(x[i], y[i], z[i], a[i], ih, support2, x, y, z, m, a.data(), ranges[r], ranges[r + 1], s);
-        const double scale = std::numbers::inv_pi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
-        gx[i] = s[0] * scale;
-        gy[i] = s[1] * scale;
-        gz[i] = s[2] * scale;
-      }
-    }
-  }
-  }
+  else
+    wholeFieldGather(tree, eos, hs, rho, a, gx, gy, gz, count);
   WholeField out;
   out.h = std::move(h);
   out.rho.resize(n);
