@@ -380,7 +380,7 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
     }
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     Candidates cand;
-#pragma omp for schedule(dynamic, 2)
+#pragma omp for schedule(static, 1)  // a fixed bucket-to-thread map: the same bits every run
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
       std::vector<std::uint32_t>& ranges = bucketRanges[b];
@@ -414,7 +414,7 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
       a[i] = eos.pressureOverRhoSquared(rho[i]);
       count[i] = static_cast<std::uint32_t>(cnt);
     }
-#pragma omp for schedule(dynamic, 2)
+#pragma omp for schedule(static, 1)  // a fixed bucket-to-thread map: the same bits every run
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
       cand.gather(tree, bucketRanges[b], &a);

@@ -92,6 +92,27 @@ TEST(Estimators, OneAndTwoThreadsGiveIdenticalBits) {
   EXPECT_EQ(one.rho, two.rho);
 }
 
+// With one h the engine visits each pair once and sums into per-thread accumulators: the thread count
+// changes the order of the sums, so 1 and 2 threads agree to rounding (stated: 1e-13 of Σ|terms| for
+// the field, 1e-14 relative for ρ), and two runs with the same thread count agree bit for bit.
+TEST(Estimators, UniformHThreadsAgreeToRoundingAndRunsRepeat) {
+  const ParticleSet ps = plummerSet(3000, 29);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const FieldEstimate one = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size()));
+  omp_set_num_threads(2);
+  const FieldEstimate two = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size()));
+  const FieldEstimate again = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size()));
+  omp_set_num_threads(saved);
+  const oracle::Field o = oracle::pressureField(ps.positions(), ps.masses(), std::vector<double>(ps.size(), 0.08), 5.0 / 3.0);
+  for (Eigen::Index i = 0; i < two.field.cols(); ++i) {
+    EXPECT_LE((one.field.col(i) - two.field.col(i)).norm(), 1e-13 * o.scale[static_cast<std::size_t>(i)]);
+    EXPECT_NEAR(one.rho[static_cast<std::size_t>(i)], two.rho[static_cast<std::size_t>(i)], 1e-14 * two.rho[static_cast<std::size_t>(i)]);
+  }
+  EXPECT_EQ(two.field, again.field);
+  EXPECT_EQ(two.rho, again.rho);
+}
+
 TEST(Estimators, CoincidentParticlesAreValidInput) {
   Positions x = samplePlummer(PlummerModel(kRc), 300, 26);
   x.col(1) = x.col(0);
