@@ -175,6 +175,32 @@ Positions monteCarloField(const ParticleSet& particles, const PlummerModel& mode
   return out;
 }
 
+FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& modulus,
+                                double ratio) {
+  if (!(ratio > 0.0) || !std::isfinite(ratio)) throw std::invalid_argument("the kernel ratio k must be > 0");
+  const std::size_t n = particles.size();
+  checkSmoothingRule(modulus, n);
+  const BucketTree& tree = particles.buckets();
+  std::vector<double> hMod = std::holds_alternative<UniformH>(modulus)
+                                 ? std::vector<double>(n, std::get<UniformH>(modulus).h)
+                                 : fixedNeighbourH(tree, std::get<FixedNeighbours>(modulus).count);
+  std::vector<double> hDir(hMod);
+  for (double& h : hDir) h *= ratio;
+  const WholeField dir = wholeField(tree, eos, std::move(hDir));
+  WholeField mod = wholeField(tree, eos, std::move(hMod));
+  FieldEstimate out;
+  out.ids = allParticles(n);
+  out.h = std::move(mod.h);
+  out.rho = std::move(mod.rho);
+  out.neighbours = std::move(mod.neighbours);
+  out.field.resize(3, static_cast<Eigen::Index>(n));
+  for (Eigen::Index i = 0; i < out.field.cols(); ++i) {
+    const double nd = dir.field.col(i).norm();
+    out.field.col(i) = nd > 0.0 ? Vec3(mod.field.col(i).norm() / nd * dir.field.col(i)) : Vec3(Vec3::Zero());
+  }
+  return out;
+}
+
 // Each kernel the program offers is instantiated here once.
 template std::vector<double> sphDensity<CubicSpline>(const ParticleSet&, const IdList&,
                                                      const std::vector<double>&);

@@ -49,6 +49,28 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void distancesFrom(
   for (std::size_t l = 0; l < n; ++l) guess[l] = binGuess(d2buf[l] * inv0, halfM);
 }
 
+// Each distance into its exact bin (the guess corrected against the boundaries) and its mass-weighted
+// moments into one of kCopies interleaved histograms.
+constexpr std::size_t kCopies = 4;
+__attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
+    const double* __restrict d2buf, const double* __restrict rbuf, const std::int32_t* __restrict guess,
+    const double* __restrict mass, std::size_t n, const double* __restrict lower, const double* __restrict upper,
+    std::int32_t nbi, Moments* __restrict copies) {
+  for (std::size_t l = 0; l < n; ++l) {
+    const double d2 = d2buf[l];
+    auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
+    while (d2 >= upper[i]) ++i;  // the infinite sentinels end both loops
+    while (d2 < lower[i]) --i;
+    Moments& h = copies[i * kCopies + (l % kCopies)];
+    const double ml = mass[l];
+    const double r = rbuf[l];
+    h.c += ml;
+    h.s1 += ml * r;
+    h.s2 += ml * d2;
+    h.s3 += ml * r * d2;
+  }
+}
+
 }  // namespace
 
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) {
@@ -86,7 +108,6 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) 
   {
     // kCopies interleaved histograms, so consecutive distances in one bin do not wait on each other's
     // stores; hist[b + 1]: bin b, hist[0]: below h_0.
-    constexpr std::size_t kCopies = 4;
     std::vector<Moments> copies(kCopies * (static_cast<std::size_t>(nb) + 1));  // + the overflow bin
     std::vector<Moments> hist(static_cast<std::size_t>(nb));
     std::vector<double> d2buf(n);
@@ -100,19 +121,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) 
       // Two passes the compiler can vectorise (distances, then a bin guess from their bits), then the
       // exact bin and the moments.
       distancesFrom(xj, yj, zj, pxd, pyd, pzd, n, inv0, halfM, d2buf.data(), rbuf.data(), guess.data());
-      for (std::size_t l = 0; l < n; ++l) {
-        const double d2 = d2buf[l];
-        auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
-        while (d2 >= upper[i]) ++i;  // the sentinels end both loops
-        while (d2 < lower[i]) --i;
-        Moments& h = copies[i * kCopies + (l % kCopies)];
-        const double ml = massd[l];
-        const double r = rbuf[l];
-        h.c += ml;
-        h.s1 += ml * r;
-        h.s2 += ml * d2;
-        h.s3 += ml * r * d2;
-      }
+      binMoments(d2buf.data(), rbuf.data(), guess.data(), massd, n, lower.data(), upper.data(), nbi, copies.data());
       for (std::size_t i = 0; i < hist.size(); ++i) {
         Moments sum;
         for (std::size_t c = 0; c < kCopies; ++c) {

@@ -125,6 +125,26 @@ TEST(Estimators, CoincidentParticlesAreValidInput) {
   EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{1}, {0}), std::invalid_argument);
 }
 
+// Modulus from h_mod, direction from k·h_mod: each part against the oracle at its own h.
+TEST(Estimators, DoubleKernelFieldTakesModulusAndDirectionFromTheirKernels) {
+  const ParticleSet ps = plummerSet(700, 30);
+  for (const double ratio : {2.0, std::cbrt(2.0)}) {
+    const FieldEstimate d = doubleKernelField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{40}, ratio);
+    const std::vector<double> hMod = oracle::fixedNeighbourH(ps.positions(), 40);
+    std::vector<double> hDir(hMod);
+    for (double& h : hDir) h *= ratio;
+    const oracle::Field mod = oracle::pressureField(ps.positions(), ps.masses(), hMod, 5.0 / 3.0);
+    const oracle::Field dir = oracle::pressureField(ps.positions(), ps.masses(), hDir, 5.0 / 3.0);
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const Vec3 got = d.field.col(static_cast<Eigen::Index>(i));
+      EXPECT_NEAR(got.norm(), mod.value.col(i).norm(), 1e-12 * mod.scale[i]);
+      EXPECT_NEAR(got.normalized().dot(dir.value.col(i).normalized()), 1.0, 1e-10 * dir.scale[i] / dir.value.col(i).norm());
+      EXPECT_EQ(d.neighbours[i], 40U);
+    }
+  }
+  EXPECT_THROW(doubleKernelField(ps, Polytrope{1.4}, UniformH{0.1}, 0.0), std::invalid_argument);
+}
+
 TEST(Estimators, MonteCarloMatchesOracle) {
   const ParticleSet ps = plummerSet(800, 27);
   const PlummerModel model(kRc);

@@ -61,6 +61,13 @@ template <SmoothingKernel K = CubicSpline>
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,
                                const SmoothingRule& rule, const IdList& probes);
 
+// The double-kernel estimate at every particle (the paper's Sect. 3.1 recipe): the modulus of eq. (3)
+// with each particle's h_mod from `modulus`, the direction with h_dir = ratio · h_mod (every density
+// recomputed at h_dir too). `h` holds h_mod and `neighbours` N_n at h_mod. Throws like sphPressureField,
+// and for ratio ≤ 0.
+FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& modulus,
+                                double ratio);
+
 // eq. (14), the Monte-Carlo estimate at arbitrary points: Σ_i m_i ∇P(r_i)/ρ(r_i)² W(r − r_i, h), with
 // the exact ρ and ∇P of the model at the particles (the paper's 1/N is m_i for M = 1).
 template <SmoothingKernel K = CubicSpline>
