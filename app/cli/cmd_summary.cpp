@@ -13,6 +13,7 @@
 #include "sphx/estimators.hpp"
 #include "sphx/sampler.hpp"
 #include "sphx/stats.hpp"
+#include "sphx/study.hpp"
 
 namespace sphx::cli {
 
@@ -79,6 +80,41 @@ void runSummary(const SummaryArgs& a) {
   }
   std::printf("\n  medians per zone; E_r, E_mod, E_dir are eqs. (9)-(11) as fractions (0.1 = 10 %%)\n");
   std::printf("  sampled and evaluated in %.3f s on %d threads\n", seconds, omp_get_max_threads());
+
+  // The paper's study (Sect. 3.1) on the same particles: one h for all, optimised per probe.
+  const auto t1 = Clock::now();
+  StudyParams sp;
+  sp.rc = a.model.rc;
+  sp.mass = a.model.mass;
+  sp.gamma = a.gamma;
+  sp.probes = ShellProbes{std::min<std::size_t>(30, n / 3)};
+  sp.ratio = 2.0;
+  Study study(sp);
+  study.setParticles(particles.positions());
+  const auto& opt = study.optima();
+  const auto& dk = study.doubleKernel();
+  const ProbeSet& probes = study.probes();
+  std::printf("\n  one h for all particles, optimised per probe (%zu probes nearest each shell):\n",
+              std::get<ShellProbes>(sp.probes).perShell);
+  std::printf("  %-8s %14s %12s %14s %12s %16s\n", "r/r_c", "min E_r", "N_n % at it", "N_n % min E_mod",
+              "E_dir there", "E_r, k = 2 (DK)");
+  const double pct = 100.0 / static_cast<double>(n);
+  for (int shell = 0; shell < 3; ++shell) {
+    std::vector<double> er, nnR, nnM, edirM, erDk;
+    for (std::size_t q = 0; q < probes.ids.size(); ++q) {
+      if (probes.shell[q] != shell) continue;
+      er.push_back(opt[q].byEr.errors.eR);
+      nnR.push_back(opt[q].byEr.nNgb * pct);
+      nnM.push_back(opt[q].byEmod.nNgb * pct);
+      edirM.push_back(opt[q].byEmod.errors.eDir);
+      erDk.push_back(dk[q].errors.eR);
+    }
+    std::printf("  %-8d %14.4f %12.1f %14.1f %12.4f %16.4f\n", shell, median(er), median(nnR), median(nnM),
+                median(edirM), median(erDk));
+  }
+  std::printf("  medians per shell; DK: modulus at the E_mod-optimal h, direction at twice it\n");
+  std::printf("  swept %zu values of h in %.3f s\n", study.geometry().grid.size(),
+              std::chrono::duration<double>(Clock::now() - t1).count());
 }
 }  // namespace
 
