@@ -14,7 +14,7 @@ namespace sphx {
 class BucketTree {
  public:
   // Throws std::invalid_argument for no particles or non-finite positions.
-  BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize = 16);
+  BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize = 8);
 
   std::size_t size() const noexcept { return m_order.size(); }
   // Curve order: sorted index s holds original particle m_order[s].
@@ -31,8 +31,11 @@ class BucketTree {
   };
   const std::vector<Node>& nodes() const noexcept { return m_nodes; }
   const std::vector<std::int32_t>& buckets() const noexcept { return m_buckets; }
-  // The sorted-index ranges of every particle within `radius` of the bucket's box, merged where adjacent.
-  void rangesNear(std::int32_t bucket, double radius, std::vector<std::uint32_t>& ranges) const;
+  // The sorted-index ranges of every particle within `radius` of the node's box, merged where adjacent.
+  void rangesNear(std::int32_t node, double radius, std::vector<std::uint32_t>& ranges) const;
+  // The largest nodes whose box diagonal is at most `diagonal` (or buckets, where even those are
+  // larger), in curve order: they cover every particle once.
+  std::vector<std::int32_t> cover(double diagonal) const;
 
  private:
   std::int32_t build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& keys,
