@@ -308,10 +308,17 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
         for (const std::uint32_t i : pending) {
           squaredDistances(tree.x()[i], tree.y()[i], tree.z()[i], cx.data(), cy.data(), cz.data(), c, d2.data());
           // Select among the distances below 1.5 times the previous particle's support when there are enough.
-          near.clear();
-          if (guess2 > 0.0)
-            for (std::size_t k = 0; k < c; ++k)
-              if (d2[k] < 2.25 * guess2) near.push_back(d2[k]);
+          // Branch-free compaction: every value is written, the cursor moves only for the kept ones.
+          near.resize(c + 1);
+          std::size_t kept = 0;
+          if (guess2 > 0.0) {
+            const double cut = 2.25 * guess2;
+            for (std::size_t k = 0; k < c; ++k) {
+              near[kept] = d2[k];
+              kept += d2[k] < cut ? 1 : 0;
+            }
+          }
+          near.resize(kept);
           std::vector<double>& pool = near.size() >= count + 2 ? near : d2;
           // The (count+1)-th other inside the reach: every particle within reach of the bucket's box was
           // visited, so none nearer to i can be missing.
