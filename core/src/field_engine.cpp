@@ -273,6 +273,7 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
   {
     std::vector<std::uint32_t> ranges, index;
     std::vector<double> cx, cy, cz, d2, near;
+    double guess2 = 0.0;  // (2h)² of the previous particle (along the curve): a good first cut
 #pragma omp for schedule(dynamic, 4)
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
@@ -304,19 +305,22 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
         const std::size_t c = cx.size();
         d2.resize(c);
         std::vector<std::uint32_t> again;
-        double guess2 = 0.0;  // (2h)² of the previous particle: its neighbours are a good first cut
         for (const std::uint32_t i : pending) {
           squaredDistances(tree.x()[i], tree.y()[i], tree.z()[i], cx.data(), cy.data(), cz.data(), c, d2.data());
-          // Select among the distances below 1.5 times the previous particle's support when there are enough.
+          // Select among the distances below a little more than the previous particle's support when
+          // there are enough (a small pool makes the selection cheap), widening the cut if not.
           // Branch-free compaction: every value is written, the cursor moves only for the kept ones.
           near.resize(c + 1);
           std::size_t kept = 0;
-          if (guess2 > 0.0) {
-            const double cut = 2.25 * guess2;
+          for (const double widen : {1.21, 1.69, 2.56}) {
+            if (!(guess2 > 0.0)) break;
+            const double cut = widen * guess2;
+            kept = 0;
             for (std::size_t k = 0; k < c; ++k) {
               near[kept] = d2[k];
               kept += d2[k] < cut ? 1 : 0;
             }
+            if (kept >= count + 2) break;
           }
           near.resize(kept);
           std::vector<double>& pool = near.size() >= count + 2 ? near : d2;
@@ -326,9 +330,9 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
             std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(count + 1), pool.end());
             const double outer2 = pool[count + 1];
             if (outer2 < reach * reach || c == n) {
-              std::nth_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(count),
-                               pool.begin() + static_cast<std::ptrdiff_t>(count + 1));
-              hSorted[i] = 0.25 * (std::sqrt(pool[count]) + std::sqrt(outer2));
+              // Below position count+1 all values are smaller: the count-th is their largest.
+              const double inner2 = *std::max_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(count + 1));
+              hSorted[i] = 0.25 * (std::sqrt(inner2) + std::sqrt(outer2));
               guess2 = outer2;
               if (!(hSorted[i] > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
               continue;
