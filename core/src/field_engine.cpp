@@ -101,26 +101,6 @@ std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi, int bit, cons
   return id;
 }
 
-std::vector<std::int32_t> BucketTree::cover(double diagonal) const {
-  std::vector<std::int32_t> out;
-  std::vector<std::int32_t> stack = {0};
-  const double d2 = diagonal * diagonal;
-  while (!stack.empty()) {
-    const std::int32_t id = stack.back();
-    stack.pop_back();
-    const Node& node = m_nodes[static_cast<std::size_t>(id)];
-    double diag2 = 0.0;
-    for (int k = 0; k < 3; ++k) diag2 += (node.max[k] - node.min[k]) * (node.max[k] - node.min[k]);
-    if (node.left < 0 || diag2 <= d2) {
-      out.push_back(id);
-      continue;
-    }
-    stack.push_back(node.right);
-    stack.push_back(node.left);
-  }
-  return out;
-}
-
 void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std::uint32_t>& ranges) const {
   ranges.clear();
   const Node& a = m_nodes[static_cast<std::size_t>(bucket)];
@@ -398,7 +378,7 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
   const std::size_t n = tree.size();
   const auto& nodes = tree.nodes();
   // Work units sized to the kernel: nodes no wider than h (at least the tree's buckets).
-  const std::vector<std::int32_t> buckets = tree.cover(h);
+  const std::vector<std::int32_t> buckets = tree.cover([h](std::int32_t) { return h; });
   const double ih = 1.0 / h;
   const double support2 = (2.0 * h) * (2.0 * h);
   std::vector<std::vector<double>> accRho, accCount, accX, accY, accZ;
@@ -490,7 +470,16 @@ void wholeFieldGather(const BucketTree& tree, const Polytrope& eos, const std::v
                       std::vector<double>& rho, std::vector<double>& a, std::vector<double>& gx,
                       std::vector<double>& gy, std::vector<double>& gz, std::vector<std::uint32_t>& count) {
   const auto& nodes = tree.nodes();
-  const auto& buckets = tree.buckets();
+  // Work units sized to the kernel: the largest nodes no wider than their smallest h (children come
+  // after their parent in `nodes`, so one backward sweep gives every node's smallest h).
+  std::vector<double> hMin(nodes.size());
+  for (std::size_t id = nodes.size(); id-- > 0;) {
+    const auto& nd = nodes[id];
+    hMin[id] = nd.left < 0 ? *std::min_element(hs.begin() + nd.lo, hs.begin() + nd.hi)
+                           : std::min(hMin[static_cast<std::size_t>(nd.left)], hMin[static_cast<std::size_t>(nd.right)]);
+  }
+  const std::vector<std::int32_t> buckets =
+      tree.cover([&hMin](std::int32_t id) { return hMin[static_cast<std::size_t>(id)]; });
   std::vector<std::vector<std::uint32_t>> bucketRanges(buckets.size());
 #pragma omp parallel
   {

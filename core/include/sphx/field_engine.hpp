@@ -33,9 +33,27 @@ class BucketTree {
   const std::vector<std::int32_t>& buckets() const noexcept { return m_buckets; }
   // The sorted-index ranges of every particle within `radius` of the node's box, merged where adjacent.
   void rangesNear(std::int32_t node, double radius, std::vector<std::uint32_t>& ranges) const;
-  // The largest nodes whose box diagonal is at most `diagonal` (or buckets, where even those are
-  // larger), in curve order: they cover every particle once.
-  std::vector<std::int32_t> cover(double diagonal) const;
+  // The largest nodes whose box diagonal is at most maxDiagonal(node id) (or buckets, where even those
+  // are larger), in curve order: they cover every particle once.
+  template <class F>
+  std::vector<std::int32_t> cover(F&& maxDiagonal) const {
+    std::vector<std::int32_t> out;
+    for (std::vector<std::int32_t> stack = {0}; !stack.empty();) {
+      const std::int32_t id = stack.back();
+      stack.pop_back();
+      const Node& nd = m_nodes[static_cast<std::size_t>(id)];
+      double diag2 = 0.0;
+      for (int k = 0; k < 3; ++k) diag2 += (nd.max[k] - nd.min[k]) * (nd.max[k] - nd.min[k]);
+      const double limit = maxDiagonal(id);
+      if (nd.left < 0 || diag2 <= limit * limit) {
+        out.push_back(id);
+      } else {
+        stack.push_back(nd.right);
+        stack.push_back(nd.left);
+      }
+    }
+    return out;
+  }
 
  private:
   std::int32_t build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& keys,
