@@ -24,10 +24,10 @@ std::uint64_t spread(std::uint64_t v) {
   return v;
 }
 
-double boxDistance2(const BucketTree::Node& a, const BucketTree::Node& b) {
+inline double boxDistance2(const BucketTree::Node& a, const BucketTree::Node& b) {
   double d2 = 0.0;
   for (int k = 0; k < 3; ++k) {
-    const double gap = std::max({0.0, a.min[k] - b.max[k], b.min[k] - a.max[k]});
+    const double gap = std::max(0.0, std::max(a.min[k] - b.max[k], b.min[k] - a.max[k]));
     d2 += gap * gap;
   }
   return d2;
