@@ -160,8 +160,9 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
   std::size_t best = n;
   for (std::size_t k = 0; k < n; ++k)
     if (!std::isnan(values[k]) && (best == n || values[k] < values[best])) best = k;
-  if (best == n) {
-    o.flags = kOptimumUndefined | kExactZero;
+  if (best == n) {  // nothing defined anywhere: the errors and h stay NaN, and the flags say why
+    o.errors = ErrorTerms{kNan, kNan, kNan, kNan, pc.exact.norm() == 0.0 ? kExactZero : kNonFinite};
+    o.flags = kOptimumUndefined | o.errors.flags;
     return o;
   }
   const HGrid& grid = c.geometry.grid;

@@ -190,6 +190,21 @@ TEST(Sweep, DoubleKernelTakesModulusAndDirectionFromTheirOwnKernels) {
   }
 }
 
+TEST(Sweep, AProbeAtTheCentreHasAnUndefinedFlaggedOptimum) {
+  Positions x = samplePlummer(PlummerModel(0.25), 500, 43);
+  x.col(7) = Vec3::Zero();
+  StudyParams p = smallStudy();
+  p.probes = ExplicitProbes{{7, 8}};
+  Study s(p);
+  s.setParticles(x);
+  const Optimum& o = s.optima()[0].byEr;
+  EXPECT_TRUE((o.flags & kOptimumUndefined) != 0U);
+  EXPECT_TRUE((o.flags & kExactZero) != 0U);
+  EXPECT_TRUE(std::isnan(o.h) && std::isnan(o.errors.eR) && std::isnan(o.errors.eMod));
+  EXPECT_EQ(optimumFlagNames(o.flags), "undefined|exact_zero");
+  EXPECT_FALSE(std::isnan(s.optima()[1].byEr.h));  // the other probe is unaffected
+}
+
 TEST(Study, EachParameterRecomputesOnlyWhatDependsOnIt) {
   Study s(smallStudy());
   s.doubleKernel();
