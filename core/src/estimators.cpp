@@ -92,6 +92,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   out.ids = probes;
   bool everyParticle = probes.size() == n;
   for (std::size_t k = 0; everyParticle && k < n; ++k) everyParticle = probes[k] == k;
+  // The engine's vector loops are written out for the cubic spline; another kernel takes the tree path.
   if (everyParticle && std::is_same_v<K, CubicSpline>) {
     checkSmoothingRule(rule, n);
     const BucketTree& tree = particles.buckets();

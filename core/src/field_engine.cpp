@@ -340,15 +340,18 @@ namespace {
 // later particle within reach, so each of its particles runs one long vector loop over j > i.
 struct Candidates {
   std::vector<std::uint32_t> index;
-  std::vector<double> x, y, z, m, a, acc0, acc1, acc2, acc3;
+  std::vector<double> x, y, z, m, a, acc0, acc1, acc2;
 
-  void gather(const BucketTree& tree, const std::vector<std::uint32_t>& ranges, const std::vector<double>* pa) {
+  // pa: the A = P/ρ² of every particle, or null; accumulate: zero the per-candidate sums (symmetric use).
+  void gather(const BucketTree& tree, const std::vector<std::uint32_t>& ranges, const std::vector<double>* pa,
+              bool accumulate) {
     index.clear();
     for (std::size_t r = 0; r < ranges.size(); r += 2)
       for (std::uint32_t j = ranges[r]; j < ranges[r + 1]; ++j) index.push_back(j);
     const std::size_t c = index.size();
     for (auto* v : {&x, &y, &z, &m, &a}) v->resize(c);
-    for (auto* v : {&acc0, &acc1, &acc2, &acc3}) v->assign(c, 0.0);
+    if (accumulate)
+      for (auto* v : {&acc0, &acc1, &acc2}) v->assign(c, 0.0);
     for (std::size_t k = 0; k < c; ++k) {
       const std::uint32_t j = index[k];
       x[k] = tree.x()[j];
@@ -398,7 +401,7 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
       std::vector<std::uint32_t>& ranges = bucketRanges[b];
       tree.rangesNear(buckets[b], 2.0 * h, ranges);
       clipRanges(ranges, node.lo);
-      cand.gather(tree, ranges, nullptr);
+      cand.gather(tree, ranges, nullptr, true);
       const std::size_t c = cand.index.size();
       for (std::uint32_t q = 0; q < node.hi - node.lo; ++q) {
         double sum = cand.m[q], cnt = 0.0;  // the self term, f(0) = 1
@@ -429,7 +432,7 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
 #pragma omp for schedule(static, 1)  // a fixed bucket-to-thread map: the same bits every run
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
-      cand.gather(tree, bucketRanges[b], &a);
+      cand.gather(tree, bucketRanges[b], &a, true);
       const std::size_t c = cand.index.size();
       for (std::uint32_t q = 0; q < node.hi - node.lo; ++q) {
         double s3[3] = {0.0, 0.0, 0.0};
@@ -491,7 +494,7 @@ void wholeFieldGather(const BucketTree& tree, const Polytrope& eos, const std::v
         if (pass == 0)
           tree.rangesNear(buckets[b], 2.0 * *std::max_element(hs.begin() + node.lo, hs.begin() + node.hi),
                           bucketRanges[b]);
-        cand.gather(tree, bucketRanges[b], pass == 0 ? nullptr : &a);
+        cand.gather(tree, bucketRanges[b], pass == 0 ? nullptr : &a, false);
         const auto c = static_cast<std::uint32_t>(cand.index.size());
         for (std::uint32_t i = node.lo; i < node.hi; ++i) {
           const double ih = 1.0 / hs[i];

@@ -135,11 +135,12 @@ const std::vector<ProbeOptima>& Study::optima() {
 
 const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
   const bool fromEmod = std::holds_alternative<ModulusFromEmod>(m_params.modulus);
-  // The fixed-count rule needs no optimum: it depends on the curves' generation only.
+  // The fixed-count rule needs no optimum: it depends on the curves' generation only. The rule itself is
+  // in the key, so the two kinds of upstream generation never meet.
   const std::uint64_t upstream = fromEmod ? (optima(), m_stages->optima.generation) : (curves(), m_stages->curves.generation);
   const SweepContext c = context();
   return m_stages->doubleKernel.get(
-      std::make_tuple(upstream * 2 + (fromEmod ? 1 : 0), m_params.ratio, m_params.modulus), m_counts.doubleKernel,
+      std::make_tuple(upstream, m_params.ratio, m_params.modulus), m_counts.doubleKernel,
       [&] {
         const auto& cv = *m_stages->curves.value;
         std::vector<DoubleKernelEstimate> out(cv.size());
