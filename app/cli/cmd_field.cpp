@@ -24,8 +24,7 @@ struct FieldArgs {
 };
 
 void runField(const FieldArgs& a) {
-  const PlummerModel model(a.model.rc, a.model.mass,
-                           a.model.truncation > 0.0 ? a.model.truncation : PlummerModel::kNoTruncation);
+  const PlummerModel model = a.model.model();
   const Polytrope eos{a.gamma};
   const ParticleSet particles = ParticleSet::equalMass(readParticlesCsv(a.particles), a.model.mass);
   const std::size_t n = particles.size();
@@ -35,11 +34,7 @@ void runField(const FieldArgs& a) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string(e.what()) + " (" + a.particles + " has " + std::to_string(n) + " particles)");
   }
-  IdList probes = a.probes.empty() ? allParticles(n) : parseIdList(a.probes);
-  for (const ParticleId id : probes)
-    if (id >= n)
-      throw UsageError("--probes: particle id " + std::to_string(id) + " is out of range: " + a.particles +
-                       " has " + std::to_string(n) + " particles (ids 0.." + std::to_string(n - 1) + ")");
+  const IdList probes = a.probes.empty() ? allParticles(n) : parseProbeIds(a.probes, n, a.particles);
 
   AtomicOutput out(a.out);
   const FieldEstimate f = sphPressureField(particles, eos, rule, probes);

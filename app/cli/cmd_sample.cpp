@@ -19,8 +19,7 @@ struct SampleArgs {
 };
 
 void runSample(const SampleArgs& a) {
-  const PlummerModel model(a.model.rc, a.model.mass,
-                           a.model.truncation > 0.0 ? a.model.truncation : PlummerModel::kNoTruncation);
+  const PlummerModel model = a.model.model();
   AtomicOutput out(a.out);
   const Positions p = samplePlummer(model, static_cast<std::size_t>(a.n), a.seed);
   std::ostream& os = out.stream();

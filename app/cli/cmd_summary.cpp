@@ -35,8 +35,7 @@ struct Zone {
 void runSummary(const SummaryArgs& a) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const PlummerModel model(a.model.rc, a.model.mass,
-                           a.model.truncation > 0.0 ? a.model.truncation : PlummerModel::kNoTruncation);
+  const PlummerModel model = a.model.model();
   const Polytrope eos{a.gamma};
   const auto n = static_cast<std::size_t>(a.n);
   const ParticleSet particles = ParticleSet::equalMass(samplePlummer(model, n, a.seed), a.model.mass);

@@ -40,12 +40,7 @@ void runSweep(const SweepArgs& a) {
   p.hValues = a.hValues;
   if (n < 3) throw UsageError(a.particles + " has " + std::to_string(n) + " particles; a sweep needs at least 3");
   if (!a.probes.empty()) {
-    const IdList ids = parseIdList(a.probes);
-    for (const ParticleId id : ids)
-      if (id >= n)
-        throw UsageError("--probes: particle id " + std::to_string(id) + " is out of range: " + a.particles + " has " +
-                         std::to_string(n) + " particles (ids 0.." + std::to_string(n - 1) + ")");
-    p.probes = ExplicitProbes{ids};
+    p.probes = ExplicitProbes{parseProbeIds(a.probes, n, a.particles)};
   } else {
     if (a.perShell > n)
       throw UsageError("--probes-per-shell " + std::to_string(a.perShell) + " is more than the " + std::to_string(n) +

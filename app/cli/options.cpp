@@ -67,6 +67,15 @@ IdList parseIdList(const std::string& text) {
   return ids;
 }
 
+IdList parseProbeIds(const std::string& text, std::size_t n, const std::string& source) {
+  IdList ids = parseIdList(text);
+  for (const ParticleId id : ids)
+    if (id >= n)
+      throw UsageError("--probes: particle id " + std::to_string(id) + " is out of range: " + source + " has " +
+                       std::to_string(n) + " particles (ids 0.." + std::to_string(n - 1) + ")");
+  return ids;
+}
+
 void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {
   auto* rc = cmd.add_option("--rc", opts.rc, "Plummer radius r_c of eq. (12)")->transform(positiveReal());
   if (rcRequired) rc->required(); else rc->capture_default_str();

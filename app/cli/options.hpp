@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sphx/plummer.hpp"
 #include "sphx/types.hpp"
 
 namespace sphx::cli {
@@ -22,12 +23,18 @@ CLI::Validator positiveReal();
 
 // "3,17,42" → {3, 17, 42}. Throws UsageError for anything that is not a list of whole numbers ≥ 0.
 IdList parseIdList(const std::string& text);
+// --probes for a file of n particles: parseIdList, and every id below n (the message names `source`).
+IdList parseProbeIds(const std::string& text, std::size_t n, const std::string& source);
 
 // The Plummer model's options, shared by every command that needs one.
 struct ModelOptions {
   double rc = 0.25;
   double mass = 1.0;
   double truncation = 0.0;  // 0: none, as in the paper
+
+  PlummerModel model() const {
+    return PlummerModel(rc, mass, truncation > 0.0 ? truncation : PlummerModel::kNoTruncation);
+  }
 };
 // Adds --rc (required unless rcDefault), --mass and --truncation.
 void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired);

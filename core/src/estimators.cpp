@@ -1,8 +1,8 @@
 #include "sphx/estimators.hpp"
 
 #include <stdexcept>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 
 namespace sphx {
 
@@ -14,7 +14,11 @@ ParticleSet::ParticleSet(Positions positions, Eigen::VectorXd masses)
   if (!m_index.points().allFinite()) throw std::invalid_argument("particle positions must be finite");
   if (!m_masses.allFinite() || !(m_masses.array() > 0.0).all())
     throw std::invalid_argument("particle masses must be finite and > 0");
-  m_buckets = std::make_shared<const BucketTree>(m_index.points(), m_masses);
+}
+
+const BucketTree& ParticleSet::buckets() const {
+  std::call_once(m_buckets->once, [this] { m_buckets->tree = std::make_unique<const BucketTree>(positions(), m_masses); });
+  return *m_buckets->tree;
 }
 
 ParticleSet ParticleSet::equalMass(Positions positions, double totalMass) {
@@ -24,6 +28,12 @@ ParticleSet ParticleSet::equalMass(Positions positions, double totalMass) {
 }
 
 namespace {
+
+// Each particle's h under `rule`, from the engine (every particle at once).
+std::vector<double> engineSmoothingLengths(const BucketTree& tree, const SmoothingRule& rule) {
+  return std::holds_alternative<UniformH>(rule) ? std::vector<double>(tree.size(), std::get<UniformH>(rule).h)
+                                                : fixedNeighbourH(tree, std::get<FixedNeighbours>(rule).count);
+}
 
 void checkIds(const IdList& ids, std::size_t n) {
   for (const ParticleId id : ids)
@@ -96,10 +106,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   if (everyParticle && std::is_same_v<K, CubicSpline>) {
     checkSmoothingRule(rule, n);
     const BucketTree& tree = particles.buckets();
-    std::vector<double> h = std::holds_alternative<UniformH>(rule)
-                                ? std::vector<double>(n, std::get<UniformH>(rule).h)
-                                : fixedNeighbourH(tree, std::get<FixedNeighbours>(rule).count);
-    WholeField w = wholeField(tree, eos, std::move(h));
+    WholeField w = wholeField(tree, eos, engineSmoothingLengths(tree, rule));
     out.h = std::move(w.h);
     out.rho = std::move(w.rho);
     out.neighbours = std::move(w.neighbours);
@@ -182,9 +189,7 @@ FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& e
   const std::size_t n = particles.size();
   checkSmoothingRule(modulus, n);
   const BucketTree& tree = particles.buckets();
-  std::vector<double> hMod = std::holds_alternative<UniformH>(modulus)
-                                 ? std::vector<double>(n, std::get<UniformH>(modulus).h)
-                                 : fixedNeighbourH(tree, std::get<FixedNeighbours>(modulus).count);
+  std::vector<double> hMod = engineSmoothingLengths(tree, modulus);
   std::vector<double> hDir(hMod);
   for (double& h : hDir) h *= ratio;
   const WholeField dir = wholeField(tree, eos, std::move(hDir));
@@ -195,10 +200,8 @@ FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& e
   out.rho = std::move(mod.rho);
   out.neighbours = std::move(mod.neighbours);
   out.field.resize(3, static_cast<Eigen::Index>(n));
-  for (Eigen::Index i = 0; i < out.field.cols(); ++i) {
-    const double nd = dir.field.col(i).norm();
-    out.field.col(i) = nd > 0.0 ? Vec3(mod.field.col(i).norm() / nd * dir.field.col(i)) : Vec3(Vec3::Zero());
-  }
+  for (Eigen::Index i = 0; i < out.field.cols(); ++i)
+    out.field.col(i) = combineDoubleKernel(mod.field.col(i), dir.field.col(i));
   return out;
 }
 

@@ -222,10 +222,6 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   out[2] += sz;
 }
 
-}  // namespace
-
-namespace {
-
 __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void squaredDistances(
     double xi, double yi, double zi, const double* __restrict x, const double* __restrict y,
     const double* __restrict z, std::size_t n, double* __restrict d2) {
@@ -251,7 +247,7 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
   const double minReach = std::max(rootSize, 1e-300) * 1e-6;
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, index;
+    std::vector<std::uint32_t> ranges;
     std::vector<double> cx, cy, cz, d2, near;
     double guess2 = 0.0;  // (2h)² of the previous particle (along the curve): a good first cut
 #pragma omp for schedule(dynamic, 4)
@@ -312,7 +308,7 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
             if (outer2 < reach * reach || c == n) {
               // Below position count+1 all values are smaller: the count-th is their largest.
               const double inner2 = *std::max_element(pool.begin(), pool.begin() + static_cast<std::ptrdiff_t>(count + 1));
-              hSorted[i] = 0.25 * (std::sqrt(inner2) + std::sqrt(outer2));
+              hSorted[i] = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
               guess2 = outer2;
               if (!(hSorted[i] > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
               continue;

@@ -68,7 +68,7 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
       // Sorted distances include the particle itself at 0, so entry `count` is the count-th other.
       const double inner = std::sqrt(d2[count]);
       const double outer = std::sqrt(d2[count + 1]);
-      h[k] = 0.25 * (inner + outer);  // 2h = (inner + outer) / 2
+      h[k] = hForNeighbourCount(inner, outer);
       if (!(h[k] > 0.0)) degenerate.store(static_cast<long long>(which[k]));
     }
   }

@@ -153,7 +153,7 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
             const auto& nb = c.geometry.probes[p];
             const std::size_t want = std::get<ModulusFromCount>(m_params.modulus).neighbours;
             const std::size_t q = std::min(want, nb.r.size() - 1);
-            hMod = 0.25 * (nb.r[q - 1] + nb.r[q]);  // 2h midway between the want-th and next neighbour
+            hMod = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
           }
           out[p] = doubleKernelAt(c, p, cv[p].exact, hMod, m_params.ratio * hMod);
         }

@@ -4,10 +4,9 @@
 #include <boost/math/tools/roots.hpp>
 #include <cmath>
 #include <limits>
-#include <tuple>
 #include <numbers>
+#include <tuple>
 
-#include "sphx/kernel.hpp"
 #include "sphx/sweep.hpp"
 
 namespace sphx {
@@ -224,10 +223,7 @@ DoubleKernelEstimate doubleKernelAt(const SweepContext& c, std::size_t p, const 
   DoubleKernelEstimate d;
   d.hMod = hMod;
   d.hDir = hDir;
-  const Vec3 mod = sweepFieldAt(c, p, hMod);
-  const Vec3 dir = sweepFieldAt(c, p, hDir);
-  const double nd = dir.norm();
-  d.field = nd > 0.0 ? Vec3(mod.norm() / nd * dir) : Vec3(Vec3::Zero());
+  d.field = combineDoubleKernel(sweepFieldAt(c, p, hMod), sweepFieldAt(c, p, hDir));
   d.errors = decomposeError(exact, d.field);
   d.nNgbMod = sweepNeighbours(c.geometry, p, hMod);
   d.nNgbDir = sweepNeighbours(c.geometry, p, hDir);

@@ -36,10 +36,10 @@ std::size_t HGrid::cellOf(double h) const noexcept {
 
 namespace {
 
-// 2h such that `count` others lie within it: midway between the count-th and (count+1)-th distance.
+// h for `count` others from a probe's sorted distances to the others (count clamped to what exists).
 double hForCount(const std::vector<double>& sortedR, std::size_t count) {
   count = std::clamp<std::size_t>(count, 1, sortedR.size() - 1);
-  return 0.25 * (sortedR[count - 1] + sortedR[count]);
+  return hForNeighbourCount(sortedR[count - 1], sortedR[count]);
 }
 
 }  // namespace

@@ -2,9 +2,9 @@
 // SPH estimators of the density, eq. (4), and of the pressure field ∇P/ρ, eq. (3), and the
 // Monte-Carlo estimator of eq. (14).
 #include <cstdint>
-#include <vector>
-
 #include <memory>
+#include <mutex>
+#include <vector>
 
 #include "sphx/eos.hpp"
 #include "sphx/field_engine.hpp"
@@ -29,13 +29,18 @@ class ParticleSet {
   const Positions& positions() const noexcept { return m_index.points(); }
   const Eigen::VectorXd& masses() const noexcept { return m_masses; }
   const NeighbourIndex& index() const noexcept { return m_index; }
-  // The Morton-ordered buckets of the whole-field engine.
-  const BucketTree& buckets() const noexcept { return *m_buckets; }
+  // The Morton-ordered buckets of the whole-field engine, built on first use (thread-safe), so a set
+  // that only ever serves probes never pays for them.
+  const BucketTree& buckets() const;
 
  private:
+  struct LazyBuckets {
+    std::once_flag once;
+    std::unique_ptr<const BucketTree> tree;
+  };
   NeighbourIndex m_index;
   Eigen::VectorXd m_masses;
-  std::shared_ptr<const BucketTree> m_buckets;
+  std::shared_ptr<LazyBuckets> m_buckets = std::make_shared<LazyBuckets>();
 };
 
 // eq. (4) with the self term: ρ_i = Σ_j m_j W(r_ij, h_i), for each listed particle with its own h.
@@ -60,6 +65,12 @@ struct FieldEstimate {
 template <SmoothingKernel K = CubicSpline>
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,
                                const SmoothingRule& rule, const IdList& probes);
+
+// The double kernel's vector: the modulus of `modulus`, the direction of `direction` (0 if that is 0).
+inline Vec3 combineDoubleKernel(const Vec3& modulus, const Vec3& direction) {
+  const double nd = direction.norm();
+  return nd > 0.0 ? Vec3(modulus.norm() / nd * direction) : Vec3(Vec3::Zero());
+}
 
 // The double-kernel estimate at every particle (the paper's Sect. 3.1 recipe): the modulus of eq. (3)
 // with each particle's h_mod from `modulus`, the direction with h_dir = ratio · h_mod (every density

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sphx/eos.hpp"
+#include "sphx/smoothing.hpp"
 #include "sphx/types.hpp"
 
 namespace sphx {

@@ -19,6 +19,10 @@ struct FixedNeighbours {
 };
 using SmoothingRule = std::variant<UniformH, FixedNeighbours>;
 
+// The fixed-count rule: given the distances of the count-th and (count+1)-th nearest other particle,
+// 2h lies midway between them, so exactly `count` others are within 2h (unless the two tie).
+constexpr double hForNeighbourCount(double countth, double next) noexcept { return 0.25 * (countth + next); }
+
 // The h of each listed particle. For FixedNeighbours, 2h is the midpoint between the count-th and the
 // (count+1)-th nearest other particle, so exactly `count` others lie within 2h unless those two
 // distances tie. Throws std::invalid_argument for h ≤ 0, count == 0, count ≥ N − 1, or where more than
