@@ -26,7 +26,7 @@ TEST(Sweep, GridDoublesExactlyEveryOctaveAndSpansTheProbes) {
   const SweepGeometry& g = s.geometry();
   const auto m = static_cast<std::size_t>(g.grid.perOctave());
   EXPECT_EQ(g.grid.mainSize(), 120U);
-  EXPECT_GE(g.grid.size(), 60U);
+  EXPECT_GT(g.grid.size(), g.grid.mainSize());  // the extension towards 99 % of N
   for (std::size_t b = 0; b + m < g.grid.bounds().size(); ++b) EXPECT_EQ(g.grid.bounds()[b + m], 2.0 * g.grid.bounds()[b]);
   for (std::size_t k = 0; k + 1 < g.grid.size(); ++k) {
     EXPECT_EQ(g.grid.cellOf(g.grid.h(k)), k);
