@@ -22,6 +22,13 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(X11 REQUIRED)
+# VTK 9.1's package refers to MPI::MPI_C, so MPI (C) must be found first (shared/design/PLATFORM.md).
+find_package(MPI REQUIRED COMPONENTS C)
+find_package(VTK 9.1 REQUIRED COMPONENTS
+  CommonCore CommonDataModel ChartsCore RenderingContext2D RenderingContextOpenGL2 RenderingCore
+  RenderingFreeType RenderingOpenGL2 InteractionStyle IOImage)
 
 add_subdirectory(core)
 add_subdirectory(app)

@@ -30,3 +30,40 @@ target_compile_definitions(sphx_cli_tests PRIVATE SPHX_CLI_PATH="$<TARGET_FILE:s
 add_dependencies(sphx_cli_tests sphx)
 sphx_set_warnings(sphx_cli_tests)
 gtest_discover_tests(sphx_cli_tests PROPERTIES LABELS "cli" DISCOVERY_TIMEOUT 60)
+
+# `sphx render` end to end, with and without a display (label "render").
+add_executable(sphx_render_cli_tests cli/test_render_cli.cpp)
+target_include_directories(sphx_render_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(sphx_render_cli_tests PRIVATE sphx_scenes GTest::gtest_main)
+target_compile_definitions(sphx_render_cli_tests PRIVATE SPHX_CLI_PATH="$<TARGET_FILE:sphx>")
+add_dependencies(sphx_render_cli_tests sphx)
+sphx_set_warnings(sphx_render_cli_tests)
+gtest_discover_tests(sphx_render_cli_tests PROPERTIES LABELS "render" DISCOVERY_TIMEOUT 60)
+
+# The scene layer without a display: what each scene computes, that figures draw the study's numbers,
+# presets and the image comparison.
+add_executable(sphx_scene_tests scenes/test_scenes.cpp)
+target_link_libraries(sphx_scene_tests PRIVATE sphx_scenes GTest::gtest_main)
+sphx_set_warnings(sphx_scene_tests)
+gtest_discover_tests(sphx_scene_tests PROPERTIES LABELS "scenes" DISCOVERY_TIMEOUT 60)
+
+# Image regression (label "render", needs an X server or Xvfb): every paper preset and every scene case
+# rendered at 1200×800 and compared with tests/scenes/baselines/<name>.png. Outputs of failed tests are
+# kept in <build>/image-tests/.
+add_executable(sphx_image_check scenes/image_check.cpp)
+target_link_libraries(sphx_image_check PRIVATE sphx_scenes)
+sphx_set_warnings(sphx_image_check)
+function(sphx_add_image_test name preset)
+  add_test(NAME render.${name}
+           COMMAND sphx_image_check ${name} ${preset} ${CMAKE_CURRENT_SOURCE_DIR}/scenes/baselines
+                   ${PROJECT_BINARY_DIR}/image-tests)
+  set_tests_properties(render.${name} PROPERTIES LABELS "render" TIMEOUT 300)
+endfunction()
+foreach(i RANGE 1 13)
+  sphx_add_image_test(fig${i} fig${i})
+endforeach()
+file(GLOB sphx_scene_cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/cases/*.json)
+foreach(case ${sphx_scene_cases})
+  get_filename_component(case_name ${case} NAME_WE)
+  sphx_add_image_test(${case_name} ${case})
+endforeach()

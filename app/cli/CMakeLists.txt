@@ -8,9 +8,10 @@ add_library(sphx_cli_lib STATIC
   cmd_summary.cpp
   cmd_sweep.cpp
   cmd_bench.cpp
+  cmd_render.cpp
 )
 target_include_directories(sphx_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sphx_cli_lib PUBLIC sphx_core CLI11::CLI11)
+target_link_libraries(sphx_cli_lib PUBLIC sphx_core sphx_scenes CLI11::CLI11)
 sphx_set_warnings(sphx_cli_lib)
 
 add_executable(sphx main.cpp)

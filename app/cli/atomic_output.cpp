@@ -22,8 +22,11 @@ AtomicOutput::AtomicOutput(std::filesystem::path target) : m_target(std::move(ta
   const std::filesystem::path dir = m_target.has_parent_path() ? m_target.parent_path() : ".";
   if (!std::filesystem::is_directory(dir, ec))
     throw OutputError("cannot write " + name + ": the folder " + dir.string() + " does not exist");
-  m_temp = dir / ("." + m_target.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
-                  std::to_string(g_counter++));
+  // Appended piece by piece: GCC 12's -Wrestrict misfires on "." + std::string (its bug 105329).
+  std::string temp = ".";
+  temp += m_target.filename().string();
+  temp += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(g_counter++);
+  m_temp = dir / temp;
   errno = 0;
   m_out.open(m_temp, std::ios::binary | std::ios::trunc);
   if (!m_out) {

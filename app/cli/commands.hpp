@@ -10,5 +10,6 @@ void addFieldCommand(CLI::App& app);
 void addSummaryCommand(CLI::App& app);
 void addSweepCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
+void addRenderCommand(CLI::App& app);
 
 }  // namespace sphx::cli

@@ -29,6 +29,12 @@ ParticleSet ParticleSet::equalMass(Positions positions, double totalMass) {
 
 namespace {
 
+std::uint64_t neighbourSum(const std::vector<std::uint32_t>& nn) {
+  std::uint64_t s = 0;
+  for (const std::uint32_t c : nn) s += c;
+  return s;
+}
+
 // Each particle's h under `rule`, from the engine (every particle at once).
 std::vector<double> engineSmoothingLengths(const BucketTree& tree, const SmoothingRule& rule) {
   return std::holds_alternative<UniformH>(rule) ? std::vector<double>(tree.size(), std::get<UniformH>(rule).h)
@@ -111,6 +117,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
     out.rho = std::move(w.rho);
     out.neighbours = std::move(w.neighbours);
     out.field = std::move(w.field);
+    out.pairs = neighbourSum(out.neighbours);
     return out;
   }
   out.h = smoothingLengths(index, rule, probes);
@@ -152,6 +159,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
       out.rho[k] = rhoOf[i];
     }
   }
+  out.pairs = neighbourSum(out.neighbours);
   return out;
 }
 
@@ -199,6 +207,7 @@ FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& e
   out.h = std::move(mod.h);
   out.rho = std::move(mod.rho);
   out.neighbours = std::move(mod.neighbours);
+  out.pairs = neighbourSum(out.neighbours) + neighbourSum(dir.neighbours);
   out.field.resize(3, static_cast<Eigen::Index>(n));
   for (Eigen::Index i = 0; i < out.field.cols(); ++i)
     out.field.col(i) = combineDoubleKernel(mod.field.col(i), dir.field.col(i));

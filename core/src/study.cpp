@@ -121,6 +121,8 @@ SweepContext Study::context() {
                       Polytrope{m_params.gamma, m_params.K}};
 }
 
+Vec3 Study::fieldAt(std::size_t p, double h) { return sweepFieldAt(context(), p, h); }
+
 const std::vector<ProbeCurves>& Study::curves() {
   const SweepContext c = context();
   return m_stages->curves.get(std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass),

@@ -54,6 +54,9 @@ struct FieldEstimate {
   std::vector<std::uint32_t> neighbours;  // N_n: other particles with r_ij < 2h
   std::vector<double> rho;               // SPH density of the probe, eq. (4)
   Positions field;                       // SPH ∇P/ρ, one column per probe, eq. (3)
+  // Σ N_n over every kernel size the estimate used (h_mod and h_dir for the double kernel): the pair
+  // interactions of one pass, a cost measure that does not depend on the machine.
+  std::uint64_t pairs = 0;
 };
 
 // eq. (3) with the masses restored, in gather form:

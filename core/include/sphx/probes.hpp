@@ -11,19 +11,19 @@ namespace sphx {
 struct ShellProbes {
   std::size_t perShell = 30;
   std::vector<double> shells = {0.0, 1.0, 2.0};
-  bool operator==(const ShellProbes&) const = default;
+  auto operator<=>(const ShellProbes&) const = default;
 };
 // `count` particles spread in radius: the particles at radial ranks (i + 1/2) N / count (the paper: 100).
 struct RadialSpread {
   std::size_t count = 100;
-  bool operator==(const RadialSpread&) const = default;
+  auto operator<=>(const RadialSpread&) const = default;
 };
 struct ExplicitProbes {
   IdList ids;
-  bool operator==(const ExplicitProbes&) const = default;
+  auto operator<=>(const ExplicitProbes&) const = default;
 };
 struct EveryParticle {
-  bool operator==(const EveryParticle&) const = default;
+  auto operator<=>(const EveryParticle&) const = default;
 };
 using ProbeSpec = std::variant<ShellProbes, RadialSpread, ExplicitProbes, EveryParticle>;
 

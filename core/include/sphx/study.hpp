@@ -65,6 +65,8 @@ class Study {
   const std::vector<ProbeCurves>& curves();
   const std::vector<ProbeOptima>& optima();
   const std::vector<DoubleKernelEstimate>& doubleKernel();
+  // eq. (3) at probe p for any h inside the grid (sweepFieldAt); NaN outside it. Caches nothing.
+  Vec3 fieldAt(std::size_t p, double h);
 
   const StageCounts& counts() const noexcept { return m_counts; }
 

@@ -1,0 +1,77 @@
+#include "scene.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "scenes_all.hpp"
+
+namespace sphx::scenes {
+
+std::string methodName(Method m) {
+  switch (m) {
+    case Method::ErOptimal: return "er-optimal";
+    case Method::DoubleKernel: return "double-kernel";
+    case Method::FixedCount: return "fixed-count";
+  }
+  return "?";
+}
+
+Method parseMethod(const std::string& name) {
+  for (const Method m : {Method::ErOptimal, Method::DoubleKernel, Method::FixedCount})
+    if (methodName(m) == name) return m;
+  throw std::invalid_argument("unknown method '" + name + "' (expected er-optimal, double-kernel or fixed-count)");
+}
+
+namespace {
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument(what);
+}
+bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+}  // namespace
+
+void validate(const SceneParams& p) {
+  require(p.n >= 100 && p.n <= 2000000, "N must lie in [100, 2000000]");
+  require(positive(p.rc) && p.rc <= 100.0, "r_c must lie in (0, 100]");
+  require(positive(p.gamma) && p.gamma <= 10.0, "gamma must lie in (0, 10]");
+  require(positive(p.ratio) && p.ratio <= 16.0, "the kernel ratio k = h_dir/h_mod must lie in (0, 16]");
+  require(positive(p.neighbourPercent) && p.neighbourPercent < 100.0, "the neighbour percentage must lie in (0, 100)");
+  require(p.perShell >= 1 && p.perShell * 3 <= p.n, "probes per shell must lie in [1, N/3]");
+  require(p.spread >= 2 && p.spread <= p.n, "the radial spread needs 2 to N probes");
+  require(p.curveProbes >= 1 && p.curveProbes <= 20, "error-vs-h draws 1 to 20 particles");
+  require(p.hValues >= 10 && p.hValues <= 2000, "the h grid needs 10 to 2000 values");
+  require(!p.gammas.empty() && p.gammas.size() <= 6, "min-error-profile takes 1 to 6 values of gamma");
+  for (const double g : p.gammas) require(positive(g) && g <= 10.0, "every gamma must lie in (0, 10]");
+  require(!p.rcs.empty() && p.rcs.size() <= 6, "direction-vs-ratio takes 1 to 6 values of r_c");
+  for (const double r : p.rcs) require(positive(r) && r <= 100.0, "every r_c must lie in (0, 100]");
+  require(p.repeat >= 1 && p.repeat <= 100, "repeat must lie in [1, 100]");
+}
+
+std::vector<std::string> sceneNames() {
+  return {"overlay", "min-error-profile", "shell-stats", "error-vs-h", "direction-vs-ratio", "double-kernel",
+          "error-vs-time"};
+}
+
+std::unique_ptr<Scene> makeScene(const std::string& name) {
+  if (name == "overlay") return makeOverlayScene();
+  if (name == "min-error-profile") return makeMinErrorProfileScene();
+  if (name == "shell-stats") return makeShellStatsScene();
+  if (name == "error-vs-h") return makeErrorVsHScene();
+  if (name == "direction-vs-ratio") return makeDirectionVsRatioScene();
+  if (name == "double-kernel") return makeDoubleKernelScene();
+  if (name == "error-vs-time") return makeErrorVsTimeScene();
+  std::string known;
+  for (const std::string& n : sceneNames()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown scene '" + name + "' (expected one of " + known + ")");
+}
+
+Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, const std::string& title) {
+  validate(p);
+  const Results results = bench.fulfil(scene.needs(p));
+  Rendered out;
+  scene.build(p, results, out.figure, out.table);
+  if (!title.empty()) out.figure.title = title;
+  validate(out.figure);
+  return out;
+}
+
+}  // namespace sphx::scenes

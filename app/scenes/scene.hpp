@@ -1,0 +1,71 @@
+#pragma once
+// A scene is one of the paper's figures (or a new one) as an object: it declares which particles and
+// which results it needs, the workbench computes exactly that, and the scene builds its figure and the
+// table behind it from those results alone.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "figure.hpp"
+#include "workbench.hpp"
+
+namespace sphx::scenes {
+
+// How the SPH vector of a probe is obtained.
+enum class Method : std::uint8_t {
+  ErOptimal,     // the E_r-minimising h of each probe (the paper's figs 3–8)
+  DoubleKernel,  // modulus at the E_mod-optimal h_mod, direction at h_dir = k·h_mod (figs 11–13)
+  FixedCount,    // modulus at the h giving N_n % of N neighbours, direction at k times it (k = 1: usual SPH)
+};
+std::string methodName(Method m);
+Method parseMethod(const std::string& name);  // throws std::invalid_argument listing the names
+
+struct SceneParams {
+  std::size_t n = 10000;
+  double rc = 0.25;
+  double gamma = 5.0 / 3.0;
+  std::uint64_t seed = 1;
+  Method method = Method::ErOptimal;
+  double ratio = 2.0;             // k = h_dir / h_mod (the GUI's h/h_opt)
+  double neighbourPercent = 10.0;  // N_n as % of N for Method::FixedCount
+  std::size_t perShell = 30;      // probes per shell r/r_c = 0, 1, 2
+  std::size_t spread = 100;       // probes spread in radius (min-error-profile)
+  std::size_t curveProbes = 10;   // particles whose E(h) curves are drawn (error-vs-h)
+  std::size_t hValues = 200;
+  std::vector<double> gammas = {7.0 / 5.0, 2.0};  // one curve each (min-error-profile)
+  std::vector<double> rcs = {0.25, 0.5, 1.0};     // one panel each (direction-vs-ratio)
+  // error-vs-time: the cost axis is the measured median run time, or (for reproducible pictures)
+  // the number of kernel-pair evaluations, which the run time follows.
+  bool costInPairs = false;
+  int repeat = 5;                 // timed repetitions (error-vs-time)
+};
+
+// Throws std::invalid_argument naming the first value out of range.
+void validate(const SceneParams& p);
+
+class Scene {
+ public:
+  virtual ~Scene() = default;
+  virtual std::string name() const = 0;
+  virtual std::string description() const = 0;
+  // What the scene needs for these parameters; nothing else gets computed.
+  virtual Needs needs(const SceneParams& p) const = 0;
+  // Builds the figure and its table from the fulfilled needs (computes nothing new).
+  virtual void build(const SceneParams& p, const Results& r, Figure& figure, DataTable& table) const = 0;
+};
+
+// Every scene, in the order the GUI lists them.
+std::vector<std::string> sceneNames();
+// Throws std::invalid_argument for an unknown name, listing the known ones.
+std::unique_ptr<Scene> makeScene(const std::string& name);
+
+struct Rendered {
+  Figure figure;
+  DataTable table;
+};
+// validate(p), needs, fulfil on the workbench, build: the whole path from parameters to a figure.
+// A non-empty title replaces the scene's own (a preset's "Fig. 3: …").
+Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, const std::string& title = "");
+
+}  // namespace sphx::scenes

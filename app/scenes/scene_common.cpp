@@ -1,0 +1,113 @@
+#include "scene_common.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+
+namespace sphx::scenes {
+
+StudyParams shellStudy(const SceneParams& p) {
+  StudyParams s;
+  s.n = p.n;
+  s.rc = p.rc;
+  s.seed = p.seed;
+  s.gamma = p.gamma;
+  s.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
+  s.hValues = p.hValues;
+  s.ratio = p.ratio;
+  if (p.method == Method::FixedCount) {
+    const auto count = static_cast<std::size_t>(std::llround(p.neighbourPercent / 100.0 * static_cast<double>(p.n)));
+    s.modulus = ModulusFromCount{std::max<std::size_t>(count, 1)};
+  } else {
+    s.modulus = ModulusFromEmod{};
+  }
+  return s;
+}
+
+StudyNeed methodNeed(const SceneParams& p) {
+  StudyNeed need;
+  need.params = shellStudy(p);
+  if (p.method == Method::ErOptimal) {
+    need.depth = Depth::Optima;
+    need.fieldAtErOptimum = true;
+  } else {
+    need.depth = Depth::DoubleKernel;
+  }
+  return need;
+}
+
+ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::size_t q) {
+  ProbeEstimate e;
+  if (p.method == Method::ErOptimal) {
+    const Optimum& o = r.optima[q].byEr;
+    e.field = r.erField[q];
+    e.errors = o.errors;
+    e.h = o.h;
+    e.nNgb = o.nNgb;
+  } else {
+    const DoubleKernelEstimate& d = r.doubleKernel[q];
+    e.field = d.field;
+    e.errors = d.errors;
+    e.h = d.hMod;
+    e.nNgb = d.nNgbMod;
+  }
+  return e;
+}
+
+std::string methodLabel(const SceneParams& p) {
+  switch (p.method) {
+    case Method::ErOptimal: return "SPH at the E_r-optimal h";
+    case Method::DoubleKernel: return "double kernel: h_mod from min E_mod, h_dir = " + fixed(p.ratio, 3) + " h_mod";
+    case Method::FixedCount:
+      return "N_n = " + fixed(p.neighbourPercent, 2) + " % of N" +
+             (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
+  }
+  return "";
+}
+
+std::string shellLabel(double shell) {
+  static const std::array<const char*, 3> names = {"inner", "middle", "outer"};
+  const auto i = static_cast<std::size_t>(std::llround(shell));
+  std::string s = "r/r_c ≈ " + fixed(shell, 2);
+  if (std::abs(shell - static_cast<double>(i)) < 1e-12 && i < names.size()) s += std::string(" (") + names[i] + ")";
+  return s;
+}
+
+Colour shellColour(std::size_t shell) {
+  static const std::array<Colour, 3> c = {Colour::Vermillion, Colour::Blue, Colour::Green};
+  return c[shell % c.size()];
+}
+
+Dash shellDash(std::size_t shell) {
+  static const std::array<Dash, 3> d = {Dash::Solid, Dash::Dashed, Dash::DashDot};
+  return d[shell % d.size()];
+}
+
+std::string fixed(double v, int digits) {
+  // Shortest of %.{digits}g, so 0.25 prints as 0.25 and 2 as 2.
+  std::array<char, 64> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.*g", digits, v);
+  return buf.data();
+}
+
+std::string gammaText(double gamma) {
+  for (int den = 1; den <= 5; ++den) {
+    const double num = gamma * den;
+    if (std::abs(num - std::round(num)) < 1e-9 * den) {
+      const long n = std::lround(num);
+      return den == 1 ? std::to_string(n) : std::to_string(n) + "/" + std::to_string(den);
+    }
+  }
+  return fixed(gamma, 4);
+}
+
+std::string footnote(const SceneParams& p, bool withMethod) {
+  std::string s = "Plummer sphere, N = " + std::to_string(p.n) + ", r_c = " + fixed(p.rc, 4) + ", γ = " +
+                  gammaText(p.gamma) + ", seed " + std::to_string(p.seed) + ", cubic-spline kernel";
+  if (withMethod) s += "; " + methodLabel(p);
+  return s;
+}
+
+double percentOf(double count, std::size_t n) { return 100.0 * count / static_cast<double>(n); }
+
+}  // namespace sphx::scenes

@@ -1,0 +1,316 @@
+#include "vtk_figure.hpp"
+
+#include <vtkAxis.h>
+#include <vtkBrush.h>
+#include <vtkChartLegend.h>
+#include <vtkChartXY.h>
+#include <vtkContextActor.h>
+#include <vtkContextScene.h>
+#include <vtkDoubleArray.h>
+#include <vtkNew.h>
+#include <vtkPen.h>
+#include <vtkPlotLine.h>
+#include <vtkPlotPoints.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+#include <vtkStringArray.h>
+#include <vtkTable.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+
+namespace sphx::scenes {
+
+namespace {
+
+// DejaVu Sans carries the Greek letters and symbols the labels use (γ, Θ, ∇, ρ, ∛); VTK's built-in
+// Arial does not.
+const char* fontFile() {
+  static const std::string path = [] {
+    for (const char* p : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/dejavu/DejaVuSans.ttf"})
+      if (std::filesystem::exists(p)) return std::string(p);
+    return std::string();
+  }();
+  return path.empty() ? nullptr : path.c_str();
+}
+
+void styleText(vtkTextProperty* t, int size, bool bold = false) {
+  if (const char* f = fontFile()) {
+    t->SetFontFamily(VTK_FONT_FILE);
+    t->SetFontFile(f);
+  }
+  t->SetFontSize(size);
+  t->SetBold(bold);
+  t->SetColor(0.1, 0.1, 0.1);
+}
+
+int penType(Dash d) {
+  switch (d) {
+    case Dash::Solid: return vtkPen::SOLID_LINE;
+    case Dash::Dashed: return vtkPen::DASH_LINE;
+    case Dash::DashDot: return vtkPen::DASH_DOT_LINE;
+    case Dash::Dotted: return vtkPen::DOT_LINE;
+  }
+  return vtkPen::SOLID_LINE;
+}
+
+// A fitted range for the data of one axis: finite values (and > 0 on a log axis), padded a little.
+std::array<double, 2> fitRange(const Panel& p, bool xAxis) {
+  const Axis& ax = xAxis ? p.x : p.y;
+  if (ax.range) return *ax.range;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Series& s : p.series)
+    for (const double v : xAxis ? s.x : s.y)
+      if (std::isfinite(v) && (!ax.log || v > 0.0)) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+  if (!(lo <= hi)) return ax.log ? std::array<double, 2>{0.1, 10.0} : std::array<double, 2>{0.0, 1.0};
+  // A legend sits in the top right corner: leave it headroom above the data.
+  const double headroom = !xAxis && p.legend && (p.legendCorner == Corner::TopRight || p.legendCorner == Corner::TopLeft) ? 0.2 : 0.0;
+  if (ax.log) {
+    double a = std::log10(lo), b = std::log10(hi);
+    if (b - a < 0.3) {
+      a -= 0.15;
+      b += 0.15;
+    }
+    const double pad = 0.04 * (b - a);
+    return {std::pow(10.0, a - pad), std::pow(10.0, b + pad + headroom * (b - a))};
+  }
+  if (hi - lo < 1e-300) {
+    const double d = std::max(std::abs(lo), 1.0) * 0.5;
+    return {lo - d, hi + d};
+  }
+  const double pad = 0.05 * (hi - lo);
+  return {lo - pad, hi + pad + headroom * (hi - lo)};
+}
+
+vtkSmartPointer<vtkTable> tableOf(const Series& s, const Axis& xa, const Axis& ya) {
+  vtkNew<vtkDoubleArray> x, y;
+  x->SetName("x");
+  y->SetName(s.name.empty() ? "y" : s.name.c_str());
+  const bool pairs = s.kind == Series::Kind::Segments;
+  const std::size_t step = pairs ? 2 : 1;
+  auto ok = [&](std::size_t i) {
+    return std::isfinite(s.x[i]) && std::isfinite(s.y[i]) && (!xa.log || s.x[i] > 0.0) && (!ya.log || s.y[i] > 0.0);
+  };
+  for (std::size_t i = 0; i + step - 1 < s.x.size(); i += step) {
+    if (!ok(i) || (pairs && !ok(i + 1))) continue;  // undefined values are never drawn
+    for (std::size_t k = i; k < i + step; ++k) {
+      x->InsertNextValue(s.x[k]);
+      y->InsertNextValue(s.y[k]);
+    }
+  }
+  auto t = vtkSmartPointer<vtkTable>::New();
+  t->AddColumn(x);
+  t->AddColumn(y);
+  return t;
+}
+
+// Ticks for a log axis: the decades, with 2 and 5 in between where the axis has room.
+void logTicks(vtkAxis* axis, double lo, double hi, double pixels) {
+  vtkNew<vtkDoubleArray> pos;
+  vtkNew<vtkStringArray> labels;
+  const int d0 = static_cast<int>(std::floor(std::log10(lo))), d1 = static_cast<int>(std::ceil(std::log10(hi)));
+  int decades = 0;
+  for (int d = d0; d <= d1; ++d) decades += std::pow(10.0, d) >= lo && std::pow(10.0, d) <= hi;
+  // 2 and 5 as well where there is room for them: few decades, or a long axis.
+  const bool room = decades < 2 || (decades < 4 && pixels / decades > 150.0);
+  const std::vector<double> mantissas = room ? std::vector<double>{1, 2, 5} : std::vector<double>{1};
+  for (int d = d0; d <= d1; ++d)
+    for (const double m : mantissas) {
+      const double v = m * std::pow(10.0, d);
+      if (v < lo || v > hi) continue;
+      pos->InsertNextValue(std::log10(v));  // a log axis places ticks in log10 units
+      std::array<char, 32> buf{};
+      std::snprintf(buf.data(), buf.size(), "%g", v);
+      labels->InsertNextValue(buf.data());
+    }
+  axis->SetCustomTickPositions(pos, labels);
+}
+
+}  // namespace
+
+struct FigureView::Impl {
+  Figure figure;
+  vtkNew<vtkRenderer> renderer;
+  vtkNew<vtkContextActor> actor;
+  vtkNew<vtkTextActor> title, footnote;
+  std::vector<vtkSmartPointer<vtkChartXY>> charts;
+  std::vector<std::array<double, 4>> plotRects;  // x, y, w, h in pixels
+  int width = 1200, height = 800;
+  std::string wrapped;
+
+  // Breaks the text at spaces into lines of at most `columns` characters; returns the line count.
+  int wrap(const std::string& text, std::size_t columns) {
+    wrapped.clear();
+    int lines = text.empty() ? 0 : 1;
+    std::size_t lineStart = 0, lastSpace = std::string::npos;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      wrapped += text[i];
+      if (text[i] == ' ') lastSpace = wrapped.size() - 1;
+      // Count code points, not bytes, so Greek letters take one column.
+      std::size_t cols = 0;
+      for (std::size_t k = lineStart; k < wrapped.size(); ++k) cols += (static_cast<unsigned char>(wrapped[k]) & 0xC0U) != 0x80U;
+      if (cols > columns && lastSpace != std::string::npos && lastSpace > lineStart) {
+        wrapped[lastSpace] = '\n';
+        lineStart = lastSpace + 1;
+        lastSpace = std::string::npos;
+        ++lines;
+      }
+    }
+    return lines;
+  }
+
+  Impl() {
+    renderer->SetBackground(1.0, 1.0, 1.0);
+    renderer->AddActor(actor);
+    renderer->AddActor2D(title);
+    renderer->AddActor2D(footnote);
+    title->GetTextProperty()->SetJustificationToCentered();
+    title->GetTextProperty()->SetVerticalJustificationToTop();
+    footnote->GetTextProperty()->SetJustificationToLeft();
+    footnote->GetTextProperty()->SetVerticalJustificationToBottom();
+  }
+
+  void rebuild() {
+    vtkContextScene* scene = actor->GetScene();
+    scene->ClearItems();
+    charts.clear();
+    for (const Panel& p : figure.panels) {
+      auto chart = vtkSmartPointer<vtkChartXY>::New();
+      chart->SetAutoSize(false);
+      chart->SetLayoutStrategy(vtkChart::AXES_TO_RECT);
+      chart->SetTitle(p.title);
+      chart->SetShowLegend(p.legend);
+      const bool left = p.legendCorner == Corner::TopLeft || p.legendCorner == Corner::BottomLeft;
+      const bool top = p.legendCorner == Corner::TopLeft || p.legendCorner == Corner::TopRight;
+      chart->GetLegend()->SetHorizontalAlignment(left ? vtkChartLegend::LEFT : vtkChartLegend::RIGHT);
+      chart->GetLegend()->SetVerticalAlignment(top ? vtkChartLegend::TOP : vtkChartLegend::BOTTOM);
+      chart->GetLegend()->GetBrush()->SetColor(255, 255, 255, 230);
+      chart->GetLegend()->SetDragEnabled(false);
+      for (const Series& s : p.series) {
+        const auto t = tableOf(s, p.x, p.y);
+        const auto c = rgb(s.colour);
+        vtkPlot* plot = chart->AddPlot(s.kind == Series::Kind::Points ? vtkChart::POINTS : vtkChart::LINE);
+        plot->SetInputData(t, 0, 1);
+        plot->SetLabel(s.name);
+        plot->SetLegendVisibility(!s.name.empty());
+        plot->SetColor(c[0], c[1], c[2], 255);
+        plot->SetWidth(s.width);
+        plot->GetPen()->SetLineType(penType(s.dash));
+        if (auto* pts = vtkPlotPoints::SafeDownCast(plot); pts != nullptr && s.kind == Series::Kind::Points) {
+          pts->SetMarkerStyle(vtkPlotPoints::CIRCLE);
+          pts->SetMarkerSize(s.width);
+        }
+        if (auto* line = vtkPlotLine::SafeDownCast(plot)) {
+          line->SetMarkerStyle(vtkPlotPoints::NONE);
+          line->SetPolyLine(s.kind != Series::Kind::Segments);
+        }
+      }
+      scene->AddItem(chart);
+      charts.push_back(chart);
+    }
+    title->SetInput(figure.title.c_str());
+    layout();
+  }
+
+  void layout() {
+    const double s = std::clamp(std::min(width / 1200.0, height / 800.0), 0.5, 4.0);
+    auto px = [&](double v) { return static_cast<int>(std::lround(v * s)); };
+    styleText(title->GetTextProperty(), px(22), true);
+    title->SetPosition(width / 2.0, height - px(10));
+    styleText(footnote->GetTextProperty(), px(13));
+    footnote->GetTextProperty()->SetColor(0.35, 0.35, 0.35);
+    const int footLines = wrap(figure.footnote, static_cast<std::size_t>(std::max(20.0, (width - px(24)) / (0.56 * px(13)))));
+    footnote->SetInput(wrapped.c_str());
+    footnote->SetPosition(px(12), px(6));
+    const double top = height - px(46), bottom = px(8) + footLines * px(17);
+    const double cellW = static_cast<double>(width) / figure.cols;
+    const double cellH = (top - bottom) / figure.rows;
+    const double ml = px(84), mr = px(18), mt = px(34), mb = px(58);
+    plotRects.assign(figure.panels.size(), {});
+    for (std::size_t i = 0; i < figure.panels.size(); ++i) {
+      const Panel& p = figure.panels[i];
+      vtkChartXY* chart = charts[i];
+      const double x = p.col * cellW + (p.y.visible ? ml : px(18));
+      const double y = top - (p.row + 1) * cellH + mb;
+      const double w = std::max(cellW - (x - p.col * cellW) - mr, 10.0);
+      const double h = std::max(cellH - mb - mt, 10.0);
+      plotRects[i] = {x, y, w, h};
+      chart->SetSize(vtkRectf(static_cast<float>(x), static_cast<float>(y), static_cast<float>(w), static_cast<float>(h)));
+      styleText(chart->GetTitleProperties(), px(16), true);
+      styleText(chart->GetLegend()->GetLabelProperties(), px(14));
+      chart->GetLegend()->SetLabelSize(px(14));
+      std::array<double, 2> xr = fitRange(p, true), yr = fitRange(p, false);
+      if (p.equalAspect && !p.x.log && !p.y.log) {
+        const double ux = (xr[1] - xr[0]) / w, uy = (yr[1] - yr[0]) / h;
+        (void)uy;
+        yr[0] = yr[1] - ux * h;  // x is kept; y follows from the top down (the arrows hang from y = 0)
+      }
+      for (const int which : {vtkAxis::BOTTOM, vtkAxis::LEFT}) {
+        const bool isX = which == vtkAxis::BOTTOM;
+        const Axis& a = isX ? p.x : p.y;
+        const auto& r = isX ? xr : yr;
+        vtkAxis* axis = chart->GetAxis(which);
+        axis->SetTitle(a.label);
+        axis->SetLogScale(a.log);
+        axis->SetBehavior(vtkAxis::FIXED);
+        axis->SetUnscaledRange(r[0], r[1]);
+        if (a.log) logTicks(axis, r[0], r[1], isX ? w : h);
+        else axis->SetCustomTickPositions(nullptr, nullptr);
+        axis->SetLabelsVisible(a.visible);
+        axis->SetTicksVisible(a.visible);
+        axis->SetAxisVisible(a.visible);
+        axis->SetGridVisible(a.visible);
+        axis->GetGridPen()->SetColor(225, 225, 225, 255);
+        styleText(axis->GetTitleProperties(), px(15));
+        styleText(axis->GetLabelProperties(), px(13));
+      }
+    }
+  }
+};
+
+FigureView::FigureView() : m_impl(std::make_unique<Impl>()) {}
+FigureView::~FigureView() = default;
+
+void FigureView::setFigure(const Figure& figure) {
+  validate(figure);
+  m_impl->figure = figure;
+  m_impl->rebuild();
+}
+
+void FigureView::resize(int w, int h) {
+  m_impl->width = std::max(w, 16);
+  m_impl->height = std::max(h, 16);
+  if (!m_impl->charts.empty() || !m_impl->figure.title.empty()) m_impl->layout();
+}
+
+vtkRenderer* FigureView::renderer() const { return m_impl->renderer; }
+
+FigureView::Hit FigureView::hitTest(int px, int py) const {
+  for (std::size_t i = 0; i < m_impl->plotRects.size(); ++i) {
+    const auto& r = m_impl->plotRects[i];
+    if (px < r[0] || px > r[0] + r[2] || py < r[1] || py > r[1] + r[3]) continue;
+    Hit hit;
+    hit.panel = static_cast<int>(i);
+    vtkAxis* ax = m_impl->charts[i]->GetAxis(vtkAxis::BOTTOM);
+    vtkAxis* ay = m_impl->charts[i]->GetAxis(vtkAxis::LEFT);
+    auto map = [](vtkAxis* a, double f) {
+      const double lo = a->GetMinimum(), hi = a->GetMaximum();  // log10 values on a log axis
+      const double v = lo + f * (hi - lo);
+      return a->GetLogScale() ? std::pow(10.0, v) : v;
+    };
+    hit.x = map(ax, (px - r[0]) / r[2]);
+    hit.y = map(ay, (py - r[1]) / r[3]);
+    return hit;
+  }
+  return {};
+}
+
+}  // namespace sphx::scenes

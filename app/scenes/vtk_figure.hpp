@@ -1,0 +1,38 @@
+#pragma once
+// A Figure as VTK props: one vtkChartXY per panel in a context scene, the title and the footnote, laid
+// out in pixels for a given window size. The GUI puts renderer() into its own render window; the
+// off-screen path (render.hpp) into an off-screen one, so both draw the very same props.
+#include <memory>
+
+#include "figure.hpp"
+
+class vtkRenderer;
+
+namespace sphx::scenes {
+
+class FigureView {
+ public:
+  FigureView();
+  ~FigureView();
+  FigureView(const FigureView&) = delete;
+  FigureView& operator=(const FigureView&) = delete;
+
+  // Replaces the shown figure (validated first; throws std::invalid_argument).
+  void setFigure(const Figure& figure);
+  // Lays the panels out for a window of w × h device pixels; fonts scale with the size.
+  void resize(int w, int h);
+  vtkRenderer* renderer() const;
+
+  // The panel under a device pixel (origin bottom-left) and the data coordinates there, if any.
+  struct Hit {
+    int panel = -1;
+    double x = 0.0, y = 0.0;
+  };
+  Hit hitTest(int px, int py) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace sphx::scenes

@@ -1,0 +1,97 @@
+#pragma once
+// What scenes ask for and the object that computes it. A scene lists studies (a sample, its probes, and
+// how far down the stages it needs to go) and timed whole-field runs; the workbench keeps one Study
+// per sample and probe set, so a later request that changes only γ or k reuses every stage above it.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <tuple>
+#include <vector>
+
+#include "sphx/errors.hpp"
+#include "sphx/study.hpp"
+
+namespace sphx::scenes {
+
+enum class Depth : std::uint8_t { Curves, Optima, DoubleKernel };
+
+struct StudyNeed {
+  StudyParams params;
+  Depth depth = Depth::Optima;
+  bool fieldAtErOptimum = false;    // the SPH vector at each probe's E_r-optimal h (the overlay)
+  std::vector<double> modRatios;    // errors at h = t·h_opt(E_mod) for each t (fig. 10's E_dir(h/h_opt))
+};
+
+// A whole-field evaluation at all N particles of a study's sample, timed, with its errors at the probes.
+struct FieldNeed {
+  enum class Kind : std::uint8_t { Single, Double };
+  Kind kind = Kind::Single;
+  double neighbourPercent = 10.0;  // h_i (h_mod for the double kernel) gives this % of N as neighbours
+  double ratio = 2.0;              // h_dir / h_mod (double kernel)
+};
+
+struct Needs {
+  std::vector<StudyNeed> studies;
+  std::vector<FieldNeed> fields;   // on the sample and probes of studies[0]
+  int repeat = 1;                  // timed repetitions of each field run; the median is reported
+  bool timeOracle = false;         // also time studies[0]'s sweep from scratch (the per-probe optimum)
+};
+
+struct StudyResult {
+  StudyParams params;
+  ProbeSet probes;
+  std::vector<double> radius;      // |x| of each probe
+  std::vector<ProbeCurves> curves;
+  std::vector<double> h;           // the grid values the curves use
+  std::vector<ProbeOptima> optima;                    // Depth ≥ Optima
+  std::vector<DoubleKernelEstimate> doubleKernel;     // Depth = DoubleKernel
+  std::vector<Vec3> erField;                          // fieldAtErOptimum
+  std::vector<std::vector<ErrorTerms>> modRatio;      // [t][probe]
+};
+
+struct FieldResult {
+  FieldNeed need;
+  double medianS = 0.0, minS = 0.0;
+  std::uint64_t pairs = 0;
+  std::vector<ErrorTerms> probeErrors;  // at studies[0]'s probes
+  std::vector<std::uint32_t> probeNeighbours;
+};
+
+struct Results {
+  std::vector<StudyResult> studies;
+  std::vector<FieldResult> fields;
+  double oracleMedianS = 0.0;     // timeOracle: the sweep to both optima, from scratch
+  std::uint64_t oraclePairs = 0;  // its pair work: every pair once for ρ(h), plus Σ_h N_n(h) per probe
+  std::size_t threads = 1;
+};
+
+// What the workbench has computed since it was made: every stage of every study, plus whole-field work.
+struct WorkCounts {
+  StageCounts stages;
+  int wholeFieldRuns = 0;            // evaluations of the field at all N particles
+  std::uint64_t wholeFieldPairs = 0;
+  std::size_t probeCurves = 0;       // probes whose E(h) curves were computed
+};
+
+class Workbench {
+ public:
+  Workbench();
+  ~Workbench();
+  Workbench(const Workbench&) = delete;
+  Workbench& operator=(const Workbench&) = delete;
+
+  Results fulfil(const Needs& needs);
+  WorkCounts counts() const;
+
+ private:
+  using SampleKey = std::tuple<std::size_t, double, std::uint64_t, ProbeSpec, std::size_t>;
+  Study& studyFor(const StudyParams& p);
+  StudyResult runStudy(const StudyNeed& need);
+  std::map<SampleKey, std::unique_ptr<Study>> m_studies;
+  StageCounts m_retired;  // counts of studies dropped from the cache
+  int m_wholeFieldRuns = 0;
+  std::uint64_t m_wholeFieldPairs = 0;
+  std::size_t m_probeCurves = 0;
+};
+
+}  // namespace sphx::scenes

@@ -1,0 +1,79 @@
+// `sphx render` end to end (label "render": it needs Xvfb, which it starts itself when there is no
+// display): a PNG and its CSV from a scene or a preset, with DISPLAY unset, and clean refusals.
+#include <gtest/gtest.h>
+
+#include "cli_fixture.hpp"
+#include "image.hpp"
+
+namespace sphx::cli {
+namespace {
+
+bool isPng(const fs::path& p) { return slurp(p).rfind("\x89PNG\r\n\x1a\n", 0) == 0; }
+
+TEST_F(Cli, RenderWorksWithNoDisplayAtAll) {
+  const CliRun r = sphx("render --scene shell-stats --N 2000 --per-shell 8 --h-values 40 --size 640x400 --out " +
+                        quote(file("s.png").string()) + " --data " + quote(file("s.csv").string()) ,
+                        /*withoutDisplay=*/true);
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  ASSERT_TRUE(isPng(file("s.png")));
+  const scenes::Image img = scenes::readPng(file("s.png"));
+  EXPECT_EQ(img.width, 640);
+  EXPECT_EQ(img.height, 400);
+  // The CSV has a header and one row per probe (3 shells × 8).
+  const std::string csv = slurp(file("s.csv"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 3 * 8);
+  EXPECT_EQ(csv.rfind("shell,index,id,r_over_rc,h,e_r,e_mod,e_dir,cos_theta,n_ngb_percent\n", 0), 0U);
+  EXPECT_EQ(listing(), (std::vector<std::string>{"s.csv", "s.png"}));  // nothing else left behind
+}
+
+TEST_F(Cli, RenderAPresetIsTheSceneWithThePapersParameters) {
+  const CliRun r = sphx("render --preset fig9 --N 2000 --h-values 40 --size 600x400 --out " + quote(file("f.png").string()) +
+                        " --data " + quote(file("f.csv").string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(isPng(file("f.png")));
+  // fig9 is error-vs-h for 10 particles at r_c = 0.5: h/r_c and h share the factor r_c = 0.5.
+  EXPECT_EQ(slurp(file("f.csv")).rfind("id,r_over_rc,h_over_rc,e_r,e_mod,e_dir,n_ngb\n", 0), 0U);
+}
+
+TEST_F(Cli, RenderRefusesBadInputAndWritesNothing) {
+  const std::string out = " --out " + quote(file("x.png").string());
+  struct Case {
+    std::string args;
+    int code;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {"render --scene nope" + out, 2, "unknown scene 'nope'"},
+      {"render --preset fig99" + out, 2, "no preset 'fig99'"},
+      {"render --scene overlay --preset fig3" + out, 2, "exactly one of"},
+      {"render --scene overlay" + std::string(), 2, "--out"},
+      {"render --scene overlay --size 12x" + out, 2, "--size"},
+      {"render --scene overlay --method best" + out, 2, "unknown method"},
+      {"render --scene overlay --gamma -1" + out, 2, "gamma"},
+      {"render --scene overlay --N 50" + out, 2, "--N"},
+      {"render --scene overlay --out /nonexistent/dir/x.png", 1, "/nonexistent/dir/x.png"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const CliRun r = sphx(c.args);
+    EXPECT_EQ(r.code, c.code);
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+    EXPECT_TRUE(listing().empty());
+  }
+  // A bad preset file names itself and what is wrong.
+  write("bad.json", R"({"scene": "overlay", "params": {"rc": "zero"}})");
+  const CliRun r = sphx("render --preset " + quote(file("bad.json").string()) + out);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("bad.json: 'rc' must be a number"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(file("x.png")));
+}
+
+TEST_F(Cli, RenderListsScenesAndPresets) {
+  const CliRun r = sphx("render --list");
+  ASSERT_EQ(r.code, 0);
+  for (const char* s : {"scene  overlay", "scene  error-vs-time", "preset fig1 ", "preset fig13 "})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s;
+}
+
+}  // namespace
+}  // namespace sphx::cli

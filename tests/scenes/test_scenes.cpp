@@ -1,0 +1,317 @@
+// Display-free tests of the scene layer: what each scene asks the workbench to compute (and nothing
+// more), that the figures draw the numbers of the study, presets, and the image comparison.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <fstream>
+#include <numbers>
+
+#include "image.hpp"
+#include "presets.hpp"
+#include "scene.hpp"
+#include "sphx/estimators.hpp"
+
+namespace sphx::scenes {
+namespace {
+
+SceneParams small() {
+  SceneParams p;
+  p.n = 3000;
+  p.perShell = 10;
+  p.hValues = 60;
+  p.spread = 20;
+  p.curveProbes = 4;
+  p.repeat = 1;
+  p.costInPairs = true;
+  return p;
+}
+
+Rendered run(const std::string& name, const SceneParams& p, Workbench& bench) {
+  return runScene(*makeScene(name), p, bench);
+}
+
+TEST(SceneNeeds, OverlayComputesOnlyTheProbesAndNeverTheWholeField) {
+  Workbench bench;
+  const SceneParams p = small();
+  run("overlay", p, bench);
+  const WorkCounts c = bench.counts();
+  EXPECT_EQ(c.wholeFieldRuns, 0);
+  EXPECT_EQ(c.wholeFieldPairs, 0U);
+  EXPECT_EQ(c.probeCurves, 3 * p.perShell);  // E(h) curves for the 3 × perShell probes only
+  EXPECT_EQ(c.stages.particles, 1);
+  EXPECT_EQ(c.stages.densities, 1);
+  EXPECT_EQ(c.stages.optima, 1);
+  EXPECT_EQ(c.stages.doubleKernel, 0);  // the E_r-optimal method needs no double kernel
+}
+
+TEST(SceneNeeds, EveryGammaOfTheProfileReusesTheSampleTreeAndDensities) {
+  Workbench bench;
+  SceneParams p = small();
+  p.gammas = {7.0 / 5.0, 5.0 / 3.0, 2.0};
+  run("min-error-profile", p, bench);
+  const WorkCounts c = bench.counts();
+  EXPECT_EQ(c.stages.particles, 1);
+  EXPECT_EQ(c.stages.geometry, 1);
+  EXPECT_EQ(c.stages.densities, 1);
+  EXPECT_EQ(c.stages.pressure, 3);
+  EXPECT_EQ(c.stages.optima, 3);
+  EXPECT_EQ(c.wholeFieldRuns, 0);
+}
+
+TEST(SceneNeeds, ChangingOnlyTheKernelRatioRedoesOnlyTheDoubleKernel) {
+  Workbench bench;
+  SceneParams p = small();
+  p.method = Method::DoubleKernel;
+  run("overlay", p, bench);
+  const WorkCounts before = bench.counts();
+  p.ratio = std::cbrt(2.0);
+  run("overlay", p, bench);
+  const WorkCounts after = bench.counts();
+  EXPECT_EQ(after.stages.densities, before.stages.densities);
+  EXPECT_EQ(after.stages.optima, before.stages.optima);
+  EXPECT_EQ(after.stages.doubleKernel, before.stages.doubleKernel + 1);
+}
+
+TEST(SceneNeeds, ErrorVsTimeRunsEachWholeFieldMethodOncePerRepeat) {
+  Workbench bench;
+  SceneParams p = small();
+  p.repeat = 2;
+  p.costInPairs = false;
+  const Rendered r = run("error-vs-time", p, bench);
+  // 6 single-kernel fractions, 4 + 4 double-kernel h_mod, each timed `repeat` times.
+  EXPECT_EQ(bench.counts().wholeFieldRuns, 14 * p.repeat);
+  EXPECT_EQ(r.table.values.size(), 15U);  // and the oracle
+}
+
+TEST(SceneNeeds, ErrorVsTimePairCountsFollowTheNeighbourDefinition) {
+  // A single kernel at a fixed count visits exactly N_n = count others per particle: N·count pairs.
+  Workbench bench;
+  SceneParams p = small();
+  const Rendered r = run("error-vs-time", p, bench);
+  const double count = std::round(0.01 * static_cast<double>(p.n));  // the 1 % row
+  const auto& row = r.table.values.front();
+  EXPECT_EQ(row[0], 1.0);
+  EXPECT_EQ(row[4], count * static_cast<double>(p.n));
+}
+
+// The overlay draws, for every probe, the exact vector straight down with length ∝ |e| and the SPH
+// vector turned clockwise by Θ with length ∝ |a|; check the drawing against the study's numbers.
+TEST(Overlay, ArrowsHaveTheModuliAndTheClockwiseAngleOfTheEstimate) {
+  Workbench bench;
+  const SceneParams p = small();
+  const Rendered r = run("overlay", p, bench);
+  // Recompute the expected vectors independently: the SPH field at the E_r-optimal h of each probe.
+  StudyParams sp;
+  sp.n = p.n;
+  sp.rc = p.rc;
+  sp.seed = p.seed;
+  sp.gamma = p.gamma;
+  sp.hValues = p.hValues;
+  sp.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
+  Study study(sp);
+  const auto& curves = study.curves();
+  const auto& optima = study.optima();
+  ASSERT_EQ(r.figure.panels.size(), 3U);
+  std::size_t checked = 0;
+  for (std::size_t s = 0; s < 3; ++s) {
+    const Series& exact = r.figure.panels[s].series[0];
+    const Series& sph = r.figure.panels[s].series[1];
+    ASSERT_EQ(exact.x.size(), 6 * p.perShell);  // shaft + two head strokes, 2 points each
+    // Rows of the table for this shell, in drawing order.
+    std::vector<std::size_t> rows;
+    for (std::size_t i = 0; i < r.table.values.size(); ++i)
+      if (r.table.values[i][0] == static_cast<double>(s)) rows.push_back(i);
+    ASSERT_EQ(rows.size(), p.perShell);
+    double scale = 0.0;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const auto id = static_cast<ParticleId>(r.table.values[rows[k]][1]);
+      const auto& ids = study.probes().ids;
+      const std::size_t q = static_cast<std::size_t>(std::find(ids.begin(), ids.end(), id) - ids.begin());
+      const Vec3 e = curves[q].exact;
+      const Vec3 a = study.fieldAt(q, optima[q].byEr.h);
+      const double ex = exact.x[6 * k + 1] - exact.x[6 * k], ey = exact.y[6 * k + 1] - exact.y[6 * k];
+      const double ax = sph.x[6 * k + 1] - sph.x[6 * k], ay = sph.y[6 * k + 1] - sph.y[6 * k];
+      EXPECT_EQ(ex, 0.0);
+      EXPECT_LT(ey, 0.0);  // toward the centre: down
+      if (k == 0) scale = -ey / e.norm();
+      EXPECT_NEAR(-ey, scale * e.norm(), 1e-9 * scale * e.norm());
+      EXPECT_NEAR(std::hypot(ax, ay), scale * a.norm(), 1e-9 * scale * a.norm());
+      // Clockwise from "down" by Θ: the x component is −|a| sin Θ, so it points left, never right.
+      const double theta = std::acos(std::clamp(e.normalized().dot(a.normalized()), -1.0, 1.0));
+      EXPECT_NEAR(std::atan2(-ax, -ay), theta, 1e-9);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 3 * p.perShell);
+}
+
+TEST(Figures, EveryScenesFigureHasLabelledAxesALegendAndSomethingToDraw) {
+  Workbench bench;
+  for (const std::string& name : sceneNames()) {
+    SCOPED_TRACE(name);
+    const Rendered r = run(name, small(), bench);
+    EXPECT_FALSE(r.figure.title.empty());
+    EXPECT_FALSE(r.figure.footnote.empty());
+    bool legend = false, xLabel = false, yLabel = false;
+    for (const Panel& p : r.figure.panels) {
+      legend = legend || p.legend;
+      xLabel = xLabel || !p.x.label.empty();
+      yLabel = yLabel || !p.y.label.empty() || !p.y.visible;
+      std::size_t finite = 0;
+      for (const Series& s : p.series)
+        for (std::size_t i = 0; i < s.x.size(); ++i) finite += std::isfinite(s.x[i]) && std::isfinite(s.y[i]);
+      EXPECT_GT(finite, 0U) << p.title;
+    }
+    EXPECT_TRUE(legend);
+    EXPECT_TRUE(xLabel);
+    EXPECT_TRUE(yLabel);
+    EXPECT_FALSE(r.table.values.empty());
+  }
+}
+
+TEST(Figures, DirectionErrorAtTheModulusOptimumIsTheCurvesValueThere) {
+  // Fig. 10 at h/h_opt = 1 must equal E_dir at the E_mod optimum of the sweep.
+  Workbench bench;
+  SceneParams p = small();
+  p.rcs = {p.rc};
+  const Rendered r = run("direction-vs-ratio", p, bench);
+  StudyParams sp;
+  sp.n = p.n;
+  sp.rc = p.rc;
+  sp.seed = p.seed;
+  sp.gamma = p.gamma;
+  sp.hValues = p.hValues;
+  sp.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
+  Study study(sp);
+  const auto& optima = study.optima();
+  for (std::size_t s = 0; s < 3; ++s) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t q = 0; q < optima.size(); ++q)
+      if (study.probes().shell[q] == static_cast<int>(s) && std::isfinite(optima[q].byEmod.errors.eDir)) {
+        sum += optima[q].byEmod.errors.eDir;
+        ++n;
+      }
+    bool found = false;
+    for (const auto& row : r.table.values)
+      if (row[1] == static_cast<double>(s) && row[2] == 1.0) {
+        EXPECT_NEAR(row[3], sum / n, 1e-9);
+        found = true;
+      }
+    EXPECT_TRUE(found);
+  }
+}
+
+TEST(SceneParamsCheck, OutOfRangeValuesAreRefusedWithTheirName) {
+  SceneParams p;
+  p.gamma = -1.0;
+  EXPECT_THROW(validate(p), std::invalid_argument);
+  p = SceneParams{};
+  p.ratio = 0.0;
+  try {
+    validate(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("ratio"), std::string::npos);
+  }
+  EXPECT_THROW(makeScene("no-such-scene"), std::invalid_argument);
+  EXPECT_THROW(parseMethod("best"), std::invalid_argument);
+}
+
+TEST(Presets, EveryPaperFigureHasAPresetThatLoads) {
+  const auto names = presetNames();
+  for (int i = 1; i <= 13; ++i) {
+    const std::string n = "fig" + std::to_string(i);
+    ASSERT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+    const Preset p = loadPreset(n);
+    EXPECT_EQ(p.params.n, 10000U) << n;
+    EXPECT_FALSE(p.title.empty());
+    EXPECT_NO_THROW(makeScene(p.scene));
+  }
+  EXPECT_EQ(loadPreset("fig3").params.rc, 0.25);
+  EXPECT_EQ(loadPreset("fig4").params.rc, 0.5);
+  EXPECT_EQ(loadPreset("fig9").params.rc, 0.5);
+  EXPECT_EQ(loadPreset("fig3").params.gamma, 5.0 / 3.0);
+}
+
+TEST(Presets, RoundTripThroughJsonKeepsEveryParameter) {
+  Preset p;
+  p.scene = "double-kernel";
+  p.title = "t";
+  p.params.rc = 0.5;
+  p.params.gamma = 7.0 / 5.0;
+  p.params.ratio = std::cbrt(2.0);
+  p.params.method = Method::FixedCount;
+  p.params.neighbourPercent = 12.5;
+  p.params.rcs = {0.25, 1.0};
+  const Preset q = parsePreset(toJson(p), "roundtrip");
+  EXPECT_EQ(q.scene, p.scene);
+  EXPECT_EQ(q.params.rc, p.params.rc);
+  EXPECT_EQ(q.params.gamma, p.params.gamma);
+  EXPECT_EQ(q.params.ratio, p.params.ratio);
+  EXPECT_EQ(q.params.method, p.params.method);
+  EXPECT_EQ(q.params.neighbourPercent, p.params.neighbourPercent);
+  EXPECT_EQ(q.params.rcs, p.params.rcs);
+}
+
+TEST(Presets, BadFilesAreRefusedWithAClearMessage) {
+  auto message = [](const std::string& json) {
+    try {
+      (void)parsePreset(json, "bad.json");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("{").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(message(R"({"params": {}})").find("missing 'scene'"), std::string::npos);
+  EXPECT_NE(message(R"({"scene": "nope"})").find("unknown scene"), std::string::npos);
+  EXPECT_NE(message(R"({"scene": "overlay", "params": {"gamma": "5/0"}})").find("'gamma'"), std::string::npos);
+  EXPECT_NE(message(R"({"scene": "overlay", "params": {"rc": -1}})").find("r_c"), std::string::npos);
+  EXPECT_NE(message(R"({"scene": "overlay", "params": {"colour": 1}})").find("unknown parameter"), std::string::npos);
+  EXPECT_NE(message(R"({"scene": "overlay", "params": {"N": 2.5}})").find("whole number"), std::string::npos);
+  EXPECT_EQ(parsePreset(R"({"scene": "overlay", "params": {"gamma": "7/5"}})", "x").params.gamma, 7.0 / 5.0);
+}
+
+TEST(ImageCompare, CountsOnlyPixelsBeyondTheTolerance) {
+  Image a;
+  a.width = 4;
+  a.height = 3;
+  a.rgb.assign(36, 100);
+  Image b = a;
+  EXPECT_EQ(compareImages(a, b, 0).differing, 0U);
+  b.rgb[5] = 140;   // pixel 1, blue +40
+  b.rgb[30] = 110;  // pixel 10, red +10
+  const ImageDiff d = compareImages(a, b, 16);
+  EXPECT_EQ(d.differing, 1U);
+  EXPECT_EQ(d.maxChannelDiff, 40);
+  EXPECT_EQ(d.diff.rgb[3], 255);  // pixel 1 marked red
+  EXPECT_EQ(compareImages(a, b, 5).differing, 2U);
+  Image c = a;
+  c.width = 3;
+  c.rgb.resize(27);
+  EXPECT_FALSE(compareImages(a, c, 255).sameSize);
+}
+
+TEST(ImageCompare, PngRoundTripIsLossless) {
+  Image a;
+  a.width = 5;
+  a.height = 2;
+  for (int i = 0; i < 30; ++i) a.rgb.push_back(static_cast<std::uint8_t>(i * 8));
+  const auto bytes = encodePng(a);
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "sphx_png_roundtrip.png";
+  {
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  const Image b = readPng(path);
+  std::filesystem::remove(path);
+  EXPECT_EQ(b.width, 5);
+  EXPECT_EQ(b.height, 2);
+  EXPECT_EQ(b.rgb, a.rgb);
+  EXPECT_THROW(readPng("/nonexistent.png"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace sphx::scenes
