@@ -1,2 +1,3 @@
 add_subdirectory(scenes)
 add_subdirectory(cli)
+add_subdirectory(gui)

@@ -3,3 +3,8 @@ find_package(benchmark REQUIRED)
 add_executable(sphx_bench_kernels bench_kernels.cpp)
 target_link_libraries(sphx_bench_kernels PRIVATE sphx_core benchmark::benchmark)
 sphx_set_warnings(sphx_bench_kernels)
+
+# The computation behind each slider of the explorer (display-free).
+add_executable(sphx_bench_scenes bench_scenes.cpp)
+target_link_libraries(sphx_bench_scenes PRIVATE sphx_scenes benchmark::benchmark)
+sphx_set_warnings(sphx_bench_scenes)

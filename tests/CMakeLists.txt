@@ -67,3 +67,11 @@ foreach(case ${sphx_scene_cases})
   get_filename_component(case_name ${case} NAME_WE)
   sphx_add_image_test(${case_name} ${case})
 endforeach()
+
+# The explorer under Qt Test (label "gui", needs X: scripts/test runs it under xvfb-run).
+add_executable(sphx_gui_tests gui/test_gui.cpp)
+set_target_properties(sphx_gui_tests PROPERTIES AUTOMOC ON)
+target_link_libraries(sphx_gui_tests PRIVATE sphx_gui_lib Qt6::Test)
+sphx_set_warnings(sphx_gui_tests)
+add_test(NAME gui.explorer COMMAND sphx_gui_tests)
+set_tests_properties(gui.explorer PROPERTIES LABELS "gui" TIMEOUT 600 ENVIRONMENT "QT_QPA_PLATFORM=xcb")

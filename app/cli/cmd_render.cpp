@@ -12,6 +12,7 @@
 #include "presets.hpp"
 #include "render.hpp"
 #include "scene.hpp"
+#include "table_csv.hpp"
 
 namespace sphx::cli {
 
@@ -32,19 +33,6 @@ std::pair<int, int> parseSize(const std::string& s) {
   const int w = std::stoi(m[1]), h = std::stoi(m[2]);
   if (w < 16 || h < 16 || w > 8192 || h > 8192) throw UsageError("--size must lie in 16x16 … 8192x8192");
   return {w, h};
-}
-
-void writeTable(std::ostream& os, const scenes::DataTable& t) {
-  bool first = true;
-  for (const auto& c : t.textColumns) os << (first ? "" : ",") << c, first = false;
-  for (const auto& c : t.columns) os << (first ? "" : ",") << c, first = false;
-  os << '\n';
-  for (std::size_t r = 0; r < t.values.size(); ++r) {
-    first = true;
-    for (const auto& v : t.text[r]) os << (first ? "" : ",") << v, first = false;
-    for (const double v : t.values[r]) os << (first ? "" : ",") << formatNumber(v), first = false;
-    os << '\n';
-  }
 }
 
 void runRender(const RenderArgs& a, const CLI::App& cmd) {
@@ -93,7 +81,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   const scenes::Image img = scenes::renderFigure(r.figure, w, h);
   const std::vector<std::uint8_t> bytes = scenes::encodePng(img);
   png.stream().write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (csv) writeTable(csv->stream(), r.table);
+  if (csv) scenes::writeCsv(csv->stream(), r.table);
   png.commit();
   if (csv) csv->commit();
   const auto t2 = std::chrono::steady_clock::now();

@@ -1,5 +1,7 @@
 #include "csv.hpp"
 
+#include "table_csv.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -98,11 +100,6 @@ Positions readParticlesCsv(const std::filesystem::path& path) {
   return p;
 }
 
-std::string formatNumber(double value) {
-  if (std::isnan(value)) return "nan";
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::general, 17);
-  return {buf, res.ptr};
-}
+std::string formatNumber(double value) { return scenes::formatNumber(value); }
 
 }  // namespace sphx::cli

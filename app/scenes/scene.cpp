@@ -64,14 +64,51 @@ std::unique_ptr<Scene> makeScene(const std::string& name) {
   throw std::invalid_argument("unknown scene '" + name + "' (expected one of " + known + ")");
 }
 
-Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, const std::string& title) {
+Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, const std::string& title,
+                  const Control& control) {
   validate(p);
-  const Results results = bench.fulfil(scene.needs(p));
+  const Results results = bench.fulfil(scene.needs(p), control);
   Rendered out;
-  scene.build(p, results, out.figure, out.table);
+  scene.build(p, results, out);
   if (!title.empty()) out.figure.title = title;
   validate(out.figure);
   return out;
+}
+
+std::size_t nearestProbe(const Rendered& r, int panel, double x, double y, double radius) {
+  std::size_t best = kNoProbe;
+  double bestD = radius;
+  for (const Anchor& a : r.anchors) {
+    if (a.panel != panel) continue;
+    (void)y;  // the probes of a panel sit in columns: x alone decides
+    const double d = std::abs(a.x - x);
+    if (d <= bestD) {
+      bestD = d;
+      best = a.probe;
+    }
+  }
+  return best;
+}
+
+ProbeInfo probeInfo(const StudyResult& r, std::size_t q, double rc, const std::string& shell, double h,
+                    std::uint32_t nNgb, const ErrorTerms& e) {
+  ProbeInfo info;
+  info.id = r.probes.ids[q];
+  info.rOverRc = r.radius[q] / rc;
+  info.shell = shell;
+  info.h = h;
+  info.nNgb = nNgb;
+  info.errors = e;
+  const ErrorCurve& c = r.curves[q].curve;
+  info.hGrid.assign(r.h.begin(), r.h.begin() + static_cast<std::ptrdiff_t>(c.computed));
+  info.eR.assign(c.eR.begin(), c.eR.begin() + static_cast<std::ptrdiff_t>(c.computed));
+  info.eMod.assign(c.eMod.begin(), c.eMod.begin() + static_cast<std::ptrdiff_t>(c.computed));
+  info.eDir.assign(c.eDir.begin(), c.eDir.begin() + static_cast<std::ptrdiff_t>(c.computed));
+  if (!r.optima.empty()) {
+    info.hOptEr = r.optima[q].byEr.h;
+    info.hOptEmod = r.optima[q].byEmod.h;
+  }
+  return info;
 }
 
 }  // namespace sphx::scenes

@@ -44,6 +44,31 @@ struct SceneParams {
 // Throws std::invalid_argument naming the first value out of range.
 void validate(const SceneParams& p);
 
+// One probe as the explorer shows it when it is hovered or selected: its numbers at the scene's h and
+// its E(h) curves.
+struct ProbeInfo {
+  ParticleId id = 0;
+  double rOverRc = 0.0;
+  std::string shell;                 // "r/r_c ≈ 1 (middle)" or empty
+  double h = 0.0;                    // the h the scene uses (h_opt, or h_mod)
+  std::uint32_t nNgb = 0;
+  ErrorTerms errors{};
+  std::vector<double> hGrid, eR, eMod, eDir;  // the sweep's curves (the evaluated grid)
+  double hOptEr = 0.0, hOptEmod = 0.0;
+};
+// A point of a panel that stands for a probe: hovering near it selects the probe.
+struct Anchor {
+  int panel = 0;
+  double x = 0.0, y = 0.0;
+  std::size_t probe = 0;  // index into Rendered::probes
+};
+
+struct Rendered {
+  Figure figure;
+  DataTable table;
+  std::vector<ProbeInfo> probes;
+  std::vector<Anchor> anchors;
+};
 class Scene {
  public:
   virtual ~Scene() = default;
@@ -51,8 +76,8 @@ class Scene {
   virtual std::string description() const = 0;
   // What the scene needs for these parameters; nothing else gets computed.
   virtual Needs needs(const SceneParams& p) const = 0;
-  // Builds the figure and its table from the fulfilled needs (computes nothing new).
-  virtual void build(const SceneParams& p, const Results& r, Figure& figure, DataTable& table) const = 0;
+  // Builds the figure, its table and its probes from the fulfilled needs (computes nothing new).
+  virtual void build(const SceneParams& p, const Results& r, Rendered& out) const = 0;
 };
 
 // Every scene, in the order the GUI lists them.
@@ -60,12 +85,17 @@ std::vector<std::string> sceneNames();
 // Throws std::invalid_argument for an unknown name, listing the known ones.
 std::unique_ptr<Scene> makeScene(const std::string& name);
 
-struct Rendered {
-  Figure figure;
-  DataTable table;
-};
+// The probe whose anchor in `panel` is nearest to (x, y), within `radius` (in data units of x, the
+// distance measured along x, where the probes of a panel line up); kNoProbe if none.
+std::size_t nearestProbe(const Rendered& r, int panel, double x, double y, double radius);
+inline constexpr std::size_t kNoProbe = static_cast<std::size_t>(-1);
+// The ProbeInfo of probe q of a study result, with the errors `e` at the scene's h.
+ProbeInfo probeInfo(const StudyResult& r, std::size_t q, double rc, const std::string& shell, double h,
+                    std::uint32_t nNgb, const ErrorTerms& e);
 // validate(p), needs, fulfil on the workbench, build: the whole path from parameters to a figure.
 // A non-empty title replaces the scene's own (a preset's "Fig. 3: …").
-Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, const std::string& title = "");
+// `control` lets a caller cancel between stages (Cancelled is thrown) and follow progress.
+Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, const std::string& title = "",
+                  const Control& control = {});
 
 }  // namespace sphx::scenes

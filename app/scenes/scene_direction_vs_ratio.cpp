@@ -35,7 +35,9 @@ class DirectionVsRatio final : public Scene {
     return n;
   }
 
-  void build(const SceneParams& p, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& p, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     const std::vector<double> t = ratios();
     fig.title = "Direction error against h / h_opt (h_opt minimises E_mod)";
     fig.rows = 1;

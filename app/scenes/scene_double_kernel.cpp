@@ -39,7 +39,9 @@ class DoubleKernel final : public Scene {
     return Needs{{s}, {}, 1, false};
   }
 
-  void build(const SceneParams& params, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& params, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     const SceneParams p = recipe(params);
     const StudyResult& r = res.studies.front();
     const auto& shells = std::get<ShellProbes>(r.params.probes).shells;
@@ -75,6 +77,9 @@ class DoubleKernel final : public Scene {
         const Optimum& o = r.optima[q].byEr;
         const auto x = static_cast<double>(i + 1);
         for (Series* se : {&dkN, &erN, &dkE, &erE}) se->x.push_back(x);
+        out.probes.push_back(probeInfo(r, q, p.rc, shellLabel(shells[s]), d.hMod, d.nNgbMod, d.errors));
+        for (const int col : {0, 1})
+          out.anchors.push_back(Anchor{static_cast<int>(2 * s) + col, x, 0.0, out.probes.size() - 1});
         dkN.y.push_back(percentOf(d.nNgbMod, p.n));
         erN.y.push_back(percentOf(o.nNgb, p.n));
         dkE.y.push_back(100.0 * d.errors.eR);

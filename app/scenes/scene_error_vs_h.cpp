@@ -24,7 +24,9 @@ class ErrorVsH final : public Scene {
     return Needs{{s}, {}, 1, false};
   }
 
-  void build(const SceneParams& p, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& p, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     const StudyResult& r = res.studies.front();
     const std::size_t np = r.curves.size();
     fig.title = "Errors against the kernel size h for particles at different radii";

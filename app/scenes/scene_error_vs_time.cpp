@@ -53,7 +53,9 @@ class ErrorVsTime final : public Scene {
     return n;
   }
 
-  void build(const SceneParams& p, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& p, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     const StudyResult& r = res.studies.front();
     fig.title = "Error of the whole-field ∇P/ρ against its cost";
     fig.rows = 1;

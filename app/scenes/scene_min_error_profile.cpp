@@ -29,7 +29,9 @@ class MinErrorProfile final : public Scene {
     return n;
   }
 
-  void build(const SceneParams& p, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& p, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     fig.title = "Minimum relative error E_r and its neighbour count against radius";
     fig.rows = 1;
     fig.cols = 2;

@@ -39,7 +39,9 @@ class Overlay final : public Scene {
   }
   Needs needs(const SceneParams& p) const override { return Needs{{methodNeed(p)}, {}, 1, false}; }
 
-  void build(const SceneParams& p, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& p, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     const StudyResult& r = res.studies.front();
     const auto& shells = std::get<ShellProbes>(r.params.probes).shells;
     fig.title = "Exact and SPH ∇P/ρ in three radial zones";
@@ -87,6 +89,8 @@ class Overlay final : public Scene {
         // Down is (0, −1); turned clockwise by Θ it becomes (−sin Θ, −cos Θ).
         if (std::isfinite(theta) && std::isfinite(a))
           arrow(sph, x + 0.5 * kOffset, 0.0, -scale * a * std::sin(theta), -scale * a * cosTheta);
+        out.probes.push_back(probeInfo(r, q, p.rc, shellLabel(shells[s]), pe.h, pe.nNgb, pe.errors));
+        out.anchors.push_back(Anchor{static_cast<int>(s), x, -0.5 * kLongest, out.probes.size() - 1});
         eR.push_back(pe.errors.eR);
         cosT.push_back(cosTheta);
         table.add({methodName(p.method)}, {shells[s], static_cast<double>(r.probes.ids[q]), r.radius[q] / p.rc, pe.h,

@@ -16,7 +16,9 @@ class ShellStats final : public Scene {
   }
   Needs needs(const SceneParams& p) const override { return Needs{{methodNeed(p)}, {}, 1, false}; }
 
-  void build(const SceneParams& p, const Results& res, Figure& fig, DataTable& table) const override {
+  void build(const SceneParams& p, const Results& res, Rendered& out) const override {
+    Figure& fig = out.figure;
+    DataTable& table = out.table;
     const StudyResult& r = res.studies.front();
     const auto& shells = std::get<ShellProbes>(r.params.probes).shells;
     fig.title = "Errors, direction and neighbour count per probe in the three shells";
@@ -59,9 +61,11 @@ class ShellStats final : public Scene {
         const auto x = static_cast<double>(i + 1);
         const std::array<double, 4> y = {100.0 * e.errors.eR, 100.0 * e.errors.eMod, e.errors.cosTheta,
                                          percentOf(e.nNgb, p.n)};
+        out.probes.push_back(probeInfo(r, qs[i], p.rc, shellLabel(shells[s]), e.h, e.nNgb, e.errors));
         for (std::size_t k = 0; k < 4; ++k) {
           ser[k].x.push_back(x);
           ser[k].y.push_back(y[k]);
+          out.anchors.push_back(Anchor{static_cast<int>(k), x, y[k], out.probes.size() - 1});
         }
         table.add({}, {shells[s], x, static_cast<double>(r.probes.ids[qs[i]]), r.radius[qs[i]] / p.rc, e.h,
                        e.errors.eR, e.errors.eMod, e.errors.eDir, e.errors.cosTheta, y[3]});

@@ -221,7 +221,8 @@ struct FigureView::Impl {
   }
 
   void layout() {
-    const double s = std::clamp(std::min(width / 1200.0, height / 800.0), 0.5, 4.0);
+    // Fonts follow the area (1 at 1200×800), so a narrow window in the explorer keeps readable text.
+    const double s = std::clamp(std::sqrt(width / 1200.0 * (height / 800.0)), 0.7, 4.0);
     auto px = [&](double v) { return static_cast<int>(std::lround(v * s)); };
     styleText(title->GetTextProperty(), px(22), true);
     title->SetPosition(width / 2.0, height - px(10));

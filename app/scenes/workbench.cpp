@@ -59,13 +59,20 @@ Study& Workbench::studyFor(const StudyParams& p) {
   return *it->second;
 }
 
-StudyResult Workbench::runStudy(const StudyNeed& need) {
+StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void()>& step) {
   Study& s = studyFor(need.params);
   const int curvesBefore = s.counts().curves;
   StudyResult r;
   r.params = need.params;
+  // Stage by stage, so a cancel request is seen between them.
   r.probes = s.probes();
+  step();
+  (void)s.geometry();
+  step();
+  (void)s.densities();
+  step();
   r.curves = s.curves();
+  step();
   if (s.counts().curves != curvesBefore) m_probeCurves += r.curves.size();
   const HGrid& grid = s.geometry().grid;
   r.h.resize(grid.size());
@@ -94,13 +101,22 @@ StudyResult Workbench::runStudy(const StudyNeed& need) {
   return r;
 }
 
-Results Workbench::fulfil(const Needs& needs) {
+Results Workbench::fulfil(const Needs& needs, const Control& control) {
   if ((!needs.fields.empty() || needs.timeOracle) && needs.studies.empty())
     throw std::invalid_argument("timed runs need a study for their sample and probes");
   const int repeat = std::max(needs.repeat, 1);
   Results out;
   out.threads = static_cast<std::size_t>(omp_get_max_threads());
-  for (const StudyNeed& need : needs.studies) out.studies.push_back(runStudy(need));
+  constexpr int kStepsPerStudy = 4;
+  const int total = kStepsPerStudy * static_cast<int>(needs.studies.size()) + static_cast<int>(needs.fields.size()) +
+                    (needs.timeOracle ? 1 : 0);
+  int done = 0;
+  const auto step = [&] {
+    ++done;
+    if (control.progress) control.progress(done, total);
+    if (control.cancelled && control.cancelled()) throw Cancelled();
+  };
+  for (const StudyNeed& need : needs.studies) out.studies.push_back(runStudy(need, step));
   if (needs.fields.empty() && !needs.timeOracle) return out;
 
   const StudyParams& base = needs.studies.front().params;
@@ -132,6 +148,7 @@ Results Workbench::fulfil(const Needs& needs) {
       fr.probeNeighbours.push_back(est.neighbours[probes[p]]);
     }
     out.fields.push_back(std::move(fr));
+    step();
   }
   if (needs.timeOracle) {
     std::vector<double> times;
@@ -148,6 +165,7 @@ Results Workbench::fulfil(const Needs& needs) {
       }
     }
     out.oracleMedianS = median(times);
+    step();
   }
   return out;
 }

@@ -3,6 +3,8 @@
 // how far down the stages it needs to go) and timed whole-field runs; the workbench keeps one Study
 // per sample and probe set, so a later request that changes only γ or k reuses every stage above it.
 #include <cstdint>
+#include <exception>
+#include <functional>
 #include <map>
 #include <memory>
 #include <tuple>
@@ -73,6 +75,16 @@ struct WorkCounts {
   std::size_t probeCurves = 0;       // probes whose E(h) curves were computed
 };
 
+// Cancellation and progress for long work: `cancelled` is polled between stages (a stage itself runs
+// to its end), `progress` gets the stages done out of the total.
+struct Cancelled : std::exception {
+  const char* what() const noexcept override { return "cancelled"; }
+};
+struct Control {
+  std::function<bool()> cancelled;
+  std::function<void(int done, int total)> progress;
+};
+
 class Workbench {
  public:
   Workbench();
@@ -80,13 +92,14 @@ class Workbench {
   Workbench(const Workbench&) = delete;
   Workbench& operator=(const Workbench&) = delete;
 
-  Results fulfil(const Needs& needs);
+  // Throws Cancelled when control.cancelled() turns true; what was computed stays cached.
+  Results fulfil(const Needs& needs, const Control& control = {});
   WorkCounts counts() const;
 
  private:
   using SampleKey = std::tuple<std::size_t, double, std::uint64_t, ProbeSpec, std::size_t>;
   Study& studyFor(const StudyParams& p);
-  StudyResult runStudy(const StudyNeed& need);
+  StudyResult runStudy(const StudyNeed& need, const std::function<void()>& step);
   std::map<SampleKey, std::unique_ptr<Study>> m_studies;
   StageCounts m_retired;  // counts of studies dropped from the cache
   int m_wholeFieldRuns = 0;

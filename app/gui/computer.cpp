@@ -1,0 +1,97 @@
+#include "computer.hpp"
+
+#include <QPromise>
+#include <QtConcurrent/QtConcurrentRun>
+#include <chrono>
+
+namespace sphx::gui {
+
+namespace {
+
+void compute(QPromise<Outcome>& promise, std::shared_ptr<scenes::Workbench> bench, quint64 serial,
+             scenes::Preset preset) {
+  Outcome out;
+  out.serial = serial;
+  out.preset = preset;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    scenes::Control control;
+    control.cancelled = [&promise] { return promise.isCanceled(); };
+    control.progress = [&promise](int done, int total) {
+      promise.setProgressRange(0, total);
+      promise.setProgressValue(done);
+    };
+    const auto scene = scenes::makeScene(preset.scene);
+    out.rendered = scenes::runScene(*scene, preset.params, *bench, preset.title, control);
+  } catch (const scenes::Cancelled&) {
+    return;  // no result: the watcher reports the cancel
+  } catch (const std::exception& e) {
+    out.error = QString::fromStdString(e.what());
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.counts = bench->counts();
+  promise.addResult(std::move(out));
+}
+
+}  // namespace
+
+Computer::Computer(QObject* parent) : QObject(parent), m_bench(std::make_shared<scenes::Workbench>()) {
+  m_pool.setMaxThreadCount(1);
+  m_pool.setExpiryTimeout(-1);
+  connect(&m_watcher, &QFutureWatcher<Outcome>::finished, this, &Computer::onFinished);
+  connect(&m_watcher, &QFutureWatcher<Outcome>::progressValueChanged, this,
+          [this](int v) { emit progressChanged(v, m_watcher.progressMaximum()); });
+}
+
+Computer::~Computer() {
+  m_pending.reset();
+  m_watcher.cancel();
+  m_watcher.waitForFinished();
+}
+
+quint64 Computer::request(const scenes::Preset& preset) {
+  m_pending = std::make_pair(++m_serial, preset);
+  if (m_running) {
+    m_watcher.cancel();  // stale: stop at the next stage boundary, then start the newest
+  } else {
+    startNext();
+  }
+  return m_serial;
+}
+
+void Computer::cancel() {
+  if (m_pending) {
+    const quint64 s = m_pending->first;
+    m_pending.reset();
+    if (!m_running) emit cancelled(s);
+  }
+  if (m_running) m_watcher.cancel();
+}
+
+void Computer::startNext() {
+  if (!m_pending) return;
+  auto [serial, preset] = std::move(*m_pending);
+  m_pending.reset();
+  m_running = true;
+  m_runningSerial = serial;
+  emit started(serial);
+  m_watcher.setFuture(QtConcurrent::run(&m_pool, compute, m_bench, serial, std::move(preset)));
+}
+
+void Computer::onFinished() {
+  m_running = false;
+  const QFuture<Outcome> f = m_watcher.future();
+  if (f.resultCount() > 0) {
+    const Outcome out = f.result();
+    if (out.error.isEmpty()) {
+      emit resultReady(out);
+    } else {
+      emit failed(out.serial, out.error);
+    }
+  } else {
+    emit cancelled(m_runningSerial);
+  }
+  startNext();
+}
+
+}  // namespace sphx::gui

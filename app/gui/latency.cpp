@@ -1,0 +1,88 @@
+#include "latency.hpp"
+
+#include <QElapsedTimer>
+#include <QEventLoop>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
+#include <QTimer>
+#include <algorithm>
+#include <vector>
+
+#include "main_window.hpp"
+#include "param_panel.hpp"
+
+namespace sphx::gui {
+
+bool waitForView(MainWindow& window, int timeoutMs) {
+  const quint64 want = window.computer()->latestSerial();
+  if (window.shown() && window.shown()->serial >= want && !window.computer()->busy()) return true;
+  QEventLoop loop;
+  bool ok = false;
+  const auto c1 = QObject::connect(&window, &MainWindow::viewUpdated, &loop, [&](quint64 s) {
+    if (s >= window.computer()->latestSerial()) {
+      ok = true;
+      loop.quit();
+    }
+  });
+  const auto c2 = QObject::connect(window.computer(), &Computer::failed, &loop, [&] { loop.quit(); });
+  QTimer::singleShot(timeoutMs, &loop, &QEventLoop::quit);
+  loop.exec();
+  QObject::disconnect(c1);
+  QObject::disconnect(c2);
+  return ok;
+}
+
+QStringList runLatencyReport(MainWindow& window, int moves) {
+  QStringList lines;
+  // The longest gap between ticks of a 5 ms timer: how long the event loop was ever blocked.
+  QElapsedTimer sinceTick;
+  qint64 worstGap = 0;
+  QTimer ticker;
+  ticker.setInterval(5);
+  QObject::connect(&ticker, &QTimer::timeout, [&] {
+    worstGap = std::max(worstGap, sinceTick.restart());
+  });
+  struct Slider {
+    const char* name;
+    SliderSpin* widget;
+    double a, b;  // the values it moves between
+  };
+  ParamPanel* p = window.params();
+  const double g = p->gamma()->value(), k = p->ratio()->value(), rc = p->rc()->value(), n = p->n()->value();
+  const std::vector<Slider> sliders = {{"gamma", p->gamma(), g, g * 1.12},
+                                       {"h_ratio", p->ratio(), k, k * 1.26},
+                                       {"rc", p->rc(), rc, rc * 1.2},
+                                       {"N", p->n(), n, std::round(n * 1.07)}};
+  waitForView(window, 120000);
+  sinceTick.start();
+  ticker.start();
+  for (const Slider& s : sliders) {
+    std::vector<double> ms, compute;
+    for (int i = 0; i < moves; ++i) {
+      QElapsedTimer t;
+      t.start();
+      // A new value every move: nothing may come from a cache of an earlier value.
+      s.widget->setValue(s.a + (s.b - s.a) * (i + 1) / moves);
+      if (!waitForView(window, 60000)) break;
+      ms.push_back(static_cast<double>(t.nsecsElapsed()) / 1e6);
+      compute.push_back(1000.0 * window.shown()->seconds);
+    }
+    std::sort(compute.begin(), compute.end());
+    std::vector<double> sorted = ms;
+    std::sort(sorted.begin(), sorted.end());
+    QJsonObject o{{"slider", s.name},
+                  {"median_ms", sorted.empty() ? -1.0 : sorted[sorted.size() / 2]},
+                  {"min_ms", sorted.empty() ? -1.0 : sorted.front()},
+                  {"max_ms", sorted.empty() ? -1.0 : sorted.back()},
+                  {"compute_median_ms", compute.empty() ? -1.0 : compute[compute.size() / 2]},
+                  {"moves", static_cast<int>(ms.size())}};
+    lines << QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
+  }
+  ticker.stop();
+  lines << QString::fromUtf8(
+      QJsonDocument(QJsonObject{{"event_loop_max_gap_ms", static_cast<double>(worstGap)}}).toJson(QJsonDocument::Compact));
+  return lines;
+}
+
+}  // namespace sphx::gui

@@ -1,0 +1,68 @@
+// sphx-gui: the desktop explorer.
+//   sphx-gui [--preset fig3 | --session FILE.json] [--screenshot FILE.png] [--latency-report]
+#include <QApplication>
+#include <QCommandLineParser>
+#include <QSaveFile>
+#include <QTextStream>
+#include <QTimer>
+#include <cstdio>
+
+#include "latency.hpp"
+#include "main_window.hpp"
+#include "presets.hpp"
+#include "vtk_view.hpp"
+
+int main(int argc, char** argv) {
+  sphx::gui::prepareQtForVtk();
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("sphx");
+  QApplication::setApplicationName("sphx-gui");
+  QApplication::setApplicationVersion("0.1.0");
+  QCommandLineParser cli;
+  cli.setApplicationDescription("sphx explorer: how well SPH approximates the pressure force on a Plummer sphere");
+  cli.addHelpOption();
+  cli.addVersionOption();
+  const QCommandLineOption preset("preset", "Start on a preset (fig1 ... fig13) or a session .json file.", "name", "fig3");
+  const QCommandLineOption session("session", "Open a saved session file.", "file");
+  const QCommandLineOption shot("screenshot", "Grab the whole window after the first computation, then exit.", "file");
+  const QCommandLineOption latency("latency-report", "Move each slider, print the latency per slider as JSON, exit.");
+  cli.addOptions({preset, session, shot, latency});
+  cli.process(app);
+
+  sphx::scenes::Preset start;
+  try {
+    start = sphx::scenes::loadPreset((cli.isSet(session) ? cli.value(session) : cli.value(preset)).toStdString());
+    if (cli.isSet(session)) start.name.clear();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sphx-gui: error: %s\n", e.what());
+    return 2;
+  }
+  sphx::gui::MainWindow window(start);
+  window.show();
+
+  if (cli.isSet(shot) || cli.isSet(latency)) {
+    int code = 0;
+    QTimer::singleShot(0, &window, [&] {
+      if (!sphx::gui::waitForView(window, 180000)) {
+        std::fprintf(stderr, "sphx-gui: error: the first computation did not finish: %s\n",
+                     window.message().toLocal8Bit().constData());
+        code = 1;
+      } else if (cli.isSet(latency)) {
+        for (const QString& line : sphx::gui::runLatencyReport(window)) std::printf("%s\n", line.toUtf8().constData());
+      }
+      if (code == 0 && cli.isSet(shot)) {
+        QApplication::processEvents();
+        const QPixmap pix = window.grab();
+        QSaveFile f(cli.value(shot));
+        if (!f.open(QIODevice::WriteOnly) || !pix.save(&f, "PNG") || !f.commit()) {
+          std::fprintf(stderr, "sphx-gui: error: cannot write %s\n", cli.value(shot).toLocal8Bit().constData());
+          code = 1;
+        } else {
+          std::fprintf(stderr, "sphx-gui: screenshot in %s\n", cli.value(shot).toLocal8Bit().constData());
+        }
+      }
+      QApplication::exit(code);
+    });
+  }
+  return QApplication::exec();
+}

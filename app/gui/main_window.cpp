@@ -1,0 +1,396 @@
+#include "main_window.hpp"
+
+#include <QAction>
+#include <QApplication>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QFileDialog>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSaveFile>
+#include <QSettings>
+#include <QSignalBlocker>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QStyleFactory>
+#include <QVBoxLayout>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "param_panel.hpp"
+#include "probe_panel.hpp"
+#include "render.hpp"
+#include "table_csv.hpp"
+#include "vtk_view.hpp"
+
+namespace sphx::gui {
+
+namespace {
+
+bool writeAtomically(const QString& path, const QByteArray& bytes, QString* error) {
+  QSaveFile f(path);  // written to a temporary file and renamed on commit
+  if (!f.open(QIODevice::WriteOnly) || f.write(bytes) != bytes.size() || !f.commit()) {
+    *error = QObject::tr("cannot write %1: %2").arg(path, f.errorString());
+    return false;
+  }
+  return true;
+}
+
+QPalette darkPalette() {
+  QPalette p;
+  const QColor window(45, 45, 48), base(30, 30, 32), text(230, 230, 230), highlight(86, 180, 233);
+  p.setColor(QPalette::Window, window);
+  p.setColor(QPalette::WindowText, text);
+  p.setColor(QPalette::Base, base);
+  p.setColor(QPalette::AlternateBase, window);
+  p.setColor(QPalette::ToolTipBase, window);
+  p.setColor(QPalette::ToolTipText, text);
+  p.setColor(QPalette::Text, text);
+  p.setColor(QPalette::Button, window);
+  p.setColor(QPalette::ButtonText, text);
+  p.setColor(QPalette::Highlight, highlight);
+  p.setColor(QPalette::HighlightedText, Qt::black);
+  p.setColor(QPalette::Disabled, QPalette::Text, QColor(130, 130, 130));
+  p.setColor(QPalette::Disabled, QPalette::ButtonText, QColor(130, 130, 130));
+  return p;
+}
+
+}  // namespace
+
+MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
+    : QMainWindow(parent),
+      m_computer(new Computer(this)),
+      m_params(new ParamPanel),
+      m_view(new VtkView),
+      m_probe(new ProbePanel),
+      m_scene(new QComboBox),
+      m_message(new QLabel),
+      m_status(new QLabel),
+      m_progress(new QProgressBar),
+      m_cancel(new QPushButton(tr("Cancel"))) {
+  setWindowTitle(tr("sphx — SPH pressure-force explorer"));
+  for (const std::string& name : scenes::presetNames()) {
+    const scenes::Preset p = scenes::loadPreset(name);
+    m_scene->addItem(QString::fromStdString(p.title.empty() ? name : p.title), QString::fromStdString("preset:" + name));
+  }
+  m_scene->insertSeparator(m_scene->count());
+  for (const std::string& name : scenes::sceneNames())
+    m_scene->addItem(tr("Scene: %1").arg(QString::fromStdString(name)), QString::fromStdString("scene:" + name));
+  m_scene->setToolTip(tr("A paper figure (its preset parameters) or any scene with the current parameters"));
+
+  auto* left = new QWidget;
+  auto* leftCol = new QVBoxLayout(left);
+  auto* sceneBox = new QGroupBox(tr("Figure"));
+  (new QVBoxLayout(sceneBox))->addWidget(m_scene);
+  auto* paramBox = new QGroupBox(tr("Parameters"));
+  (new QVBoxLayout(paramBox))->addWidget(m_params);
+  leftCol->addWidget(sceneBox);
+  leftCol->addWidget(paramBox);
+  auto* work = new QHBoxLayout;
+  work->addWidget(m_progress, 1);
+  work->addWidget(m_cancel);
+  leftCol->addLayout(work);
+  leftCol->addStretch(1);
+  left->setMinimumWidth(280);
+  left->setMaximumWidth(340);
+  m_probe->setMaximumWidth(340);
+  m_progress->setTextVisible(false);
+  m_progress->setRange(0, 1);
+  m_cancel->setEnabled(false);
+  m_cancel->setToolTip(tr("Stop the running computation (Esc)"));
+  m_cancel->setShortcut(QKeySequence(Qt::Key_Escape));
+
+  auto* centre = new QWidget;
+  auto* centreCol = new QVBoxLayout(centre);
+  centreCol->setContentsMargins(0, 0, 0, 0);
+  m_message->setWordWrap(true);
+  m_message->setStyleSheet("QLabel { background: #fbe3d6; color: #7a2b00; padding: 6px; border-radius: 3px; }");
+  m_message->hide();
+  centreCol->addWidget(m_message);
+  centreCol->addWidget(m_view, 1);
+
+  auto* split = new QSplitter;
+  split->addWidget(left);
+  split->addWidget(centre);
+  split->addWidget(m_probe);
+  split->setStretchFactor(1, 1);
+  split->setSizes({300, 760, 300});
+  split->setCollapsible(1, false);
+  setCentralWidget(split);
+  statusBar()->addWidget(m_status, 1);
+  buildMenus();
+
+  connect(m_params, &ParamPanel::parametersChanged, this, &MainWindow::onParamsChanged);
+  connect(m_scene, &QComboBox::activated, this, &MainWindow::onSceneChosen);
+  connect(m_cancel, &QPushButton::clicked, m_computer, &Computer::cancel);
+  connect(m_computer, &Computer::started, this, [this] {
+    m_cancel->setEnabled(true);
+    m_progress->setRange(0, 0);
+  });
+  connect(m_computer, &Computer::progressChanged, this, [this](int done, int total) {
+    m_progress->setRange(0, std::max(total, 1));
+    m_progress->setValue(done);
+  });
+  connect(m_computer, &Computer::resultReady, this, &MainWindow::onResult);
+  connect(m_computer, &Computer::failed, this, [this](quint64, const QString& msg) {
+    showMessage(tr("Not computed: %1").arg(msg));
+  });
+  connect(m_computer, &Computer::cancelled, this, [this] {
+    if (!m_computer->busy()) {
+      m_cancel->setEnabled(false);
+      m_progress->setRange(0, 1);
+      m_progress->setValue(0);
+      m_status->setText(tr("Cancelled. ") + statusText());
+    }
+  });
+  connect(m_view, &VtkView::hovered, this, &MainWindow::onHover);
+  connect(m_view, &VtkView::clicked, this, [this](int panel, double x, double y) {
+    if (!m_shown) return;
+    const std::size_t q = scenes::nearestProbe(m_shown->rendered, panel, x, y, 0.5);
+    if (q != scenes::kNoProbe) selectProbe(q);
+  });
+  connect(m_view, &VtkView::framePainted, this, [this] {
+    if (m_paintPending != 0) {
+      const quint64 s = m_paintPending;
+      m_paintPending = 0;
+      emit viewUpdated(s);
+    }
+  });
+
+  QSettings settings;
+  if (!restoreGeometry(settings.value("window/geometry").toByteArray())) resize(1360, 740);
+  if (settings.value("view/dark", false).toBool()) QApplication::setPalette(darkPalette());
+  loadPreset(start);
+}
+
+MainWindow::~MainWindow() = default;
+
+void MainWindow::buildMenus() {
+  QMenu* file = menuBar()->addMenu(tr("&File"));
+  QAction* open = file->addAction(tr("&Open session…"), this, [this] {
+    const QString p = QFileDialog::getOpenFileName(this, tr("Open session"), QString(), tr("Sessions (*.json)"));
+    if (!p.isEmpty()) openSession(p);
+  });
+  open->setShortcut(QKeySequence::Open);
+  QAction* save = file->addAction(tr("&Save session…"), this, [this] {
+    const QString p = QFileDialog::getSaveFileName(this, tr("Save session"), "session.json", tr("Sessions (*.json)"));
+    if (!p.isEmpty()) saveSession(p);
+  });
+  save->setShortcut(QKeySequence::Save);
+  file->addSeparator();
+  QAction* png = file->addAction(tr("Export &PNG…"), this, [this] {
+    const QString p = QFileDialog::getSaveFileName(this, tr("Export PNG"), "sphx.png", tr("PNG images (*.png)"));
+    if (!p.isEmpty()) exportPng(p);
+  });
+  png->setShortcut(QKeySequence(tr("Ctrl+E")));
+  QAction* csv = file->addAction(tr("Export &CSV…"), this, [this] {
+    const QString p = QFileDialog::getSaveFileName(this, tr("Export CSV"), "sphx.csv", tr("CSV files (*.csv)"));
+    if (!p.isEmpty()) exportCsv(p);
+  });
+  csv->setShortcut(QKeySequence(tr("Ctrl+Shift+E")));
+  file->addSeparator();
+  QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
+  quit->setShortcut(QKeySequence::Quit);
+
+  QMenu* view = menuBar()->addMenu(tr("&View"));
+  QAction* reset = view->addAction(tr("&Reset to preset"), this, [this] { loadPreset(m_loaded); });
+  reset->setShortcut(QKeySequence(tr("Ctrl+R")));
+  QAction* dark = view->addAction(tr("&Dark mode"));
+  dark->setCheckable(true);
+  dark->setChecked(QSettings().value("view/dark", false).toBool());
+  connect(dark, &QAction::toggled, this, [](bool on) {
+    QSettings().setValue("view/dark", on);
+    QApplication::setPalette(on ? darkPalette() : QApplication::style()->standardPalette());
+  });
+
+  QMenu* help = menuBar()->addMenu(tr("&Help"));
+  help->addAction(tr("&About sphx"), this, [this] {
+    QMessageBox::about(this, tr("About sphx"),
+                       tr("<b>sphx</b> studies how well SPH approximates the pressure force ∇P/ρ on a Plummer "
+                          "sphere, after Capuzzo-Dolcetta &amp; Di Lisio, <i>Force Error Optimization in Smooth "
+                          "Particle Hydrodynamics</i>."));
+  });
+}
+
+void MainWindow::loadPreset(const scenes::Preset& p) {
+  m_current = p;
+  m_loaded = p;
+  m_params->setParams(p.params);
+  const int idx = m_scene->findData(QString::fromStdString(p.name.empty() ? "scene:" + p.scene : "preset:" + p.name));
+  if (idx >= 0) {
+    const QSignalBlocker block(m_scene);
+    m_scene->setCurrentIndex(idx);
+  }
+  showMessage(QString());
+  m_computer->request(m_current);
+}
+
+void MainWindow::onSceneChosen(int index) {
+  const QString item = m_scene->itemData(index).toString();
+  if (item.startsWith("preset:")) {
+    try {
+      loadPreset(scenes::loadPreset(item.mid(7).toStdString()));
+    } catch (const std::exception& e) {
+      showMessage(QString::fromStdString(e.what()));
+    }
+  } else if (item.startsWith("scene:")) {
+    m_current.scene = item.mid(6).toStdString();
+    m_current.name.clear();
+    m_current.title.clear();
+    m_loaded = m_current;
+    m_computer->request(m_current);
+  }
+}
+
+void MainWindow::onParamsChanged() {
+  scenes::SceneParams p = m_params->params();
+  try {
+    scenes::validate(p);
+  } catch (const std::invalid_argument& e) {
+    showMessage(tr("Not applied: %1").arg(QString::fromStdString(e.what())));
+    return;
+  }
+  showMessage(QString());
+  m_current.params = p;
+  m_computer->request(m_current);
+}
+
+void MainWindow::onResult(const Outcome& out) {
+  m_shown = out;
+  m_view->setFigure(out.rendered.figure);
+  m_paintPending = out.serial;
+  if (m_selected >= out.rendered.probes.size()) m_selected = out.rendered.probes.empty() ? scenes::kNoProbe : 0;
+  m_probe->showProbe(m_selected == scenes::kNoProbe ? nullptr : &out.rendered.probes[m_selected], out.preset.params.n);
+  if (!m_computer->busy()) {
+    m_cancel->setEnabled(false);
+    m_progress->setRange(0, 1);
+    m_progress->setValue(1);
+  }
+  updateStatus();
+}
+
+void MainWindow::onHover(int panel, double x, double y) {
+  if (!m_shown) return;
+  const std::size_t q = scenes::nearestProbe(m_shown->rendered, panel, x, y, 0.5);
+  if (q != scenes::kNoProbe && q != m_selected) selectProbe(q);
+}
+
+void MainWindow::selectProbe(std::size_t index) {
+  if (!m_shown || index >= m_shown->rendered.probes.size()) return;
+  m_selected = index;
+  m_probe->showProbe(&m_shown->rendered.probes[index], m_shown->preset.params.n);
+}
+
+void MainWindow::showMessage(const QString& text) {
+  m_message->setText(text);
+  m_message->setVisible(!text.isEmpty());
+}
+
+QString MainWindow::message() const { return m_message->isVisible() ? m_message->text() : QString(); }
+
+QString MainWindow::statusText() const {
+  if (!m_shown) return tr("Computing…");
+  const auto& probes = m_shown->rendered.probes;
+  QString s;
+  if (!probes.empty()) {
+    double hLo = INFINITY, hHi = -INFINITY;
+    std::uint32_t nLo = UINT32_MAX, nHi = 0;
+    for (const auto& p : probes) {
+      if (std::isfinite(p.h)) {
+        hLo = std::min(hLo, p.h);
+        hHi = std::max(hHi, p.h);
+      }
+      nLo = std::min(nLo, p.nNgb);
+      nHi = std::max(nHi, p.nNgb);
+    }
+    const double n = static_cast<double>(m_shown->preset.params.n);
+    s = tr("h: %1 … %2   N_n: %3 … %4 (%5 … %6 % of N)   ")
+            .arg(hLo, 0, 'g', 3)
+            .arg(hHi, 0, 'g', 3)
+            .arg(nLo)
+            .arg(nHi)
+            .arg(100.0 * nLo / n, 0, 'g', 3)
+            .arg(100.0 * nHi / n, 0, 'g', 3);
+  }
+  const auto& c = m_shown->counts.stages;
+  return s + tr("last computation %1 ms   (stages run so far: samples %2, densities %3, pressures %4, optima %5, "
+                "double kernels %6, whole fields %7)")
+                 .arg(1000.0 * m_shown->seconds, 0, 'f', 0)
+                 .arg(c.particles)
+                 .arg(c.densities)
+                 .arg(c.pressure)
+                 .arg(c.optima)
+                 .arg(c.doubleKernel)
+                 .arg(m_shown->counts.wholeFieldRuns);
+}
+
+void MainWindow::updateStatus() { m_status->setText(statusText()); }
+
+bool MainWindow::openSession(const QString& path) {
+  try {
+    scenes::Preset p = scenes::loadPreset(path.toStdString());
+    p.name.clear();  // a session is its own state, not a shipped preset
+    loadPreset(p);
+    return true;
+  } catch (const std::exception& e) {
+    showMessage(tr("Session not opened: %1").arg(QString::fromStdString(e.what())));
+    return false;
+  }
+}
+
+bool MainWindow::saveSession(const QString& path) {
+  scenes::Preset p = m_current;
+  p.name.clear();
+  QString err;
+  if (!writeAtomically(path, QByteArray::fromStdString(scenes::toJson(p)), &err)) {
+    showMessage(err);
+    return false;
+  }
+  return true;
+}
+
+bool MainWindow::exportPng(const QString& path, int w, int h) {
+  if (!m_shown) return false;
+  try {
+    // The same renderer as `sphx render`: identical pixels for the same scene and size.
+    const scenes::Image img = scenes::renderFigure(m_shown->rendered.figure, w, h);
+    const auto bytes = scenes::encodePng(img);
+    QString err;
+    if (!writeAtomically(path, QByteArray(reinterpret_cast<const char*>(bytes.data()), static_cast<qsizetype>(bytes.size())),
+                         &err)) {
+      showMessage(err);
+      return false;
+    }
+    m_view->update();
+    return true;
+  } catch (const std::exception& e) {
+    showMessage(tr("PNG not written: %1").arg(QString::fromStdString(e.what())));
+    return false;
+  }
+}
+
+bool MainWindow::exportCsv(const QString& path) {
+  if (!m_shown) return false;
+  std::ostringstream os;
+  scenes::writeCsv(os, m_shown->rendered.table);
+  QString err;
+  if (!writeAtomically(path, QByteArray::fromStdString(os.str()), &err)) {
+    showMessage(err);
+    return false;
+  }
+  return true;
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+  QSettings().setValue("window/geometry", saveGeometry());
+  m_computer->cancel();
+  QMainWindow::closeEvent(e);
+}
+
+}  // namespace sphx::gui

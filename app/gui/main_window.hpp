@@ -1,0 +1,77 @@
+#pragma once
+// The explorer's window: parameters on the left, the VTK scene in the middle, the linked E(h) plot and
+// the probe's numbers on the right, the status bar below. It edits a Preset and shows what the
+// Computer returns; it computes nothing itself.
+#include <QMainWindow>
+#include <optional>
+
+#include "computer.hpp"
+#include "presets.hpp"
+
+class QComboBox;
+class QLabel;
+class QProgressBar;
+class QPushButton;
+
+namespace sphx::gui {
+
+class ParamPanel;
+class ProbePanel;
+class VtkView;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+ public:
+  explicit MainWindow(const scenes::Preset& start, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  const scenes::Preset& current() const { return m_current; }
+  const std::optional<Outcome>& shown() const { return m_shown; }
+  ParamPanel* params() const { return m_params; }
+  VtkView* view() const { return m_view; }
+  Computer* computer() const { return m_computer; }
+  ProbePanel* probePanel() const { return m_probe; }
+  QString message() const;     // the inline message, empty when none
+  QString statusText() const;
+
+  // Replaces the whole state by a preset or session file; on error keeps the state and shows why.
+  bool openSession(const QString& path);
+  bool saveSession(const QString& path);
+  bool exportPng(const QString& path, int w = 1200, int h = 800);
+  bool exportCsv(const QString& path);
+  void selectProbe(std::size_t index);
+
+ signals:
+  // The first frame painted after the result of request `serial` was put on screen.
+  void viewUpdated(quint64 serial);
+
+ protected:
+  void closeEvent(QCloseEvent* e) override;
+
+ private:
+  void buildMenus();
+  void loadPreset(const scenes::Preset& p);
+  void onParamsChanged();
+  void onSceneChosen(int index);
+  void onResult(const Outcome& out);
+  void onHover(int panel, double x, double y);
+  void showMessage(const QString& text);
+  void updateStatus();
+
+  scenes::Preset m_current;
+  scenes::Preset m_loaded;  // what "Reset to preset" returns to
+  std::optional<Outcome> m_shown;
+  std::size_t m_selected = scenes::kNoProbe;
+  quint64 m_paintPending = 0;
+  Computer* m_computer;
+  ParamPanel* m_params;
+  VtkView* m_view;
+  ProbePanel* m_probe;
+  QComboBox* m_scene;
+  QLabel* m_message;
+  QLabel* m_status;
+  QProgressBar* m_progress;
+  QPushButton* m_cancel;
+};
+
+}  // namespace sphx::gui

@@ -1,0 +1,157 @@
+#include "param_panel.hpp"
+
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QFormLayout>
+#include <QHBoxLayout>
+#include <QSignalBlocker>
+#include <QSlider>
+#include <QSpinBox>
+#include <cmath>
+
+namespace sphx::gui {
+
+namespace {
+constexpr int kSteps = 1000;
+}
+
+SliderSpin::SliderSpin(double lo, double hi, int decimals, bool logScale, QWidget* parent)
+    : QWidget(parent), m_lo(lo), m_hi(hi), m_log(logScale), m_slider(new QSlider(Qt::Horizontal)), m_spin(new QDoubleSpinBox) {
+  m_slider->setRange(0, kSteps);
+  m_spin->setRange(lo, hi);
+  m_spin->setDecimals(decimals);
+  m_spin->setSingleStep(decimals == 0 ? 100.0 : std::pow(10.0, -decimals + 1) / 2.0);
+  m_spin->setKeyboardTracking(false);
+  auto* row = new QHBoxLayout(this);
+  row->setContentsMargins(0, 0, 0, 0);
+  row->addWidget(m_slider, 3);
+  row->addWidget(m_spin, 2);
+  connect(m_slider, &QSlider::valueChanged, this, [this](int s) {
+    const double v = fromSlider(s);
+    {
+      const QSignalBlocker block(m_spin);
+      m_spin->setValue(v);
+    }
+    emit valueChanged(m_spin->value());
+  });
+  connect(m_spin, &QDoubleSpinBox::valueChanged, this, [this](double v) {
+    {
+      const QSignalBlocker block(m_slider);
+      m_slider->setValue(toSlider(v));
+    }
+    emit valueChanged(v);
+  });
+}
+
+int SliderSpin::toSlider(double v) const {
+  const double f = m_log ? std::log(v / m_lo) / std::log(m_hi / m_lo) : (v - m_lo) / (m_hi - m_lo);
+  return static_cast<int>(std::lround(std::clamp(f, 0.0, 1.0) * kSteps));
+}
+
+double SliderSpin::fromSlider(int s) const {
+  const double f = static_cast<double>(s) / kSteps;
+  return m_log ? m_lo * std::pow(m_hi / m_lo, f) : m_lo + f * (m_hi - m_lo);
+}
+
+double SliderSpin::value() const { return m_spin->value(); }
+
+void SliderSpin::setValue(double v) {
+  if (m_spin->value() == m_spin->valueFromText(m_spin->textFromValue(v))) return;
+  m_spin->setValue(v);  // moves the slider and emits valueChanged
+}
+
+void SliderSpin::setToolTips(const QString& tip) {
+  m_slider->setToolTip(tip);
+  m_spin->setToolTip(tip);
+}
+
+ParamPanel::ParamPanel(QWidget* parent)
+    : QWidget(parent),
+      m_rc(new SliderSpin(0.02, 5.0, 3, true)),
+      m_gamma(new SliderSpin(0.1, 5.0, 3, false)),
+      m_n(new SliderSpin(1000, 200000, 0, true)),
+      m_ratio(new SliderSpin(0.5, 4.0, 3, true)),
+      m_seed(new QSpinBox),
+      m_perShell(new QSpinBox),
+      m_method(new QComboBox),
+      m_percent(new QDoubleSpinBox) {
+  auto* form = new QFormLayout(this);
+  form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
+  m_rc->setToolTips(tr("Plummer radius r_c: ρ(r) = 3M/(4π r_c³) (1 + r²/r_c²)^(−5/2), eq. (12)"));
+  m_gamma->setToolTips(tr("Polytropic exponent γ of the state law P = K ρ^γ (Sect. 2); the exact field is "
+                          "∇P/ρ = Kγ ρ^(γ−2) ∇ρ"));
+  m_n->setToolTips(tr("Number of particles N sampling the Plummer sphere, eq. (13); each has mass M/N"));
+  m_ratio->setToolTips(tr("Kernel ratio k = h_dir / h_mod (the paper's h/h_opt, Sect. 3.1): the direction of ∇P/ρ "
+                          "comes from h_dir = k·h_mod, its modulus from h_mod; the paper uses 2 and ∛2"));
+  m_seed->setRange(0, 1000000);
+  m_seed->setToolTip(tr("Seed of the sampler (SplitMix64); one seed gives the same particles everywhere"));
+  m_method->addItem(tr("E_r-optimal h"), static_cast<int>(scenes::Method::ErOptimal));
+  m_method->addItem(tr("double kernel (E_mod-optimal h_mod)"), static_cast<int>(scenes::Method::DoubleKernel));
+  m_method->addItem(tr("fixed neighbour count"), static_cast<int>(scenes::Method::FixedCount));
+  m_method->setToolTip(tr("How the SPH vector is obtained: h minimising E_r = |e − a|/|e| (eq. 9); the double "
+                          "kernel with h_mod minimising E_mod (eq. 11) and h_dir = k·h_mod; or h_mod giving a "
+                          "fixed N_n (usual SPH when k = 1)"));
+  m_percent->setRange(0.1, 90.0);
+  m_percent->setDecimals(1);
+  m_percent->setSuffix(" %");
+  m_percent->setToolTip(tr("N_n as a percentage of N for the fixed-count method: N_n counts the other particles "
+                           "within 2h, the support of the cubic spline, eq. (2)"));
+  m_perShell->setRange(1, 300);
+  m_perShell->setToolTip(tr("Probes per shell: the particles nearest to r/r_c = 0, 1 and 2 (the paper: 30)"));
+  form->addRow(tr("r_c"), m_rc);
+  form->addRow(tr("γ"), m_gamma);
+  form->addRow(tr("N"), m_n);
+  form->addRow(tr("k = h/h_opt"), m_ratio);
+  form->addRow(tr("Seed"), m_seed);
+  form->addRow(tr("Method"), m_method);
+  form->addRow(tr("N_n (fixed count)"), m_percent);
+  form->addRow(tr("Probes per shell"), m_perShell);
+  for (SliderSpin* s : {m_rc, m_gamma, m_n, m_ratio})
+    connect(s, &SliderSpin::valueChanged, this, &ParamPanel::parametersChanged);
+  connect(m_seed, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
+  connect(m_perShell, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
+  connect(m_percent, &QDoubleSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
+  connect(m_method, &QComboBox::currentIndexChanged, this, [this] {
+    m_percent->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::FixedCount));
+    emit parametersChanged();
+  });
+  setParams(m_base);
+}
+
+void ParamPanel::setParams(const scenes::SceneParams& p) {
+  m_base = p;
+  const QSignalBlocker b0(this);
+  m_rc->setValue(p.rc);
+  m_gamma->setValue(p.gamma);
+  m_n->setValue(static_cast<double>(p.n));
+  m_ratio->setValue(p.ratio);
+  m_seed->setValue(static_cast<int>(p.seed));
+  m_perShell->setValue(static_cast<int>(p.perShell));
+  m_percent->setValue(p.neighbourPercent);
+  m_method->setCurrentIndex(m_method->findData(static_cast<int>(p.method)));
+  m_percent->setEnabled(p.method == scenes::Method::FixedCount);
+}
+
+namespace {
+// The widget's value, unless it still shows `exact` rounded to its decimals: a preset's γ = 5/3 stays
+// 5/3, not the 1.667 the spin box displays.
+double shownOr(const SliderSpin* s, double exact) {
+  const QDoubleSpinBox* spin = s->spin();
+  return spin->value() == spin->valueFromText(spin->textFromValue(exact)) ? exact : spin->value();
+}
+}  // namespace
+
+scenes::SceneParams ParamPanel::params() const {
+  scenes::SceneParams p = m_base;
+  p.rc = shownOr(m_rc, m_base.rc);
+  p.gamma = shownOr(m_gamma, m_base.gamma);
+  p.n = static_cast<std::size_t>(std::llround(m_n->value()));
+  p.ratio = shownOr(m_ratio, m_base.ratio);
+  p.seed = static_cast<std::uint64_t>(m_seed->value());
+  p.perShell = static_cast<std::size_t>(m_perShell->value());
+  p.neighbourPercent = m_percent->value();
+  p.method = static_cast<scenes::Method>(m_method->currentData().toInt());
+  return p;
+}
+
+}  // namespace sphx::gui

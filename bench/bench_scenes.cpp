@@ -1,0 +1,44 @@
+// What a slider move costs before anything is drawn: the scene's computation on a warm Workbench at
+// N = 10⁴ (fig. 3's overlay), for a change of γ, of k, of r_c and of N. Each iteration uses a new value,
+// so nothing comes from a cache of an earlier value. build/release/bench/sphx_bench_scenes
+#include <benchmark/benchmark.h>
+
+#include "scene.hpp"
+
+namespace {
+
+using namespace sphx::scenes;
+
+template <class Change>
+void sliderMove(benchmark::State& state, Change change) {
+  Workbench bench;
+  const auto scene = makeScene("overlay");
+  SceneParams p;
+  (void)runScene(*scene, p, bench);  // warm: the sample, tree and densities exist
+  int i = 0;
+  for (auto _ : state) {
+    change(p, ++i);
+    benchmark::DoNotOptimize(runScene(*scene, p, bench));
+  }
+}
+
+void BM_OverlayGamma(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.gamma = 5.0 / 3.0 + 1e-3 * i; });
+}
+void BM_OverlayRatio(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.ratio = 2.0 + 1e-3 * i; });
+}
+void BM_OverlayRc(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.rc = 0.25 + 1e-3 * i; });
+}
+void BM_OverlayN(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.n = 10000 + static_cast<std::size_t>(i); });
+}
+BENCHMARK(BM_OverlayGamma)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_OverlayRatio)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+BENCHMARK(BM_OverlayRc)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+BENCHMARK(BM_OverlayN)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();

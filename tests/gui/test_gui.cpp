@@ -1,0 +1,239 @@
+// Qt Test GUI tests of sphx-gui (label "gui", run under Xvfb): sliders change the model and the numbers
+// shown in the expected direction, cancelling works, a saved session reopens to the same view, bad
+// sessions are refused in the window, and the view's framebuffer matches `sphx render`.
+#include <QApplication>
+#include <QSignalSpy>
+#include <QStandardPaths>
+#include <QTemporaryDir>
+#include <QtTest>
+#include <cmath>
+
+#include "computer.hpp"
+#include "image.hpp"
+#include "latency.hpp"
+#include "main_window.hpp"
+#include "param_panel.hpp"
+#include "probe_panel.hpp"
+#include "render.hpp"
+#include "sphx/plummer.hpp"
+#include "vtk_view.hpp"
+
+using namespace sphx;
+
+namespace {
+
+scenes::Preset small(const std::string& scene = "overlay") {
+  scenes::Preset p;
+  p.scene = scene;
+  p.params.n = 3000;
+  p.params.perShell = 10;
+  p.params.hValues = 60;
+  return p;
+}
+
+scenes::Image toImage(const QImage& in) {
+  const QImage img = in.convertToFormat(QImage::Format_RGB888);
+  scenes::Image out;
+  out.width = img.width();
+  out.height = img.height();
+  out.rgb.resize(3 * static_cast<std::size_t>(out.width) * static_cast<std::size_t>(out.height));
+  for (int y = 0; y < img.height(); ++y)
+    std::memcpy(out.rgb.data() + 3 * static_cast<std::size_t>(y) * out.width, img.constScanLine(y),
+                3 * static_cast<std::size_t>(out.width));
+  return out;
+}
+
+// The table column named `name` of the shown outcome.
+std::vector<double> column(const gui::MainWindow& w, const std::string& name) {
+  const auto& t = w.shown()->rendered.table;
+  const auto it = std::find(t.columns.begin(), t.columns.end(), name);
+  std::vector<double> v;
+  for (const auto& row : t.values) v.push_back(row[static_cast<std::size_t>(it - t.columns.begin())]);
+  return v;
+}
+
+}  // namespace
+
+class GuiTest : public QObject {
+  Q_OBJECT
+ private slots:
+  void initTestCase() { QStandardPaths::setTestModeEnabled(true); }
+
+  // r_c only scales the sample (one seed): every h_opt scales with it and every error stays.
+  void rcSliderScalesEveryOptimalH() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const auto h0 = column(w, "h"), e0 = column(w, "e_r");
+    w.params()->rc()->setValue(0.3);
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.current().params.rc, 0.3);
+    QCOMPARE(w.shown()->preset.params.rc, 0.3);
+    const auto h1 = column(w, "h"), e1 = column(w, "e_r");
+    QCOMPARE(h1.size(), h0.size());
+    for (std::size_t i = 0; i < h0.size(); ++i) {
+      if (!std::isfinite(h0[i])) continue;
+      QVERIFY2(std::abs(h1[i] / h0[i] - 0.3 / 0.25) < 2e-3, qPrintable(QString("probe %1: %2 -> %3").arg(i).arg(h0[i]).arg(h1[i])));
+      QVERIFY(std::abs(e1[i] - e0[i]) < 1e-2 * std::max(e0[i], 1e-3) + 1e-6);
+    }
+  }
+
+  // γ changes the exact field as K γ ρ^(γ−2) |∇ρ|: the shown moduli follow, and no density is redone.
+  void gammaSliderChangesTheExactFieldAsThePolytropeSays() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const auto e0 = column(w, "exact_modulus");
+    const auto r = column(w, "r_over_rc");
+    const int densities = w.shown()->counts.stages.densities;
+    const double g0 = w.current().params.gamma, g1 = 2.0;
+    w.params()->gamma()->setValue(g1);
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.shown()->preset.params.gamma, g1);
+    QCOMPARE(w.shown()->counts.stages.densities, densities);
+    const auto e1 = column(w, "exact_modulus");
+    const PlummerModel model(w.current().params.rc);
+    for (std::size_t i = 0; i < e0.size(); ++i) {
+      if (!(e0[i] > 0)) continue;
+      const double rho = model.density(r[i] * w.current().params.rc);
+      const double expected = e0[i] * (g1 / g0) * std::pow(rho, g1 - g0);
+      QVERIFY2(std::abs(e1[i] - expected) <= 1e-9 * expected, qPrintable(QString::number(i)));
+    }
+  }
+
+  // k moves h_dir only: h_mod and its N_n stay, no optimum is searched again, E_dir changes.
+  void ratioSliderMovesOnlyTheDirectionKernel() {
+    scenes::Preset p = small();
+    p.params.method = scenes::Method::DoubleKernel;
+    gui::MainWindow w(p);
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const auto h0 = column(w, "h"), d0 = column(w, "e_dir");
+    const int optima = w.shown()->counts.stages.optima;
+    w.params()->ratio()->setValue(3.0);
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.shown()->preset.params.ratio, 3.0);
+    QCOMPARE(w.shown()->counts.stages.optima, optima);
+    QVERIFY(column(w, "h") == h0);
+    QVERIFY(column(w, "e_dir") != d0);
+  }
+
+  // N resamples: more particles, and each probe's N_n at h_opt is a count out of the new N.
+  void nSliderResamples() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const int samples = w.shown()->counts.stages.particles;
+    w.params()->n()->setValue(4000);
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.shown()->preset.params.n, std::size_t{4000});
+    QCOMPARE(w.shown()->counts.stages.particles, samples + 1);
+    for (const double nn : column(w, "n_ngb")) QVERIFY(nn < 4000);
+    QVERIFY(w.statusText().contains("last computation"));
+  }
+
+  void cancellingStopsALongComputation() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const quint64 shownBefore = w.shown()->serial;
+    QSignalSpy cancelled(w.computer(), &gui::Computer::cancelled);
+    w.params()->n()->setValue(200000);  // a sweep of minutes at this size
+    QTest::qWait(30);
+    w.computer()->cancel();
+    QVERIFY(cancelled.wait(60000) || cancelled.count() > 0);
+    QVERIFY(!w.computer()->busy());
+    QCOMPARE(w.shown()->serial, shownBefore);  // the old view stays
+  }
+
+  void savedSessionReopensToTheSameView() {
+    QTemporaryDir dir;
+    gui::MainWindow w(small("shell-stats"));
+    w.resize(1200, 700);
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    QTest::qWait(50);
+    const QImage before = w.view()->grabFramebuffer();
+    const QString path = dir.filePath("s.json");
+    QVERIFY(w.saveSession(path));
+    w.params()->gamma()->setValue(1.4);
+    QVERIFY(gui::waitForView(w, 60000));
+    QVERIFY(w.openSession(path));
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.current().params.gamma, 5.0 / 3.0);
+    QCOMPARE(w.current().scene, std::string("shell-stats"));
+    QTest::qWait(50);
+    const QImage after = w.view()->grabFramebuffer();
+    const auto d = scenes::compareImages(toImage(before), toImage(after), 0);
+    QVERIFY(d.sameSize);
+    QCOMPARE(d.differing, std::size_t{0});
+  }
+
+  void badSessionsAreRefusedInTheWindowAndTheStateIsKept() {
+    QTemporaryDir dir;
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const scenes::SceneParams kept = w.current().params;
+    const auto write = [&](const char* name, const QByteArray& text) {
+      QFile f(dir.filePath(name));
+      f.open(QIODevice::WriteOnly);
+      f.write(text);
+      return dir.filePath(name);
+    };
+    QVERIFY(!w.openSession(write("a.json", R"({"scene": "overlay", "params": {"gamma": -2}})")));
+    QVERIFY(w.message().contains("gamma"));
+    QVERIFY(!w.openSession(write("b.json", R"({"params": {}})")));
+    QVERIFY(w.message().contains("missing 'scene'"));
+    QVERIFY(!w.openSession(dir.filePath("none.json")));
+    QVERIFY(w.message().contains("none.json"));
+    QCOMPARE(w.current().params.gamma, kept.gamma);
+    QCOMPARE(w.current().params.n, kept.n);
+  }
+
+  void hoveringAVectorShowsItsProbe() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const auto& r = w.shown()->rendered;
+    QVERIFY(!r.probes.empty());
+    w.selectProbe(3);
+    const auto& p = r.probes[3];
+    QVERIFY(w.probePanel()->numbersText().contains(QString("particle %1").arg(p.id)));
+    QCOMPARE(scenes::nearestProbe(r, r.anchors[3].panel, r.anchors[3].x + 0.2, 0.0, 0.5), r.anchors[3].probe);
+  }
+
+  // The main view's frame is the off-screen render of `sphx render`, pixel for pixel within tolerance.
+  void viewFramebufferMatchesTheOffscreenRender() {
+    scenes::Workbench bench;
+    const scenes::Preset p = small("double-kernel");
+    const auto rendered = scenes::runScene(*scenes::makeScene(p.scene), p.params, bench);
+    gui::VtkView view;
+    view.setFixedSize(900, 600);
+    view.setFigure(rendered.figure);
+    QSignalSpy painted(&view, &gui::VtkView::framePainted);
+    view.show();
+    QVERIFY(painted.wait(10000) || painted.count() > 0);
+    const QImage grab = view.grabFramebuffer();
+    const scenes::Image offscreen = scenes::renderFigure(rendered.figure, 900, 600);
+    const scenes::Image shown = toImage(grab);
+    std::size_t ink = 0;  // not a blank frame: lines and text are drawn
+    for (std::size_t i = 0; i < shown.rgb.size(); i += 3) ink += shown.rgb[i] < 128 || shown.rgb[i + 2] < 128;
+    QVERIFY(ink > shown.rgb.size() / 3 / 100);
+    const auto d = scenes::compareImages(offscreen, shown, 48);
+    qInfo("framebuffer against off-screen render: %zu of %zu pixels differ (largest channel difference %d)",
+          d.differing, d.total, d.maxChannelDiff);
+    QVERIFY(d.sameSize);
+    QVERIFY2(d.fraction() <= 0.002, qPrintable(QString("%1 of %2 pixels differ").arg(d.differing).arg(d.total)));
+  }
+};
+
+int main(int argc, char** argv) {
+  gui::prepareQtForVtk();
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("sphx-tests");
+  GuiTest t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "test_gui.moc"
