@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   const QCommandLineOption session("session", "Open a saved session file.", "file");
   const QCommandLineOption shot("screenshot", "Grab the whole window after the first computation, then exit.", "file");
   const QCommandLineOption latency("latency-report", "Move each slider, print the latency per slider as JSON, exit.");
-  cli.addOptions({preset, session, shot, latency});
+  const QCommandLineOption dark("dark", "Use the dark palette for this run.");
+  cli.addOptions({preset, session, shot, latency, dark});
   cli.process(app);
 
   sphx::scenes::Preset start;
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   sphx::gui::MainWindow window(start);
+  if (cli.isSet(dark)) sphx::gui::MainWindow::setDarkMode(true, false);
   window.show();
 
   if (cli.isSet(shot) || cli.isSet(latency)) {

@@ -102,6 +102,9 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   m_probe->setMaximumWidth(340);
   m_progress->setTextVisible(false);
   m_progress->setRange(0, 1);
+  QSizePolicy keep = m_progress->sizePolicy();
+  keep.setRetainSizeWhenHidden(true);  // the Cancel button does not jump when the bar hides
+  m_progress->setSizePolicy(keep);
   m_cancel->setEnabled(false);
   m_cancel->setToolTip(tr("Stop the running computation (Esc)"));
   m_cancel->setShortcut(QKeySequence(Qt::Key_Escape));
@@ -132,6 +135,7 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   connect(m_computer, &Computer::started, this, [this] {
     m_cancel->setEnabled(true);
     m_progress->setRange(0, 0);
+    m_progress->show();
   });
   connect(m_computer, &Computer::progressChanged, this, [this](int done, int total) {
     m_progress->setRange(0, std::max(total, 1));
@@ -144,8 +148,7 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   connect(m_computer, &Computer::cancelled, this, [this] {
     if (!m_computer->busy()) {
       m_cancel->setEnabled(false);
-      m_progress->setRange(0, 1);
-      m_progress->setValue(0);
+      m_progress->hide();
       m_status->setText(tr("Cancelled. ") + statusText());
     }
   });
@@ -204,10 +207,7 @@ void MainWindow::buildMenus() {
   QAction* dark = view->addAction(tr("&Dark mode"));
   dark->setCheckable(true);
   dark->setChecked(QSettings().value("view/dark", false).toBool());
-  connect(dark, &QAction::toggled, this, [](bool on) {
-    QSettings().setValue("view/dark", on);
-    QApplication::setPalette(on ? darkPalette() : QApplication::style()->standardPalette());
-  });
+  connect(dark, &QAction::toggled, this, [](bool on) { setDarkMode(on); });
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About sphx"), this, [this] {
@@ -216,6 +216,11 @@ void MainWindow::buildMenus() {
                           "sphere, after Capuzzo-Dolcetta &amp; Di Lisio, <i>Force Error Optimization in Smooth "
                           "Particle Hydrodynamics</i>."));
   });
+}
+
+void MainWindow::setDarkMode(bool on, bool remember) {
+  if (remember) QSettings().setValue("view/dark", on);
+  QApplication::setPalette(on ? darkPalette() : QApplication::style()->standardPalette());
 }
 
 void MainWindow::loadPreset(const scenes::Preset& p) {
@@ -269,8 +274,7 @@ void MainWindow::onResult(const Outcome& out) {
   m_probe->showProbe(m_selected == scenes::kNoProbe ? nullptr : &out.rendered.probes[m_selected], out.preset.params.n);
   if (!m_computer->busy()) {
     m_cancel->setEnabled(false);
-    m_progress->setRange(0, 1);
-    m_progress->setValue(1);
+    m_progress->hide();  // shown only while something runs
   }
   updateStatus();
 }

@@ -40,6 +40,8 @@ class MainWindow : public QMainWindow {
   bool exportPng(const QString& path, int w = 1200, int h = 800);
   bool exportCsv(const QString& path);
   void selectProbe(std::size_t index);
+  // The dark palette (or the platform's), remembered in QSettings unless `remember` is false.
+  static void setDarkMode(bool on, bool remember = true);
 
  signals:
   // The first frame painted after the result of request `serial` was put on screen.

@@ -65,6 +65,10 @@ class ErrorVsH final : public Scene {
       }
       const Optimum& oR = r.optima[q].byEr;
       const Optimum& oM = r.optima[q].byEmod;
+      // The whole panel is this probe: an anchor at every h, so hovering anywhere in it selects it.
+      out.probes.push_back(probeInfo(r, q, p.rc, "", oR.h, oR.nNgb, oR.errors));
+      for (std::size_t k = 0; k < c.computed; ++k)
+        out.anchors.push_back(Anchor{static_cast<int>(i), r.h[k] / p.rc, 0.0, out.probes.size() - 1});
       Series mr{"", Series::Kind::Points, {oR.h / p.rc}, {oR.errors.eR}, Colour::Black, Dash::Solid, 9.0F};
       Series mm{"", Series::Kind::Points, {oM.h / p.rc}, {std::max(oM.errors.eMod, 1e-3)}, Colour::Blue,
                 Dash::Solid, 9.0F};

@@ -68,6 +68,8 @@ class MinErrorProfile final : public Scene {
       for (const std::size_t q : order) {
         const Optimum& o = r.optima[q].byEr;
         const double x = r.radius[q] / p.rc;
+        out.probes.push_back(probeInfo(r, q, p.rc, "γ = " + gammaText(r.params.gamma), o.h, o.nNgb, o.errors));
+        for (const int panel : {0, 1}) out.anchors.push_back(Anchor{panel, x, 0.0, out.probes.size() - 1});
         se.x.push_back(x);
         se.y.push_back(100.0 * o.errors.eR);
         sn.x.push_back(x);
