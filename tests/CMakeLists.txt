@@ -32,7 +32,7 @@ sphx_set_warnings(sphx_cli_tests)
 gtest_discover_tests(sphx_cli_tests PROPERTIES LABELS "cli" DISCOVERY_TIMEOUT 60)
 
 # `sphx render` end to end, with and without a display (label "render").
-add_executable(sphx_render_cli_tests cli/test_render_cli.cpp)
+add_executable(sphx_render_cli_tests cli/test_render_cli.cpp cli/test_reproduce_cli.cpp)
 target_include_directories(sphx_render_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(sphx_render_cli_tests PRIVATE sphx_scenes GTest::gtest_main)
 target_compile_definitions(sphx_render_cli_tests PRIVATE SPHX_CLI_PATH="$<TARGET_FILE:sphx>")

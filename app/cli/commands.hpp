@@ -11,5 +11,6 @@ void addSummaryCommand(CLI::App& app);
 void addSweepCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
+void addReproduceCommand(CLI::App& app);
 
 }  // namespace sphx::cli

@@ -18,11 +18,12 @@ int main(int argc, char** argv) {
   sphx::cli::addSweepCommand(app);
   sphx::cli::addBenchCommand(app);
   sphx::cli::addRenderCommand(app);
+  sphx::cli::addReproduceCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
-      std::cerr << "sphx: error: unknown subcommand '" << argv[1] << "' (expected sample, field, sweep, summary, bench or render; see sphx --help)\n";
+      std::cerr << "sphx: error: unknown subcommand '" << argv[1] << "' (expected sample, field, sweep, summary, bench, render or reproduce; see sphx --help)\n";
       return 2;
     }
   }

@@ -10,6 +10,7 @@
 #include "image.hpp"
 #include "presets.hpp"
 #include "scene.hpp"
+#include "scene_common.hpp"
 #include "sphx/estimators.hpp"
 
 namespace sphx::scenes {
@@ -102,14 +103,7 @@ TEST(Overlay, ArrowsHaveTheModuliAndTheClockwiseAngleOfTheEstimate) {
   const SceneParams p = small();
   const Rendered r = run("overlay", p, bench);
   // Recompute the expected vectors independently: the SPH field at the E_r-optimal h of each probe.
-  StudyParams sp;
-  sp.n = p.n;
-  sp.rc = p.rc;
-  sp.seed = p.seed;
-  sp.gamma = p.gamma;
-  sp.hValues = p.hValues;
-  sp.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
-  Study study(sp);
+  Study study(shellStudy(p));  // the E_r-optimal method's study, built from the same parameters
   const auto& curves = study.curves();
   const auto& optima = study.optima();
   ASSERT_EQ(r.figure.panels.size(), 3U);
@@ -176,14 +170,7 @@ TEST(Figures, DirectionErrorAtTheModulusOptimumIsTheCurvesValueThere) {
   SceneParams p = small();
   p.rcs = {p.rc};
   const Rendered r = run("direction-vs-ratio", p, bench);
-  StudyParams sp;
-  sp.n = p.n;
-  sp.rc = p.rc;
-  sp.seed = p.seed;
-  sp.gamma = p.gamma;
-  sp.hValues = p.hValues;
-  sp.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
-  Study study(sp);
+  Study study(shellStudy(p));  // the E_r-optimal method's study, built from the same parameters
   const auto& optima = study.optima();
   for (std::size_t s = 0; s < 3; ++s) {
     double sum = 0.0;

@@ -1,0 +1,259 @@
+#include "reproduce_claims.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "sphx/stats.hpp"
+#include "sphx/study.hpp"
+#include "scene_common.hpp"
+#include "workbench.hpp"
+
+namespace sphx::cli {
+
+namespace {
+
+constexpr std::array<const char*, 3> kShell = {"inner", "middle", "outer"};
+
+std::string num(double v, int digits = 3) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+// "m (lo–hi)": the median over seeds of a per-seed value, with its range.
+std::string spread(const std::vector<double>& perSeed, double scale = 1.0, const char* unit = "") {
+  const auto [lo, hi] = std::minmax_element(perSeed.begin(), perSeed.end());
+  return num(scale * median(perSeed)) + unit + " (" + num(scale * *lo) + "–" + num(scale * *hi) + unit + ")";
+}
+
+// The paper's three-shell study (E_r-optimal method) for one r_c and seed.
+scenes::SceneParams sceneParams(const ClaimsConfig& cfg, double rc, std::uint64_t seed) {
+  scenes::SceneParams p;
+  p.n = cfg.n;
+  p.rc = rc;
+  p.seed = seed;
+  p.gamma = cfg.gamma;
+  p.perShell = cfg.perShell;
+  p.hValues = cfg.hValues;
+  return p;
+}
+
+struct ShellValues {
+  // [rc][shell][seed]
+  std::vector<std::array<std::vector<double>, 3>> nEmodPct, eRMin, eDirAt2;
+};
+
+}  // namespace
+
+ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int, int, const std::string&)>& progress,
+                           const std::function<bool()>& interrupted) {
+  const int total = static_cast<int>(cfg.seeds.size() * (cfg.rcs.size() + 1));
+  int step = 0;
+  auto next = [&](const std::string& what) {
+    if (interrupted()) throw std::runtime_error("interrupted");
+    progress(++step, total, what);
+  };
+  ClaimsResult out;
+  out.threads = static_cast<std::size_t>(omp_get_max_threads());
+  ShellValues v;
+  v.nEmodPct.resize(cfg.rcs.size());
+  v.eRMin.resize(cfg.rcs.size());
+  v.eDirAt2.resize(cfg.rcs.size());
+  std::vector<double> dk2Cost, dkCbrtCost, dk2Pairs, dkCbrtPairs, cheapestSameError;
+  for (const std::uint64_t seed : cfg.seeds) {
+    for (std::size_t c = 0; c < cfg.rcs.size(); ++c) {
+      next("claims: seed " + std::to_string(seed) + ", r_c = " + num(cfg.rcs[c]));
+      Study study(scenes::shellStudy(sceneParams(cfg, cfg.rcs[c], seed)));
+      const auto& optima = study.optima();
+      const auto& curves = study.curves();
+      const auto& shell = study.probes().shell;
+      std::array<std::vector<double>, 3> nn, er, ed;
+      for (std::size_t q = 0; q < optima.size(); ++q) {
+        const auto s = static_cast<std::size_t>(shell[q]);
+        nn[s].push_back(100.0 * optima[q].byEmod.nNgb / static_cast<double>(cfg.n));
+        er[s].push_back(optima[q].byEr.errors.eR);
+        const double h2 = 2.0 * optima[q].byEmod.h;  // fig. 10 at h/h_opt = 2
+        ed[s].push_back(decomposeError(curves[q].exact, study.fieldAt(q, h2)).eDir);
+      }
+      for (std::size_t s = 0; s < 3; ++s) {
+        v.nEmodPct[c][s].push_back(median(nn[s]));
+        v.eRMin[c][s].push_back(median(er[s]));
+        double sum = 0.0;
+        int count = 0;
+        for (const double e : ed[s])
+          if (std::isfinite(e)) sum += e, ++count;
+        v.eDirAt2[c][s].push_back(count > 0 ? sum / count : std::nan(""));
+      }
+    }
+    // Whole-field runs on this seed's sample at r_c = rcs[0]: single kernels, and the double kernel with
+    // k = 2 and ∛2 at several h_mod; errors at the shell probes.
+    next("claims: seed " + std::to_string(seed) + ", whole-field costs");
+    scenes::Workbench bench;
+    scenes::Needs needs;
+    scenes::StudyNeed sn;
+    sn.params = scenes::shellStudy(sceneParams(cfg, cfg.rcs.front(), seed));
+    sn.depth = scenes::Depth::Curves;
+    needs.studies.push_back(sn);
+    using K = scenes::FieldNeed::Kind;
+    const double cbrt2 = std::cbrt(2.0);
+    for (const double pc : {1.0, 2.0, 5.0, 10.0, 20.0}) needs.fields.push_back({K::Single, pc, 1.0});
+    for (const double pc : {1.0, 2.0, 5.0, 10.0}) needs.fields.push_back({K::Double, pc, 2.0});
+    for (const double pc : {2.0, 5.0, 10.0}) needs.fields.push_back({K::Double, pc, cbrt2});
+    needs.repeat = cfg.repeat;
+    const scenes::Results res = bench.fulfil(needs);
+    auto stats = [](const scenes::FieldResult& f, double ErrorTerms::*m) {
+      std::vector<double> x;
+      for (const ErrorTerms& e : f.probeErrors) x.push_back(e.*m);
+      return std::array<double, 2>{median(x), quantile(x, 0.9)};
+    };
+    const scenes::FieldResult* single10 = nullptr;
+    const scenes::FieldResult* dk2at10 = nullptr;
+    const scenes::FieldResult* dkCat10 = nullptr;
+    for (const auto& f : res.fields) {
+      if (f.need.neighbourPercent == 10.0) {
+        if (f.need.kind == K::Single) single10 = &f;
+        else if (f.need.ratio == 2.0) dk2at10 = &f;
+        else dkCat10 = &f;
+      }
+      if (seed == cfg.seeds.front()) {
+        const auto r = stats(f, &ErrorTerms::eR), d = stats(f, &ErrorTerms::eDir), m = stats(f, &ErrorTerms::eMod);
+        out.costs.push_back({f.need.kind == K::Single ? "single kernel" : "double kernel", f.need.neighbourPercent,
+                             f.need.ratio, f.medianS, f.pairs, r[0], r[1], d[0], d[1], m[0], m[1]});
+      }
+    }
+    if (single10 == nullptr || dk2at10 == nullptr || dkCat10 == nullptr)
+      throw std::logic_error("the 10 % runs are missing from the whole-field needs");
+    dk2Cost.push_back(dk2at10->medianS / single10->medianS);
+    dkCbrtCost.push_back(dkCat10->medianS / single10->medianS);
+    dk2Pairs.push_back(static_cast<double>(dk2at10->pairs) / static_cast<double>(single10->pairs));
+    dkCbrtPairs.push_back(static_cast<double>(dkCat10->pairs) / static_cast<double>(single10->pairs));
+    // The cheapest double kernel (any k, any h_mod) whose median E_r is at most the single kernel's at 10 %.
+    const double target = stats(*single10, &ErrorTerms::eR)[0];
+    double best = std::nan("");
+    for (const auto& f : res.fields)
+      if (f.need.kind == K::Double && stats(f, &ErrorTerms::eR)[0] <= target)
+        best = std::isnan(best) ? f.medianS / single10->medianS : std::min(best, f.medianS / single10->medianS);
+    cheapestSameError.push_back(best);
+  }
+
+  const std::size_t nr = cfg.rcs.size();
+  // C1: the E_mod-optimal h gives about 10 % of N, whatever the shell and r_c.
+  {
+    Claim c{"emod_neighbours_10pct",
+            "The E_mod-optimal h corresponds to about 10 % of N as neighbours, independent of the position and of r_c "
+            "(Sect. 3.1, figs 11-13)",
+            "", ""};
+    std::string off;  // the shells whose median lies outside 5-20 %
+    for (std::size_t s = 0; s < 3; ++s) {
+      c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.nEmodPct[0][s], 1.0, " %");
+      const double m = median(v.nEmodPct[0][s]);
+      if (!(m >= 5.0 && m <= 20.0)) off += std::string(off.empty() ? "" : ", ") + kShell[s] + " " + num(m) + " %";
+    }
+    const bool ok = off.empty();
+    double worst = 0.0;  // how far the other r_c are from the first, seed by seed
+    for (std::size_t r = 1; r < nr; ++r)
+      for (std::size_t s = 0; s < 3; ++s)
+        for (std::size_t i = 0; i < cfg.seeds.size(); ++i)
+          worst = std::max(worst, std::abs(v.nEmodPct[r][s][i] - v.nEmodPct[0][s][i]));
+    c.measured += " of N (median over the probes; median and range over " + std::to_string(cfg.seeds.size()) +
+                  " seeds; r_c = " + num(cfg.rcs.front()) + "; the other r_c differ by at most " + num(worst) +
+                  " points)";
+    c.verdict = ok ? "confirmed (every shell within 5-20 %)" : "deviates: " + off + " of N, against about 10 %";
+    out.claims.push_back(c);
+  }
+  // C2: doubling h_opt gives E_dir within 10 %.
+  {
+    Claim c{"edir_at_2hopt", "h = 2 h_opt (h_opt minimising E_mod) gives E_dir within 10 % (fig. 10)", "", ""};
+    std::string bad;
+    for (std::size_t s = 0; s < 3; ++s) {
+      c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.eDirAt2[0][s]);
+      const double m = median(v.eDirAt2[0][s]);
+      if (!(m <= 0.10)) bad += std::string(bad.empty() ? "" : ", ") + kShell[s] + " " + num(m) + " (+" + num(m - 0.10) + ")";
+    }
+    c.measured += " (mean E_dir over each shell's probes)";
+    c.verdict = bad.empty() ? "confirmed" : "deviates: " + bad;
+    out.claims.push_back(c);
+  }
+  // C3: double-kernel cost.
+  for (const auto& [id, k, paper, cost, pairs] :
+       {std::tuple{"dk_cost_k2", "2", 9.0, &dk2Cost, &dk2Pairs}, std::tuple{"dk_cost_cbrt2", "∛2", 3.0, &dkCbrtCost, &dkCbrtPairs}}) {
+    Claim c{id,
+            std::string("The double-kernel cost is ≈ ") + (paper == 9.0 ? "1 + 2³" : "1 + 2") +
+                " times the single kernel for k = " + k + " (Sect. 3.1; N_n(h_mod) = 10 % of N)",
+            "time ratio " + spread(*cost) + ", pair ratio " + spread(*pairs) + " (" + std::to_string(out.threads) +
+                " threads)",
+            ""};
+    // The paper's cost is the operation count (CPU time on one DEC Alpha core ∝ kernel pairs); the run
+    // time here also holds the h-independent work (the tree walk, the passes), so both are reported and
+    // the verdict is on the pairs.
+    const double m = median(*pairs);
+    const std::string dev = num(100.0 * (m / paper - 1.0), 2) + " %";
+    c.verdict = (std::abs(m / paper - 1.0) <= 0.3 ? "confirmed in kernel pairs (" + num(m) + " vs " + num(paper) + ", " + dev + ")"
+                                                  : "deviates in kernel pairs: " + num(m) + " vs " + num(paper) + " (" + dev + ")") +
+                "; in run time the ratio is " + num(median(*cost)) + " here";
+    out.claims.push_back(c);
+  }
+  // C4: at the same error, a smaller h_mod keeps the double kernel under 2× the single kernel.
+  {
+    Claim c{"dk_same_error_under_2x",
+            "With a smaller h_mod the double kernel reaches the single kernel's error at less than twice its cost "
+            "(Sect. 3.1)",
+            "", ""};
+    std::vector<double> finite;
+    for (const double x : cheapestSameError)
+      if (std::isfinite(x)) finite.push_back(x);
+    if (finite.empty()) {
+      c.measured = "no double-kernel configuration reached the median E_r of the 10 % single kernel";
+      c.verdict = "deviates: the same error was not reached";
+    } else {
+      c.measured = "cheapest double kernel with median E_r ≤ the 10 % single kernel's: " + spread(finite) +
+                   " × its time (" + std::to_string(finite.size()) + " of " + std::to_string(cheapestSameError.size()) +
+                   " seeds reached it)";
+      c.verdict = median(finite) < 2.0 ? "confirmed" : "deviates: " + num(median(finite)) + " × (limit 2 ×)";
+    }
+    out.claims.push_back(c);
+  }
+  // C5: the best E_r is in the middle shell; the error falls as r_c grows.
+  {
+    Claim c{"best_er_middle_shell", "The best E_r lies in the middle shell (Sect. 3.1, figs 1-2 and 6-8)", "", ""};
+    std::array<double, 3> m{};
+    for (std::size_t s = 0; s < 3; ++s) {
+      m[s] = median(v.eRMin[0][s]);
+      c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.eRMin[0][s], 100.0, " %");
+    }
+    c.measured += " (median min E_r)";
+    const auto best = static_cast<std::size_t>(std::min_element(m.begin(), m.end()) - m.begin());
+    c.verdict = best == 1 ? "confirmed"
+                          : std::string("deviates: the ") + kShell[best] + " shell is best, by " +
+                                num(100.0 * (m[1] - m[best]), 2) + " points of E_r";
+    out.claims.push_back(c);
+  }
+  {
+    Claim c{"error_falls_with_rc", "The error falls as r_c grows (Sect. 4, eq. 21)", "", ""};
+    std::vector<double> perRc;
+    for (std::size_t r = 0; r < nr; ++r) {
+      std::vector<double> all;
+      for (std::size_t s = 0; s < 3; ++s) all.insert(all.end(), v.eRMin[r][s].begin(), v.eRMin[r][s].end());
+      perRc.push_back(median(all));
+      c.measured += std::string(r ? "; " : "") + "r_c = " + num(cfg.rcs[r]) + ": " + num(100.0 * perRc.back()) + " %";
+    }
+    c.measured += " (median min E_r over shells and seeds)";
+    const bool falls = std::is_sorted(perRc.rbegin(), perRc.rend()) && perRc.back() < perRc.front();
+    c.verdict = falls ? "confirmed"
+                      : "deviates: no change with r_c. With N and the seed fixed the sample only scales with r_c, and "
+                        "every relative error is invariant under that scaling, so E_r cannot depend on r_c here";
+    out.claims.push_back(c);
+  }
+  out.claims.push_back({"monte_carlo_bias",
+                        "Sect. 4: the Monte-Carlo estimate eq. (14) is unbiased, while SPH carries the bias of "
+                        "eq. (15), which vanishes for P ∝ ρ²",
+                        "not measured in this version", "not checked yet"});
+  return out;
+}
+
+}  // namespace sphx::cli

@@ -1,0 +1,48 @@
+#pragma once
+// The paper's quantitative claims, measured over several seeds, each with a verdict. Used by
+// `sphx reproduce` for claims.csv and the report's claims table.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace sphx::cli {
+
+struct ClaimsConfig {
+  std::size_t n = 10000;
+  std::vector<std::uint64_t> seeds = {1, 2, 3, 4, 5};
+  std::vector<double> rcs = {0.25, 0.5, 1.0};
+  double gamma = 5.0 / 3.0;
+  std::size_t perShell = 30;
+  std::size_t hValues = 200;
+  int repeat = 3;  // timed repetitions of each whole-field run
+};
+
+struct Claim {
+  std::string id;
+  std::string claim;     // the paper's words, with the section or figure
+  std::string measured;  // the value of this run, with its spread over the seeds
+  std::string verdict;   // "confirmed" or "deviates: …"
+};
+
+// The error and cost of each whole-field method on one seed's sample (for the report's table).
+struct MethodCost {
+  std::string method;
+  double neighbourPercent = 0.0, ratio = 0.0;
+  double medianS = 0.0;
+  std::uint64_t pairs = 0;
+  double eRMedian = 0.0, eRP90 = 0.0, eDirMedian = 0.0, eDirP90 = 0.0, eModMedian = 0.0, eModP90 = 0.0;
+};
+
+struct ClaimsResult {
+  std::vector<Claim> claims;
+  std::vector<MethodCost> costs;  // seed = seeds.front()
+  std::size_t threads = 1;
+};
+
+// `progress(step, total, what)` is called before each unit of work; `interrupted()` is polled between
+// units and makes the function throw std::runtime_error("interrupted").
+ClaimsResult measureClaims(const ClaimsConfig& config, const std::function<void(int, int, const std::string&)>& progress,
+                           const std::function<bool()>& interrupted);
+
+}  // namespace sphx::cli
