@@ -12,6 +12,8 @@ add_library(sphx_core
   src/sweep_density.cpp
   src/sweep_field.cpp
   src/study.cpp
+  src/stability.cpp
+  src/bias.cpp
   src/field_engine.cpp
 )
 add_library(sphx::core ALIAS sphx_core)

@@ -13,6 +13,8 @@ add_executable(sphx_core_tests
   core/test_stats.cpp
   core/test_sweep.cpp
   core/test_probes.cpp
+  core/test_stability.cpp
+  core/test_bias.cpp
 )
 target_include_directories(sphx_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sphx_core_tests PRIVATE sphx_core GTest::gtest_main)

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,8 @@
 #include "render.hpp"
 #include "reproduce_claims.hpp"
 #include "scene.hpp"
+#include "sphx/errors.hpp"
+#include "sphx/stability.hpp"
 
 namespace sphx::cli {
 
@@ -167,6 +170,34 @@ void runReproduce(const ReproduceArgs& a) {
     parts.push_back({"claims over " + std::to_string(cfg.seeds.size()) + " seeds", since(tc)});
     checkInterrupt();
 
+    // Stiff and extreme cases: finiteness, double against long double, the condition at the centre.
+    const auto ts = std::chrono::steady_clock::now();
+    const std::vector<StabilityCase> grid = stabilityGrid(a.quick);
+    std::vector<StabilityResult> stability;
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      checkInterrupt();
+      std::fprintf(stderr, "sphx reproduce: [%2zu/%zu] stability: %s\n", i + 1, grid.size(), grid[i].name.c_str());
+      stability.push_back(runStabilityCase(grid[i]));
+    }
+    parts.push_back({"stability grid (" + std::to_string(grid.size()) + " cases)", since(ts)});
+    auto digitsSaved = [](const StabilityResult& r) {
+      return r.worstRelCompensated > 0 && r.worstRelNaive > 0 ? std::log10(r.worstRelNaive / r.worstRelCompensated) : 0.0;
+    };
+    {
+      std::ostringstream st;
+      st << "case,n,rc,gamma,h_over_rc,all_finite_or_flagged,worst_rel_estimator,worst_rel_naive,worst_rel_compensated,"
+            "digits_saved_by_compensation,centre_condition,sph_over_exact_at_rc,centre_flags\n";
+      char line[512];
+      for (const StabilityResult& r : stability) {
+        std::snprintf(line, sizeof line, ",%zu,%.17g,%.17g,%.17g,%s,%.3e,%.3e,%.3e,%.2f,%.4g,%.4g,%s\n", r.c.n, r.c.rc,
+                      r.c.gamma, r.c.hOverRc, r.allFiniteOrFlagged ? "yes" : "no", r.worstRelEstimator, r.worstRelNaive,
+                      r.worstRelCompensated, digitsSaved(r), r.centreCondition, r.limitRatio,
+                      errorFlagNames(r.probes.front().flags).c_str());
+        st << csvField(r.c.name) << line;
+      }
+      writeFile(work / "stability.csv", st.str());
+    }
+
     std::ostringstream csv;
     csv << "id,claim,measured,verdict\n";
     for (const Claim& c : claims.claims)
@@ -198,14 +229,28 @@ void runReproduce(const ReproduceArgs& a) {
     }
     md << "\n![error against run time](error-vs-time.png)\n\n## Figures\n\n";
     for (const auto& [file, title] : figures) md << "### " << title << "\n\n![" << title << "](" << file << ")\n\n";
-    md << "## Wall time\n\n| part | s |\n| --- | --- |\n";
+    md << "## Stiff and extreme cases\n\nEach case evaluates eq. (3) at the particle nearest the centre, the one "
+          "nearest r = r_c and the outermost, with one h = (h/r_c)·r_c for all, and recomputes the same sums in long "
+          "double. *rel* is the worst |double − long double| / |long double| over the three (the estimator as it runs, "
+          "a plain double sum, a Neumaier-compensated one); *κ* is Σ|terms| / |Σ terms| at the centre, where the exact "
+          "field vanishes and the terms cancel; the last column is |SPH| / |exact| at r ≈ r_c, which eq. (8) sends to "
+          "0 as h → ∞ (for γ > 1/3, as the analytic h^(1−3γ) says; the paper states γ > 2/3).\n\n"
+          "| case | N | h/r_c | finite or flagged | rel estimator | rel plain | rel compensated | digits saved | κ centre | SPH/exact at r_c | centre flags |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const StabilityResult& r : stability) {
+      std::snprintf(buf, sizeof buf, "| %s | %zu | %g | %s | %.2e | %.2e | %.2e | %.2f | %.3g | %.3g | %s |\n",
+                    r.c.name.c_str(), r.c.n, r.c.hOverRc, r.allFiniteOrFlagged ? "yes" : "**no**", r.worstRelEstimator,
+                    r.worstRelNaive, r.worstRelCompensated, digitsSaved(r), r.centreCondition, r.limitRatio,
+                    errorFlagNames(r.probes.front().flags).c_str());
+      md << buf;
+    }
+    md << "\n## Wall time\n\n| part | s |\n| --- | --- |\n";
     for (const Part& p : parts) {
       std::snprintf(buf, sizeof buf, "| %s | %.1f |\n", p.name.c_str(), p.seconds);
       md << buf;
     }
     std::snprintf(buf, sizeof buf, "| total | %.1f |\n", total);
     md << buf;
-    md << "\nNot covered yet: the stability grid (stability.csv) and the Monte-Carlo comparison of Sect. 4.\n";
     writeFile(work / "report.md", md.str());
 
     ht << "<!doctype html><html><head><meta charset=\"utf-8\"><title>sphx reproduce</title><style>"
@@ -234,19 +279,32 @@ void runReproduce(const ReproduceArgs& a) {
     ht << "</table>\n<h2>Figures</h2>\n";
     for (const auto& [file, title] : figures)
       ht << "<h3>" << html(title) << "</h3><img src=\"" << file << "\" alt=\"" << html(title) << "\">\n";
-    ht << "<h2>Wall time</h2><table><tr><th>part</th><th>s</th></tr>\n";
+    ht << "<h2>Stiff and extreme cases</h2><p>As in report.md and stability.csv: double against long double "
+          "recomputation of the same sums, and the condition at the centre.</p><table><tr><th>case</th><th>N</th>"
+          "<th>h/r_c</th><th>finite or flagged</th><th>rel estimator</th><th>rel plain</th><th>rel compensated</th>"
+          "<th>digits saved</th><th>κ centre</th><th>SPH/exact at r_c</th><th>centre flags</th></tr>\n";
+    for (const StabilityResult& r : stability) {
+      std::snprintf(buf, sizeof buf,
+                    "<tr><td>%s</td><td>%zu</td><td>%g</td><td>%s</td><td>%.2e</td><td>%.2e</td><td>%.2e</td><td>%.2f</td>"
+                    "<td>%.3g</td><td>%.3g</td><td>%s</td></tr>\n",
+                    html(r.c.name).c_str(), r.c.n, r.c.hOverRc, r.allFiniteOrFlagged ? "yes" : "no", r.worstRelEstimator,
+                    r.worstRelNaive, r.worstRelCompensated, digitsSaved(r), r.centreCondition, r.limitRatio,
+                    errorFlagNames(r.probes.front().flags).c_str());
+      ht << buf;
+    }
+    ht << "</table>\n<h2>Wall time</h2><table><tr><th>part</th><th>s</th></tr>\n";
     for (const Part& p : parts) {
       std::snprintf(buf, sizeof buf, "<tr><td>%s</td><td>%.1f</td></tr>\n", html(p.name).c_str(), p.seconds);
       ht << buf;
     }
-    ht << "</table><p>Not covered yet: the stability grid and the Monte-Carlo comparison of Sect. 4.</p></body></html>\n";
+    ht << "</table></body></html>\n";
     writeFile(work / "report.html", ht.str());
     checkInterrupt();
 
     // Into place: figures and claims first, the reports last; each rename replaces one file atomically.
     std::vector<std::string> order;
     for (const auto& [file, title] : figures) order.push_back(file);
-    for (const char* f : {"claims.csv", "report.md", "report.html"}) order.emplace_back(f);
+    for (const char* f : {"claims.csv", "stability.csv", "report.md", "report.html"}) order.emplace_back(f);
     for (const std::string& f : order) {
       fs::rename(work / f, dir / f, ec);
       if (ec) throw OutputError("cannot move " + f + " into " + dir.string() + ": " + ec.message());

@@ -6,8 +6,11 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <stdexcept>
 
+#include "sphx/bias.hpp"
+#include "sphx/sampler.hpp"
 #include "sphx/stats.hpp"
 #include "sphx/study.hpp"
 #include "scene_common.hpp"
@@ -48,11 +51,93 @@ struct ShellValues {
   std::vector<std::array<std::vector<double>, 3>> nEmodPct, eRMin, eDirAt2;
 };
 
+// Sect. 4 at points of the shell r = r_c (Fibonacci directions), one h = r_c/2, averaged over many
+// samples: the Monte-Carlo sum eq. (14) should average to the smoothed exact field S, SPH to S + B with
+// B of eq. (15), which is 0 for γ = 2.
+Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const std::string&)>& next) {
+  const double rc = cfg.rcs.front(), h = 0.5 * rc;
+  const std::size_t samples = std::max<std::size_t>(16, 12 * cfg.seeds.size());
+  constexpr int kPoints = 20;
+  Positions pts(3, kPoints);
+  for (int i = 0; i < kPoints; ++i) {
+    const double mu = 1.0 - 2.0 * (i + 0.5) / kPoints, phi = i * std::numbers::pi * (3.0 - std::sqrt(5.0));
+    pts.col(i) = rc * Vec3(std::sqrt(1 - mu * mu) * std::cos(phi), std::sqrt(1 - mu * mu) * std::sin(phi), mu);
+  }
+  const PlummerModel model(rc);
+  const Polytrope e2{2.0, 1.0}, eg{cfg.gamma, 1.0};
+  // S and B of eq. (15) at every point, for γ = 2 and the study's γ.
+  std::array<std::vector<Vec3>, 2> smooth, bias;
+  for (std::size_t g = 0; g < 2; ++g)
+    for (int i = 0; i < kPoints; ++i) {
+      const Polytrope& eos = g == 0 ? e2 : eg;
+      smooth[g].push_back(smoothedExactField(model, eos, pts.col(i), h));
+      bias[g].push_back(sphBiasEq15(model, eos, pts.col(i), h));
+    }
+  // By symmetry the biases are radial. Each sample gives one number per estimator: the mean over the
+  // points of (estimate − S)·r̂ / |S|. The points share the sample, so only the samples are independent:
+  // the standard error is taken over the samples.
+  struct Radial {
+    std::vector<double> perSample;
+    double mean() const { return sum() / static_cast<double>(perSample.size()); }
+    double sum() const {
+      double t = 0.0;
+      for (const double x : perSample) t += x;
+      return t;
+    }
+    double se() const {
+      const double m = mean(), n = static_cast<double>(perSample.size());
+      double v = 0.0;
+      for (const double x : perSample) v += (x - m) * (x - m);
+      return std::sqrt(v / (n - 1.0) / n);
+    }
+  };
+  Radial rMc, rS2, rS;
+  next("claims: Monte-Carlo against SPH over " + std::to_string(samples) + " samples");
+  for (std::size_t s = 0; s < samples; ++s) {
+    const ParticleSet ps = ParticleSet::equalMass(samplePlummer(model, cfg.n, 1000 + s));
+    const Positions m = monteCarloField(ps, model, eg, h, pts);
+    double dMc = 0.0, dS2 = 0.0, dS = 0.0;
+    for (int i = 0; i < kPoints; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const Vec3 rhat = pts.col(i).normalized();
+      dMc += (m.col(i) - smooth[1][k]).dot(rhat) / smooth[1][k].norm() / kPoints;
+      dS2 += (sphFieldAtPoint(ps, e2, h, pts.col(i)) - smooth[0][k]).dot(rhat) / smooth[0][k].norm() / kPoints;
+      dS += (sphFieldAtPoint(ps, eg, h, pts.col(i)) - smooth[1][k]).dot(rhat) / smooth[1][k].norm() / kPoints;
+    }
+    rMc.perSample.push_back(dMc);
+    rS2.perSample.push_back(dS2);
+    rS.perSample.push_back(dS);
+  }
+  double predicted = 0.0;
+  for (int i = 0; i < kPoints; ++i)
+    predicted += bias[1][static_cast<std::size_t>(i)].dot(pts.col(i).normalized()) /
+                 smooth[1][static_cast<std::size_t>(i)].norm() / kPoints;
+  auto pm = [](const Radial& r) { return num(r.mean()) + " ± " + num(r.se(), 2); };
+  Claim c{"monte_carlo_bias",
+          "Sect. 4: the Monte-Carlo estimate eq. (14) averages to the (kernel-smoothed) exact field S, while SPH "
+          "carries the bias of eq. (15), which vanishes for P ∝ ρ²",
+          "", ""};
+  c.measured = "radial (estimate − S)·r̂/|S| at 20 points of r = r_c, h = r_c/2, " + std::to_string(samples) +
+               " samples of N = " + std::to_string(cfg.n) + ": MC " + pm(rMc) + "; SPH γ = 2 " + pm(rS2) +
+               "; SPH γ = " + num(cfg.gamma, 4) + " " + pm(rS) + " against eq. (15)'s " + num(predicted);
+  const bool mcOk = std::abs(rMc.mean()) <= 3.0 * rMc.se();
+  const bool sph2Ok = std::abs(rS2.mean()) <= 3.0 * rS2.se();
+  const bool eq15Ok = std::abs(rS.mean() - predicted) <= 3.0 * rS.se();
+  c.verdict = mcOk && sph2Ok && eq15Ok
+                  ? "confirmed (each within 3 standard errors)"
+                  : std::string("deviates:") + (mcOk ? "" : " MC is off S by " + pm(rMc) + ";") +
+                        (sph2Ok ? "" : " SPH at γ = 2 is off S by " + pm(rS2) + ";") +
+                        (eq15Ok ? ""
+                                : " SPH at γ = " + num(cfg.gamma, 4) + " is off S + B by " + num(rS.mean() - predicted) +
+                                      " (the density estimate's own bias, which eq. (15) leaves out);");
+  return c;
+}
+
 }  // namespace
 
 ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int, int, const std::string&)>& progress,
                            const std::function<bool()>& interrupted) {
-  const int total = static_cast<int>(cfg.seeds.size() * (cfg.rcs.size() + 1));
+  const int total = static_cast<int>(cfg.seeds.size() * (cfg.rcs.size() + 1)) + 1;
   int step = 0;
   auto next = [&](const std::string& what) {
     if (interrupted()) throw std::runtime_error("interrupted");
@@ -249,10 +334,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
                         "every relative error is invariant under that scaling, so E_r cannot depend on r_c here";
     out.claims.push_back(c);
   }
-  out.claims.push_back({"monte_carlo_bias",
-                        "Sect. 4: the Monte-Carlo estimate eq. (14) is unbiased, while SPH carries the bias of "
-                        "eq. (15), which vanishes for P ∝ ρ²",
-                        "not measured in this version", "not checked yet"});
+  out.claims.push_back(measureMonteCarlo(cfg, next));
   return out;
 }
 

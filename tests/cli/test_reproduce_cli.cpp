@@ -16,7 +16,7 @@ namespace {
 const std::vector<std::string> kFiles = {"claims.csv", "error-vs-time.png", "fig01.png", "fig02.png", "fig03.png",
                                          "fig04.png", "fig05.png", "fig06.png", "fig07.png", "fig08.png", "fig09.png",
                                          "fig10.png", "fig11.png", "fig12.png", "fig13.png", "report.html",
-                                         "report.md"};
+                                         "report.md", "stability.csv"};
 
 std::vector<std::string> namesIn(const fs::path& dir) {
   std::vector<std::string> names;
@@ -46,6 +46,11 @@ TEST_F(Cli, ReproduceQuickWritesEveryFigureTheClaimsAndTheReport) {
     }
   }
   EXPECT_NE(r.err.find("[14/14] error-vs-time.png"), std::string::npos);  // progress on the terminal
+  // Every stiff or extreme case is finite or flagged, and each appears in stability.csv.
+  const std::string st = slurp(file("out") / "stability.csv");
+  EXPECT_EQ(st.find(",no,"), std::string::npos) << st;
+  for (const char* c : {"h -> 0 (no neighbours)", "a particle exactly at the centre", "coincident particles", "N = 100,"})
+    EXPECT_NE(st.find(c), std::string::npos) << c;
 }
 
 TEST_F(Cli, ReproduceInterruptedChangesNothingAndASecondRunReplacesTheReport) {

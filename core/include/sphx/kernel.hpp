@@ -1,6 +1,7 @@
 #pragma once
 // Smoothing kernels. A kernel is a type that carries its own constants, so the estimator loops are
 // templates over it and a new kernel needs no change to them.
+#include <array>
 #include <concepts>
 #include <numbers>
 
@@ -27,17 +28,23 @@ struct CubicSpline {
 
   // r ≥ 0, h > 0. Value and radial derivative from one call.
   static KernelValue evaluate(double r, double h) noexcept {
-    const double hinv = 1.0 / h;
-    const double v = r * hinv;
-    const double n3 = kNorm * hinv * hinv * hinv;
-    if (v < 1.0) {
-      return {n3 * (1.0 - v * v * (1.5 - 0.75 * v)), n3 * hinv * v * (-3.0 + 2.25 * v)};
+    const auto [w, dwdr] = evaluateAs<double>(r, h);
+    return {w, dwdr};
+  }
+  // The same in any floating type (the extended-precision checks use long double): {W, ∂W/∂r}.
+  template <class Real>
+  static std::array<Real, 2> evaluateAs(Real r, Real h) noexcept {
+    const Real hinv = Real(1) / h;
+    const Real v = r * hinv;
+    const Real n3 = Real(kNorm) * hinv * hinv * hinv;
+    if (v < Real(1)) {
+      return {n3 * (Real(1) - v * v * (Real(1.5) - Real(0.75) * v)), n3 * hinv * v * (Real(-3) + Real(2.25) * v)};
     }
-    if (v < 2.0) {
-      const double t = 2.0 - v;
-      return {n3 * 0.25 * t * t * t, n3 * hinv * (-0.75 * t * t)};
+    if (v < Real(2)) {
+      const Real t = Real(2) - v;
+      return {n3 * Real(0.25) * t * t * t, n3 * hinv * (Real(-0.75) * t * t)};
     }
-    return {0.0, 0.0};
+    return {Real(0), Real(0)};
   }
 };
 
