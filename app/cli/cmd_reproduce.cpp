@@ -92,6 +92,14 @@ void writeFile(const fs::path& p, const std::string& text) {
   if (!out.flush()) throw OutputError("cannot write " + p.string());
 }
 
+// A table cell: the number, or a dash where it does not apply (NaN).
+std::string orDash(double v) {
+  if (std::isnan(v)) return "—";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
 void checkInterrupt() {
   if (g_interrupted) throw std::runtime_error("interrupted");
 }
@@ -222,8 +230,9 @@ void runReproduce(const ReproduceArgs& a) {
        << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     char buf[512];
     for (const MethodCost& m : claims.costs) {
-      std::snprintf(buf, sizeof buf, "| %s | %g | %.4g | %.4g | %llu | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g |\n",
-                    m.method.c_str(), m.neighbourPercent, m.ratio, m.medianS, static_cast<unsigned long long>(m.pairs),
+      std::snprintf(buf, sizeof buf, "| %s | %s | %s | %.4g | %llu | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g |\n",
+                    m.method.c_str(), orDash(m.neighbourPercent).c_str(), orDash(m.ratio).c_str(), m.medianS,
+                    static_cast<unsigned long long>(m.pairs),
                     m.eRMedian, m.eRP90, m.eDirMedian, m.eDirP90, m.eModMedian, m.eModP90);
       md << buf;
     }
@@ -271,8 +280,9 @@ void runReproduce(const ReproduceArgs& a) {
           "<th>E_r p90</th><th>E_dir median</th><th>E_dir p90</th></tr>\n";
     for (const MethodCost& m : claims.costs) {
       std::snprintf(buf, sizeof buf,
-                    "<tr><td>%s</td><td>%g</td><td>%.4g</td><td>%.4g</td><td>%llu</td><td>%.3g</td><td>%.3g</td><td>%.3g</td><td>%.3g</td></tr>\n",
-                    m.method.c_str(), m.neighbourPercent, m.ratio, m.medianS, static_cast<unsigned long long>(m.pairs),
+                    "<tr><td>%s</td><td>%s</td><td>%s</td><td>%.4g</td><td>%llu</td><td>%.3g</td><td>%.3g</td><td>%.3g</td><td>%.3g</td></tr>\n",
+                    m.method.c_str(), orDash(m.neighbourPercent).c_str(), orDash(m.ratio).c_str(), m.medianS,
+                    static_cast<unsigned long long>(m.pairs),
                     m.eRMedian, m.eRP90, m.eDirMedian, m.eDirP90);
       ht << buf;
     }

@@ -182,7 +182,6 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     scenes::Needs needs;
     scenes::StudyNeed sn;
     sn.params = scenes::shellStudy(sceneParams(cfg, cfg.rcs.front(), seed));
-    sn.depth = scenes::Depth::Curves;
     needs.studies.push_back(sn);
     using K = scenes::FieldNeed::Kind;
     const double cbrt2 = std::cbrt(2.0);
@@ -190,7 +189,20 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     for (const double pc : {1.0, 2.0, 5.0, 10.0}) needs.fields.push_back({K::Double, pc, 2.0});
     for (const double pc : {2.0, 5.0, 10.0}) needs.fields.push_back({K::Double, pc, cbrt2});
     needs.repeat = cfg.repeat;
+    needs.timeOracle = seed == cfg.seeds.front();  // the per-probe E_r optimum, found by the sweep
+    needs.studies.front().depth = scenes::Depth::Optima;
     const scenes::Results res = bench.fulfil(needs);
+    if (needs.timeOracle) {
+      std::vector<double> r, d, m;
+      for (const ProbeOptima& o : res.studies.front().optima) {
+        r.push_back(o.byEr.errors.eR);
+        d.push_back(o.byEr.errors.eDir);
+        m.push_back(o.byEr.errors.eMod);
+      }
+      out.costs.push_back({"per-probe E_r optimum (oracle: the sweep)", std::nan(""), std::nan(""), res.oracleMedianS,
+                           res.oraclePairs, median(r), quantile(r, 0.9), median(d), quantile(d, 0.9), median(m),
+                           quantile(m, 0.9)});
+    }
     auto stats = [](const scenes::FieldResult& f, double ErrorTerms::*m) {
       std::vector<double> x;
       for (const ErrorTerms& e : f.probeErrors) x.push_back(e.*m);

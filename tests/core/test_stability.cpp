@@ -1,4 +1,4 @@
-// The stability grid (quick form) as tests: on every case every output is finite or flagged, and the
+// The whole stability grid (as `sphx reproduce` runs it, N up to 10⁶) as tests: on every case every output is finite or flagged, and the
 // double sums agree with their long double recomputation within the rounding bound of a sum, stated
 // here: |Σ̂ − Σ| / |Σ| ≤ c (N_n + 16)(1 + |γ − 2|) ε κ, with κ = Σ|t| / |Σ t| the condition of the sum
 // (N_n ε for the summation and for each density of eq. (4), amplified by |γ − 2| through ρ^(γ−2),
@@ -34,7 +34,7 @@ TEST_P(Grid, FiniteOrFlaggedAndWithinTheRoundingBound) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Stability, Grid, ::testing::ValuesIn(stabilityGrid(true)),
+INSTANTIATE_TEST_SUITE_P(Stability, Grid, ::testing::ValuesIn(stabilityGrid(false)),
                          [](const ::testing::TestParamInfo<StabilityCase>& i) { return "case" + std::to_string(i.index); });
 
 StabilityCase named(const std::string& name) {
