@@ -178,6 +178,51 @@ struct FigureView::Impl {
     footnote->GetTextProperty()->SetVerticalJustificationToBottom();
   }
 
+  // Whether `next` has the panels and series of the shown figure, so the charts can be kept and only
+  // their data, titles and ranges replaced. A new chart costs its first render (text textures, layout)
+  // again, which in software GL is most of a frame.
+  bool sameShape(const Figure& next) const {
+    if (charts.empty() || next.rows != figure.rows || next.cols != figure.cols || next.panels.size() != figure.panels.size())
+      return false;
+    for (std::size_t i = 0; i < next.panels.size(); ++i) {
+      const Panel &a = figure.panels[i], &b = next.panels[i];
+      if (a.series.size() != b.series.size() || a.legend != b.legend || a.legendCorner != b.legendCorner) return false;
+      for (std::size_t k = 0; k < a.series.size(); ++k)
+        if (a.series[k].kind != b.series[k].kind || a.series[k].name.empty() != b.series[k].name.empty()) return false;
+    }
+    return true;
+  }
+
+  // Keeps every chart and plot; replaces the data and the text.
+  void update() {
+    for (std::size_t i = 0; i < figure.panels.size(); ++i) {
+      const Panel& p = figure.panels[i];
+      vtkChartXY* chart = charts[i];
+      chart->SetTitle(p.title);
+      for (std::size_t k = 0; k < p.series.size(); ++k) styleSeries(chart->GetPlot(static_cast<vtkIdType>(k)), p.series[k], p);
+    }
+    title->SetInput(figure.title.c_str());
+    layout();
+  }
+
+  static void styleSeries(vtkPlot* plot, const Series& s, const Panel& p) {
+    const auto c = rgb(s.colour);
+    plot->SetInputData(tableOf(s, p.x, p.y), 0, 1);
+    plot->SetLabel(s.name);
+    plot->SetLegendVisibility(!s.name.empty());
+    plot->SetColor(c[0], c[1], c[2], 255);
+    plot->SetWidth(s.width);
+    plot->GetPen()->SetLineType(penType(s.dash));
+    if (auto* pts = vtkPlotPoints::SafeDownCast(plot); pts != nullptr && s.kind == Series::Kind::Points) {
+      pts->SetMarkerStyle(vtkPlotPoints::CIRCLE);
+      pts->SetMarkerSize(s.width);
+    }
+    if (auto* line = vtkPlotLine::SafeDownCast(plot)) {
+      line->SetMarkerStyle(vtkPlotPoints::NONE);
+      line->SetPolyLine(s.kind != Series::Kind::Segments);
+    }
+  }
+
   void rebuild() {
     vtkContextScene* scene = actor->GetScene();
     scene->ClearItems();
@@ -194,25 +239,8 @@ struct FigureView::Impl {
       chart->GetLegend()->SetVerticalAlignment(top ? vtkChartLegend::TOP : vtkChartLegend::BOTTOM);
       chart->GetLegend()->GetBrush()->SetColor(255, 255, 255, 230);
       chart->GetLegend()->SetDragEnabled(false);
-      for (const Series& s : p.series) {
-        const auto t = tableOf(s, p.x, p.y);
-        const auto c = rgb(s.colour);
-        vtkPlot* plot = chart->AddPlot(s.kind == Series::Kind::Points ? vtkChart::POINTS : vtkChart::LINE);
-        plot->SetInputData(t, 0, 1);
-        plot->SetLabel(s.name);
-        plot->SetLegendVisibility(!s.name.empty());
-        plot->SetColor(c[0], c[1], c[2], 255);
-        plot->SetWidth(s.width);
-        plot->GetPen()->SetLineType(penType(s.dash));
-        if (auto* pts = vtkPlotPoints::SafeDownCast(plot); pts != nullptr && s.kind == Series::Kind::Points) {
-          pts->SetMarkerStyle(vtkPlotPoints::CIRCLE);
-          pts->SetMarkerSize(s.width);
-        }
-        if (auto* line = vtkPlotLine::SafeDownCast(plot)) {
-          line->SetMarkerStyle(vtkPlotPoints::NONE);
-          line->SetPolyLine(s.kind != Series::Kind::Segments);
-        }
-      }
+      for (const Series& s : p.series)
+        styleSeries(chart->AddPlot(s.kind == Series::Kind::Points ? vtkChart::POINTS : vtkChart::LINE), s, p);
       scene->AddItem(chart);
       charts.push_back(chart);
     }
@@ -282,8 +310,13 @@ FigureView::~FigureView() = default;
 
 void FigureView::setFigure(const Figure& figure) {
   validate(figure);
+  const bool keep = m_impl->sameShape(figure);
   m_impl->figure = figure;
-  m_impl->rebuild();
+  if (keep) {
+    m_impl->update();
+  } else {
+    m_impl->rebuild();
+  }
 }
 
 void FigureView::resize(int w, int h) {
