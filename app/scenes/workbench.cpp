@@ -59,8 +59,14 @@ Study& Workbench::studyFor(const StudyParams& p) {
   return *it->second;
 }
 
-StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void()>& step) {
+StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void()>& step,
+                                const CancelCheck& cancelled) {
   Study& s = studyFor(need.params);
+  s.setCancelCheck(cancelled);
+  struct Clear {
+    Study& s;
+    ~Clear() { s.setCancelCheck({}); }
+  } clear{s};
   const int curvesBefore = s.counts().curves;
   StudyResult r;
   r.params = need.params;
@@ -116,7 +122,7 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
     if (control.progress) control.progress(done, total);
     if (control.cancelled && control.cancelled()) throw Cancelled();
   };
-  for (const StudyNeed& need : needs.studies) out.studies.push_back(runStudy(need, step));
+  for (const StudyNeed& need : needs.studies) out.studies.push_back(runStudy(need, step, control.cancelled));
   if (needs.fields.empty() && !needs.timeOracle) return out;
 
   const StudyParams& base = needs.studies.front().params;

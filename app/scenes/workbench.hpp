@@ -10,6 +10,7 @@
 #include <tuple>
 #include <vector>
 
+#include "sphx/cancel.hpp"
 #include "sphx/errors.hpp"
 #include "sphx/study.hpp"
 
@@ -75,13 +76,11 @@ struct WorkCounts {
   std::size_t probeCurves = 0;       // probes whose E(h) curves were computed
 };
 
-// Cancellation and progress for long work: `cancelled` is polled between stages (a stage itself runs
-// to its end), `progress` gets the stages done out of the total.
-struct Cancelled : std::exception {
-  const char* what() const noexcept override { return "cancelled"; }
-};
+// Cancellation and progress for long work: `cancelled` is polled between stages and inside the long
+// ones (sphx/cancel.hpp), `progress` gets the stages done out of the total.
+using Cancelled = sphx::Cancelled;
 struct Control {
-  std::function<bool()> cancelled;
+  CancelCheck cancelled;
   std::function<void(int done, int total)> progress;
 };
 
@@ -99,7 +98,7 @@ class Workbench {
  private:
   using SampleKey = std::tuple<std::size_t, double, std::uint64_t, ProbeSpec, std::size_t>;
   Study& studyFor(const StudyParams& p);
-  StudyResult runStudy(const StudyNeed& need, const std::function<void()>& step);
+  StudyResult runStudy(const StudyNeed& need, const std::function<void()>& step, const CancelCheck& cancelled);
   std::map<SampleKey, std::unique_ptr<Study>> m_studies;
   StageCounts m_retired;  // counts of studies dropped from the cache
   int m_wholeFieldRuns = 0;

@@ -21,6 +21,7 @@ struct Stage {
   template <class Compute>
   const Value& get(const Key& k, int& counter, Compute&& compute) {
     if (!key || !(*key == k)) {
+      key.reset();  // a compute that throws (Cancelled) leaves the stage empty, never stale
       value.reset();
       value.emplace(compute());
       key = k;
@@ -96,13 +97,13 @@ const ProbeSet& Study::probes() {
 const SweepGeometry& Study::geometry() {
   const ProbeSet& pr = probes();
   return m_stages->geometry.get(std::make_tuple(m_stages->probes.generation, m_params.hValues), m_counts.geometry,
-                                [&] { return buildSweepGeometry(*m_stages->particles.value, pr.ids, m_params.hValues); });
+                                [&] { return buildSweepGeometry(*m_stages->particles.value, pr.ids, m_params.hValues, m_cancel); });
 }
 
 const DensityTable& Study::densities() {
   const SweepGeometry& g = geometry();
   return m_stages->densities.get(m_stages->geometry.generation, m_counts.densities,
-                                 [&] { return buildDensityTable(*m_stages->particles.value, g.grid); });
+                                 [&] { return buildDensityTable(*m_stages->particles.value, g.grid, m_cancel); });
 }
 
 const PressureTable& Study::pressure() {
@@ -126,13 +127,13 @@ Vec3 Study::fieldAt(std::size_t p, double h) { return sweepFieldAt(context(), p,
 const std::vector<ProbeCurves>& Study::curves() {
   const SweepContext c = context();
   return m_stages->curves.get(std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass),
-                              m_counts.curves, [&] { return computeCurves(c, m_stages->model); });
+                              m_counts.curves, [&] { return computeCurves(c, m_stages->model, m_cancel); });
 }
 
 const std::vector<ProbeOptima>& Study::optima() {
   const std::vector<ProbeCurves>& cv = curves();
   const SweepContext c = context();
-  return m_stages->optima.get(m_stages->curves.generation, m_counts.optima, [&] { return findOptima(c, cv); });
+  return m_stages->optima.get(m_stages->curves.generation, m_counts.optima, [&] { return findOptima(c, cv, m_cancel); });
 }
 
 const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {

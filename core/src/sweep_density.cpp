@@ -73,7 +73,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
 
 }  // namespace
 
-DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) {
+DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const CancelCheck& cancelled) {
+  CancelPoll poll(cancelled);
   const std::size_t n = particles.size();
   const std::size_t kCount = grid.size();
   const auto m = static_cast<std::size_t>(grid.perOctave());
@@ -115,6 +116,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) 
     std::vector<std::int32_t> guess(n);
 #pragma omp for schedule(dynamic, 16)
     for (std::size_t j = 0; j < n; ++j) {
+      if (poll.stop()) continue;  // an OpenMP loop cannot break: the rest is skipped
       std::fill(copies.begin(), copies.end(), Moments{});
       const double xj = px[static_cast<Eigen::Index>(j)], yj = py[static_cast<Eigen::Index>(j)],
                    zj = pz[static_cast<Eigen::Index>(j)];
@@ -155,6 +157,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid) 
       }
     }
   }
+  poll.finish();
   return t;
 }
 

@@ -121,12 +121,14 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   return sum;
 }
 
-std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model) {
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const CancelCheck& cancelled) {
+  CancelPoll poll(cancelled);
   const std::size_t probes = c.geometry.probes.size();
   const std::size_t total = c.geometry.grid.size();
   std::vector<ProbeCurves> out(probes);
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t p = 0; p < probes; ++p) {
+    if (poll.stop()) continue;
     ProbeCurves& pc = out[p];
     pc.exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
     ErrorCurve& cv = pc.curve;
@@ -147,6 +149,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
       cv.computed = k + 1;
     }
   }
+  poll.finish();
   return out;
 }
 
@@ -208,13 +211,17 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
 
 }  // namespace
 
-std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves) {
+std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
+                                    const CancelCheck& cancelled) {
+  CancelPoll poll(cancelled);
   std::vector<ProbeOptima> out(curves.size());
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t p = 0; p < curves.size(); ++p) {
+    if (poll.stop()) continue;
     out[p].byEr = refine(c, p, curves[p], curves[p].curve.eR, &ErrorTerms::eR);
     out[p].byEmod = refine(c, p, curves[p], curves[p].curve.eMod, &ErrorTerms::eMod);
   }
+  poll.finish();
   return out;
 }
 

@@ -44,7 +44,9 @@ double hForCount(const std::vector<double>& sortedR, std::size_t count) {
 
 }  // namespace
 
-SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues) {
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+                                 const CancelCheck& cancelled) {
+  CancelPoll poll(cancelled);
   const std::size_t n = particles.size();
   if (n < 3) throw std::invalid_argument("an h sweep needs at least 3 particles");
   if (hValues < 2) throw std::invalid_argument("an h sweep needs at least 2 values of h");
@@ -59,6 +61,7 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
   std::vector<double> hLow(probes.size()), hHalf(probes.size()), hAll(probes.size());
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t p = 0; p < probes.size(); ++p) {
+    if (poll.stop()) continue;
     ProbeNeighbourhood& nb = g.probes[p];
     nb.id = probes[p];
     const Vec3 xi = x.col(nb.id);
@@ -86,6 +89,7 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     hHalf[p] = hForCount(nb.r, n / 2);
     hAll[p] = hForCount(nb.r, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n - 1))));
   }
+  poll.finish();
   const double h0 = *std::min_element(hLow.begin(), hLow.end());
   const double hHi = std::max(*std::max_element(hHalf.begin(), hHalf.end()), h0 * 1.0001);
   const double hTop = std::max(*std::max_element(hAll.begin(), hAll.end()), hHi);

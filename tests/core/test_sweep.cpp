@@ -279,3 +279,31 @@ TEST(Sweep, OneAndTwoThreadsGiveIdenticalBits) {
 
 }  // namespace
 }  // namespace sphx
+
+namespace sphx {
+namespace {
+
+// A cancel inside the density stage stops it, keeps the stages before it, and leaves nothing stale:
+// the next call computes the same table as a study that was never cancelled.
+TEST(Study, CancelInsideAStageThrowsAndKeepsNothingHalfDone) {
+  StudyParams p;
+  p.n = 3000;
+  p.hValues = 40;
+  Study study(p);
+  (void)study.geometry();
+  int polls = 0;
+  study.setCancelCheck([&polls] { return ++polls > 5; });  // cancel a few iterations into the stage
+  EXPECT_THROW((void)study.densities(), Cancelled);
+  EXPECT_GT(polls, 5);
+  EXPECT_EQ(study.counts().densities, 0);
+  EXPECT_EQ(study.counts().geometry, 1);
+  study.setCancelCheck({});
+  const DensityTable& after = study.densities();
+  Study fresh(p);
+  EXPECT_EQ(after.lnRho, fresh.densities().lnRho);
+  EXPECT_EQ(study.counts().geometry, 1);  // the geometry was kept
+  EXPECT_EQ(study.counts().densities, 1);
+}
+
+}  // namespace
+}  // namespace sphx

@@ -139,9 +139,12 @@ class GuiTest : public QObject {
     const quint64 shownBefore = w.shown()->serial;
     QSignalSpy cancelled(w.computer(), &gui::Computer::cancelled);
     w.params()->n()->setValue(200000);  // a sweep of minutes at this size
-    QTest::qWait(30);
+    QTest::qWait(1500);                  // well inside the long stages
+    QElapsedTimer t;
+    t.start();
     w.computer()->cancel();
     QVERIFY(cancelled.wait(60000) || cancelled.count() > 0);
+    QVERIFY2(t.elapsed() < 5000, qPrintable(QString("the cancel took %1 ms").arg(t.elapsed())));
     QVERIFY(!w.computer()->busy());
     QCOMPARE(w.shown()->serial, shownBefore);  // the old view stays
   }

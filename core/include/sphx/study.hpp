@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "sphx/cancel.hpp"
 #include "sphx/probes.hpp"
 #include "sphx/sweep.hpp"
 
@@ -69,12 +70,16 @@ class Study {
   Vec3 fieldAt(std::size_t p, double h);
 
   const StageCounts& counts() const noexcept { return m_counts; }
+  // Polled by the long stages (geometry, densities, curves, optima): when it says yes the running
+  // stage throws Cancelled and keeps nothing, and the stages before it stay cached.
+  void setCancelCheck(CancelCheck check) { m_cancel = std::move(check); }
 
  private:
   struct Stages;
   SweepContext context();
   StudyParams m_params;
   StageCounts m_counts;
+  CancelCheck m_cancel;
   std::unique_ptr<Stages> m_stages;
 };
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "sphx/cancel.hpp"
 #include "sphx/eos.hpp"
 #include "sphx/errors.hpp"
 #include "sphx/estimators.hpp"
@@ -69,7 +70,9 @@ struct SweepGeometry {
 // The grid runs log-spaced from the smallest h that gives a probe one neighbour to the largest h that
 // gives a probe 50 % of N, in `hValues` values, then on at the same spacing until every probe has 99 %
 // of N (the extension where optima at very large h are found). Throws for N < 3 or hValues < 2.
-SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues);
+// `cancelled` (here and below) is polled per iteration; when it says yes the function throws Cancelled.
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+                                 const CancelCheck& cancelled = {});
 
 // ln ρ_j(h_k) (eq. (4), self term included) and its slope d ln ρ/d ln h, exact at every grid value.
 // Stored k-major: value(k, j) = lnRho[k·n + j].
@@ -81,7 +84,7 @@ struct DensityTable {
   double lnRhoAt(std::size_t kk, std::size_t j) const noexcept { return lnRho[kk * n + j]; }
   double slopeAt(std::size_t kk, std::size_t j) const noexcept { return slope[kk * n + j]; }
 };
-DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid);
+DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const CancelCheck& cancelled = {});
 
 // K ρ_j(h_k)^(γ−2) for every (k, j) some probe needs (NaN elsewhere), k-major like DensityTable.
 struct PressureTable {
@@ -135,7 +138,8 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h);
 // N_n: other particles within 2h of probe p.
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
 
-std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model);
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model,
+                                       const CancelCheck& cancelled = {});
 
 struct ProbeOptima {
   Optimum byEr;    // min E_r, eq. (9)
@@ -143,7 +147,8 @@ struct ProbeOptima {
 };
 // Global minimum over the evaluated grid, refined by Brent's method between the grid neighbours of the
 // minimum to better than 1e-3 relative in h.
-std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves);
+std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
+                                    const CancelCheck& cancelled = {});
 
 // The double-kernel estimate at probe p: the modulus of eq. (3) at hMod, the direction at hDir.
 struct DoubleKernelEstimate {
