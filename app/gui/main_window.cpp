@@ -134,7 +134,10 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   connect(m_cancel, &QPushButton::clicked, m_computer, &Computer::cancel);
   connect(m_computer, &Computer::started, this, [this] {
     m_cancel->setEnabled(true);
-    m_progress->setRange(0, 0);
+    // A determinate bar: a busy animation would repaint the window (and composite the GL view in
+    // software) all through the computation, taking CPU from it.
+    m_progress->setRange(0, 1);
+    m_progress->setValue(0);
     m_progress->show();
   });
   connect(m_computer, &Computer::progressChanged, this, [this](int done, int total) {
