@@ -77,3 +77,7 @@ target_link_libraries(sphx_gui_tests PRIVATE sphx_gui_lib Qt6::Test)
 sphx_set_warnings(sphx_gui_tests)
 add_test(NAME gui.explorer COMMAND sphx_gui_tests)
 set_tests_properties(gui.explorer PROPERTIES LABELS "gui" TIMEOUT 600 ENVIRONMENT "QT_QPA_PLATFORM=xcb")
+# The same frame at a device-pixel ratio of 2 (a 4K screen): fonts and lines scale once, not twice.
+add_test(NAME gui.explorer.hidpi COMMAND sphx_gui_tests viewFramebufferMatchesTheOffscreenRender)
+set_tests_properties(gui.explorer.hidpi PROPERTIES LABELS "gui" TIMEOUT 300
+                     ENVIRONMENT "QT_QPA_PLATFORM=xcb;QT_SCALE_FACTOR=2")

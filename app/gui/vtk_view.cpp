@@ -94,7 +94,8 @@ void VtkView::resizeGL(int w, int h) {
   const qreal dpr = devicePixelRatioF();
   const int pw = static_cast<int>(w * dpr), ph = static_cast<int>(h * dpr);
   m_impl->window->SetSize(pw, ph);
-  m_impl->window->SetDPI(static_cast<int>(72 * dpr));
+  // The figure scales its fonts and margins with the device-pixel size itself (as `sphx render` does
+  // at that size), so VTK's DPI stays at 72: raising it too would scale the text twice.
   m_impl->figure.resize(pw, ph);
 }
 

@@ -218,7 +218,10 @@ class GuiTest : public QObject {
     view.show();
     QVERIFY(painted.wait(10000) || painted.count() > 0);
     const QImage grab = view.grabFramebuffer();
-    const scenes::Image offscreen = scenes::renderFigure(rendered.figure, 900, 600);
+    // In device pixels: at a device-pixel ratio of 2 (QT_SCALE_FACTOR=2) the view is a 1800×1200 render.
+    const qreal dpr = view.devicePixelRatioF();
+    const auto w = static_cast<int>(900 * dpr), h = static_cast<int>(600 * dpr);
+    const scenes::Image offscreen = scenes::renderFigure(rendered.figure, w, h);
     const scenes::Image shown = toImage(grab);
     std::size_t ink = 0;  // not a blank frame: lines and text are drawn
     for (std::size_t i = 0; i < shown.rgb.size(); i += 3) ink += shown.rgb[i] < 128 || shown.rgb[i + 2] < 128;
