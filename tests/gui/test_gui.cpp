@@ -206,6 +206,28 @@ class GuiTest : public QObject {
     QCOMPARE(scenes::nearestProbe(r, r.anchors[3].panel, r.anchors[3].x + 0.2, 0.0, 0.5), r.anchors[3].probe);
   }
 
+  // Export PNG draws through the renderer of `sphx render`; Export CSV writes the table behind the view.
+  void exportsWriteTheRendererPixelsAndTheTable() {
+    QTemporaryDir dir;
+    gui::MainWindow w(small("shell-stats"));
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const QString png = dir.filePath("v.png"), csv = dir.filePath("v.csv");
+    QVERIFY(w.exportPng(png, 800, 500));
+    const scenes::Image written = scenes::readPng(png.toStdString());
+    const scenes::Image direct = scenes::renderFigure(w.shown()->rendered.figure, 800, 500);
+    QCOMPARE(scenes::compareImages(direct, written, 0).differing, std::size_t{0});
+    QVERIFY(w.exportCsv(csv));
+    QFile f(csv);
+    QVERIFY(f.open(QIODevice::ReadOnly));
+    const QList<QByteArray> lines = f.readAll().split('\n');
+    QCOMPARE(lines.front(), QByteArray("shell,index,id,r_over_rc,h,e_r,e_mod,e_dir,cos_theta,n_ngb_percent"));
+    QCOMPARE(lines.size() - 2, static_cast<int>(w.shown()->rendered.table.values.size()));  // header, rows, final ''
+    // An unwritable path is refused in the window, and nothing is left behind.
+    QVERIFY(!w.exportCsv("/nonexistent-dir/v.csv"));
+    QVERIFY(w.message().contains("/nonexistent-dir/v.csv"));
+  }
+
   // The main view's frame is the off-screen render of `sphx render`, pixel for pixel within tolerance.
   void viewFramebufferMatchesTheOffscreenRender() {
     scenes::Workbench bench;
