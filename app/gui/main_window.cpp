@@ -271,8 +271,8 @@ void MainWindow::onParamsChanged() {
 
 void MainWindow::onResult(const Outcome& out) {
   m_shown = out;
+  m_paintPending = out.serial;  // before setFigure, which may paint at once
   m_view->setFigure(out.rendered.figure);
-  m_paintPending = out.serial;
   if (m_selected >= out.rendered.probes.size()) m_selected = out.rendered.probes.empty() ? scenes::kNoProbe : 0;
   m_probe->showProbe(m_selected == scenes::kNoProbe ? nullptr : &out.rendered.probes[m_selected], out.preset.params.n);
   if (!m_computer->busy()) {
