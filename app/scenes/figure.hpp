@@ -35,6 +35,7 @@ struct Axis {
   bool log = false;
   std::optional<std::array<double, 2>> range;  // fixed range; otherwise fitted to the data
   bool visible = true;
+  std::vector<double> ticks;  // where the tick labels go (linear axes); empty: chosen by VTK
 };
 
 enum class Corner : std::uint8_t { TopRight, TopLeft, BottomLeft, BottomRight };

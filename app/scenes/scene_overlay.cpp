@@ -73,6 +73,7 @@ class Overlay final : public Scene {
       panel.y.visible = false;
       // Room on the right for the legend, the same in every panel so the three line up.
       panel.x.range = std::array<double, 2>{-0.8, static_cast<double>(qs.size()) + 7.5};
+      for (std::size_t t = 0; t < qs.size(); t += 5) panel.x.ticks.push_back(static_cast<double>(t));  // not under the legend
       panel.y.range = std::array<double, 2>{-kLongest - 0.4, 0.4};
       Series exact{"exact ∇P/ρ", Series::Kind::Segments, {}, {}, Colour::Black, Dash::Solid, 2.0F};
       Series sph{methodLabel(p), Series::Kind::Segments, {}, {}, Colour::Vermillion, Dash::Solid, 2.0F};

@@ -291,8 +291,21 @@ struct FigureView::Impl {
         axis->SetLogScale(a.log);
         axis->SetBehavior(vtkAxis::FIXED);
         axis->SetUnscaledRange(r[0], r[1]);
-        if (a.log) logTicks(axis, r[0], r[1], isX ? w : h);
-        else axis->SetCustomTickPositions(nullptr, nullptr);
+        if (a.log) {
+          logTicks(axis, r[0], r[1], isX ? w : h);
+        } else if (!a.ticks.empty()) {
+          vtkNew<vtkDoubleArray> pos;
+          vtkNew<vtkStringArray> labels;
+          for (const double t : a.ticks) {
+            pos->InsertNextValue(t);
+            std::array<char, 32> b{};
+            std::snprintf(b.data(), b.size(), "%g", t);
+            labels->InsertNextValue(b.data());
+          }
+          axis->SetCustomTickPositions(pos, labels);
+        } else {
+          axis->SetCustomTickPositions(nullptr, nullptr);
+        }
         axis->SetLabelsVisible(a.visible);
         axis->SetTicksVisible(a.visible);
         axis->SetAxisVisible(a.visible);
