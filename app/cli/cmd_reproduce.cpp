@@ -21,6 +21,7 @@
 #include "options.hpp"
 #include "presets.hpp"
 #include "render.hpp"
+#include "report.hpp"
 #include "reproduce_claims.hpp"
 #include "scene.hpp"
 #include "sphx/errors.hpp"
@@ -55,17 +56,6 @@ std::string csvField(const std::string& s) {
   std::string q = "\"";
   for (const char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
   return q + "\"";
-}
-
-std::string html(const std::string& s) {
-  std::string o;
-  for (const char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
-  }
-  return o;
 }
 
 std::string cpuModel() {
@@ -162,8 +152,7 @@ void runReproduce(const ReproduceArgs& a) {
       p.params.hValues = cfg.hValues;
       std::fprintf(stderr, "sphx reproduce: [%2d/%d] %s (%s) …", i, totalFigures, file.c_str(), p.scene.c_str());
       const auto r = scenes::runScene(*scenes::makeScene(p.scene), p.params, bench, p.title);
-      const auto bytes = scenes::encodePng(scenes::renderFigure(r.figure, 1200, 800));
-      writeFile(work / file, std::string(bytes.begin(), bytes.end()));
+      scenes::writePng(work / file, scenes::renderFigure(r.figure, 1200, 800));
       figures.emplace_back(file, r.figure.title);
       parts.push_back({file, since(tf)});
       std::fprintf(stderr, " %.1f s\n", parts.back().seconds);
@@ -213,102 +202,69 @@ void runReproduce(const ReproduceArgs& a) {
     writeFile(work / "claims.csv", csv.str());
 
     const double total = since(t0);
-    std::ostringstream md, ht;
-    md << "# sphx reproduce: Capuzzo-Dolcetta & Di Lisio, Force Error Optimization in SPH\n\n";
-    md << "## Parameters\n\n| | |\n| --- | --- |\n| mode | " << (a.quick ? "quick" : "full") << " |\n| N | " << cfg.n
-       << " |\n| seeds | " << cfg.seeds.size() << " (1 … " << cfg.seeds.size() << ") |\n| r_c | 0.25, 0.5, 1 |\n"
-       << "| γ | 5/3 (figs 1-2 also 7/5 and 2) |\n| probes | " << cfg.perShell
-       << " per shell r/r_c = 0, 1, 2; 100 spread in radius (figs 1-2) |\n| h grid | " << cfg.hValues
-       << " values from ~1 neighbour to 50 % of N, extended until every minimum is interior |\n| timed repeats | "
-       << cfg.repeat << " (medians) |\n\n";
-    md << "## Machine\n\n" << std::thread::hardware_concurrency() << " hardware threads, " << claims.threads
-       << " OpenMP threads; " << cpuModel() << "; " << instructionSets() << "; rendering on " << display << ".\n\n";
-    md << "## Claims\n\n| claim | measured | verdict |\n| --- | --- | --- |\n";
-    for (const Claim& c : claims.claims) md << "| " << c.claim << " | " << c.measured << " | " << c.verdict << " |\n";
-    md << "\n## Error against run time (seed 1, r_c = 0.25, errors over the shell probes)\n\n"
-       << "| method | N_n(h_mod) % | k | median time (s) | pairs | E_r median | E_r p90 | E_dir median | E_dir p90 | E_mod median | E_mod p90 |\n"
-       << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
-    char buf[512];
-    for (const MethodCost& m : claims.costs) {
-      std::snprintf(buf, sizeof buf, "| %s | %s | %s | %.4g | %llu | %.3g | %.3g | %.3g | %.3g | %.3g | %.3g |\n",
-                    m.method.c_str(), orDash(m.neighbourPercent).c_str(), orDash(m.ratio).c_str(), m.medianS,
-                    static_cast<unsigned long long>(m.pairs),
-                    m.eRMedian, m.eRP90, m.eDirMedian, m.eDirP90, m.eModMedian, m.eModP90);
-      md << buf;
+    auto fmt = [](const char* f, double v) {
+      char b[64];
+      std::snprintf(b, sizeof b, f, v);
+      return std::string(b);
+    };
+    Report rep("sphx reproduce: Capuzzo-Dolcetta & Di Lisio, Force Error Optimization in SPH");
+    rep.heading("Parameters");
+    rep.table({"parameter", "value"},
+              {{"mode", a.quick ? "quick" : "full"},
+               {"N", std::to_string(cfg.n)},
+               {"seeds", std::to_string(cfg.seeds.size()) + " (1 … " + std::to_string(cfg.seeds.size()) + ")"},
+               {"r_c", "0.25, 0.5, 1"},
+               {"γ", "5/3 (figs 1-2 also 7/5 and 2)"},
+               {"probes", std::to_string(cfg.perShell) + " per shell r/r_c = 0, 1, 2; 100 spread in radius (figs 1-2)"},
+               {"h grid", std::to_string(cfg.hValues) +
+                              " values from ~1 neighbour to 50 % of N, extended until every minimum is interior"},
+               {"timed repeats", std::to_string(cfg.repeat) + " (medians)"}});
+    rep.heading("Machine");
+    rep.paragraph(std::to_string(std::thread::hardware_concurrency()) + " hardware threads, " +
+                  std::to_string(claims.threads) + " OpenMP threads; " + cpuModel() + "; " + instructionSets() +
+                  "; rendering on " + display + ".");
+    rep.heading("Claims");
+    std::vector<std::vector<std::string>> claimRows;
+    for (const Claim& c : claims.claims) claimRows.push_back({c.claim, c.measured, c.verdict});
+    rep.table({"claim", "measured", "verdict"}, claimRows);
+    rep.heading("Error against run time (seed 1, r_c = 0.25, errors over the shell probes)");
+    std::vector<std::vector<std::string>> costRows;
+    for (const MethodCost& m : claims.costs)
+      costRows.push_back({m.method, orDash(m.neighbourPercent), orDash(m.ratio), fmt("%.4g", m.medianS),
+                          std::to_string(m.pairs), fmt("%.3g", m.eRMedian), fmt("%.3g", m.eRP90), fmt("%.3g", m.eDirMedian),
+                          fmt("%.3g", m.eDirP90), fmt("%.3g", m.eModMedian), fmt("%.3g", m.eModP90)});
+    rep.table({"method", "N_n(h_mod) %", "k", "median time (s)", "pairs", "E_r median", "E_r p90", "E_dir median",
+               "E_dir p90", "E_mod median", "E_mod p90"},
+              costRows);
+    rep.image("error-vs-time.png", "error against run time");
+    rep.heading("Figures");
+    for (const auto& [file, title] : figures) {
+      rep.heading(title, 3);
+      rep.image(file, title);
     }
-    md << "\n![error against run time](error-vs-time.png)\n\n## Figures\n\n";
-    for (const auto& [file, title] : figures) md << "### " << title << "\n\n![" << title << "](" << file << ")\n\n";
-    md << "## Stiff and extreme cases\n\nEach case evaluates eq. (3) at the particle nearest the centre, the one "
-          "nearest r = r_c and the outermost, with one h = (h/r_c)·r_c for all, and recomputes the same sums in long "
-          "double. *rel* is the worst |double − long double| / |long double| over the three (the estimator as it runs, "
-          "a plain double sum, a Neumaier-compensated one); *κ* is Σ|terms| / |Σ terms| at the centre, where the exact "
-          "field vanishes and the terms cancel; the last column is |SPH| / |exact| at r ≈ r_c, which eq. (8) sends to "
-          "0 as h → ∞ (for γ > 1/3, as the analytic h^(1−3γ) says; the paper states γ > 2/3).\n\n"
-          "| case | N | h/r_c | finite or flagged | rel estimator | rel plain | rel compensated | digits saved | κ centre | SPH/exact at r_c | centre flags |\n"
-          "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
-    for (const StabilityResult& r : stability) {
-      std::snprintf(buf, sizeof buf, "| %s | %zu | %g | %s | %.2e | %.2e | %.2e | %.2f | %.3g | %.3g | %s |\n",
-                    r.c.name.c_str(), r.c.n, r.c.hOverRc, r.allFiniteOrFlagged ? "yes" : "**no**", r.worstRelEstimator,
-                    r.worstRelNaive, r.worstRelCompensated, digitsSaved(r), r.centreCondition, r.limitRatio,
-                    errorFlagNames(r.probes.front().flags).c_str());
-      md << buf;
-    }
-    md << "\n## Wall time\n\n| part | s |\n| --- | --- |\n";
-    for (const Part& p : parts) {
-      std::snprintf(buf, sizeof buf, "| %s | %.1f |\n", p.name.c_str(), p.seconds);
-      md << buf;
-    }
-    std::snprintf(buf, sizeof buf, "| total | %.1f |\n", total);
-    md << buf;
-    writeFile(work / "report.md", md.str());
-
-    ht << "<!doctype html><html><head><meta charset=\"utf-8\"><title>sphx reproduce</title><style>"
-          "body{font-family:DejaVu Sans,sans-serif;max-width:1250px;margin:2em auto;color:#222}"
-          "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;vertical-align:top}"
-          "th{background:#eee}img{max-width:100%}</style></head><body>\n";
-    ht << "<h1>sphx reproduce: Capuzzo-Dolcetta &amp; Di Lisio, Force Error Optimization in SPH</h1>\n";
-    ht << "<p>" << (a.quick ? "Quick" : "Full") << " run: N = " << cfg.n << ", " << cfg.seeds.size()
-       << " seeds, r_c = 0.25, 0.5, 1, γ = 5/3, " << cfg.perShell << " probes per shell, " << cfg.hValues
-       << " h values, " << cfg.repeat << " timed repeats. Machine: " << std::thread::hardware_concurrency()
-       << " hardware threads, " << claims.threads << " OpenMP threads, " << html(cpuModel()) << ", "
-       << instructionSets() << ". Total " << total << " s.</p>\n";
-    ht << "<h2>Claims</h2><table><tr><th>claim</th><th>measured</th><th>verdict</th></tr>\n";
-    for (const Claim& c : claims.claims)
-      ht << "<tr><td>" << html(c.claim) << "</td><td>" << html(c.measured) << "</td><td>" << html(c.verdict) << "</td></tr>\n";
-    ht << "</table>\n<h2>Error against run time</h2><img src=\"error-vs-time.png\" alt=\"error against run time\">\n";
-    ht << "<table><tr><th>method</th><th>N_n(h_mod) %</th><th>k</th><th>median s</th><th>pairs</th><th>E_r median</th>"
-          "<th>E_r p90</th><th>E_dir median</th><th>E_dir p90</th></tr>\n";
-    for (const MethodCost& m : claims.costs) {
-      std::snprintf(buf, sizeof buf,
-                    "<tr><td>%s</td><td>%s</td><td>%s</td><td>%.4g</td><td>%llu</td><td>%.3g</td><td>%.3g</td><td>%.3g</td><td>%.3g</td></tr>\n",
-                    m.method.c_str(), orDash(m.neighbourPercent).c_str(), orDash(m.ratio).c_str(), m.medianS,
-                    static_cast<unsigned long long>(m.pairs),
-                    m.eRMedian, m.eRP90, m.eDirMedian, m.eDirP90);
-      ht << buf;
-    }
-    ht << "</table>\n<h2>Figures</h2>\n";
-    for (const auto& [file, title] : figures)
-      ht << "<h3>" << html(title) << "</h3><img src=\"" << file << "\" alt=\"" << html(title) << "\">\n";
-    ht << "<h2>Stiff and extreme cases</h2><p>As in report.md and stability.csv: double against long double "
-          "recomputation of the same sums, and the condition at the centre.</p><table><tr><th>case</th><th>N</th>"
-          "<th>h/r_c</th><th>finite or flagged</th><th>rel estimator</th><th>rel plain</th><th>rel compensated</th>"
-          "<th>digits saved</th><th>κ centre</th><th>SPH/exact at r_c</th><th>centre flags</th></tr>\n";
-    for (const StabilityResult& r : stability) {
-      std::snprintf(buf, sizeof buf,
-                    "<tr><td>%s</td><td>%zu</td><td>%g</td><td>%s</td><td>%.2e</td><td>%.2e</td><td>%.2e</td><td>%.2f</td>"
-                    "<td>%.3g</td><td>%.3g</td><td>%s</td></tr>\n",
-                    html(r.c.name).c_str(), r.c.n, r.c.hOverRc, r.allFiniteOrFlagged ? "yes" : "no", r.worstRelEstimator,
-                    r.worstRelNaive, r.worstRelCompensated, digitsSaved(r), r.centreCondition, r.limitRatio,
-                    errorFlagNames(r.probes.front().flags).c_str());
-      ht << buf;
-    }
-    ht << "</table>\n<h2>Wall time</h2><table><tr><th>part</th><th>s</th></tr>\n";
-    for (const Part& p : parts) {
-      std::snprintf(buf, sizeof buf, "<tr><td>%s</td><td>%.1f</td></tr>\n", html(p.name).c_str(), p.seconds);
-      ht << buf;
-    }
-    ht << "</table></body></html>\n";
-    writeFile(work / "report.html", ht.str());
+    rep.heading("Stiff and extreme cases");
+    rep.paragraph("Each case evaluates eq. (3) at the particle nearest the centre, the one nearest r = r_c and the "
+                  "outermost, with one h = (h/r_c)·r_c for all, and recomputes the same sums in long double. rel is the "
+                  "worst |double − long double| / |long double| over the three (the estimator as it runs, a plain double "
+                  "sum, a Neumaier-compensated one); κ is Σ|terms| / |Σ terms| at the centre, where the exact field "
+                  "vanishes and the terms cancel; the last but one column is |SPH| / |exact| at r ≈ r_c, which eq. (8) "
+                  "sends to 0 as h → ∞ (for γ > 1/3, as the analytic h^(1−3γ) says; the paper states γ > 2/3).");
+    std::vector<std::vector<std::string>> stabRows;
+    for (const StabilityResult& r : stability)
+      stabRows.push_back({r.c.name, std::to_string(r.c.n), fmt("%g", r.c.hOverRc), r.allFiniteOrFlagged ? "yes" : "NO",
+                          fmt("%.2e", r.worstRelEstimator), fmt("%.2e", r.worstRelNaive), fmt("%.2e", r.worstRelCompensated),
+                          fmt("%.2f", digitsSaved(r)), fmt("%.3g", r.centreCondition), fmt("%.3g", r.limitRatio),
+                          errorFlagNames(r.probes.front().flags)});
+    rep.table({"case", "N", "h/r_c", "finite or flagged", "rel estimator", "rel plain", "rel compensated",
+               "digits saved", "κ centre", "SPH/exact at r_c", "centre flags"},
+              stabRows);
+    rep.heading("Wall time");
+    std::vector<std::vector<std::string>> timeRows;
+    for (const Part& p : parts) timeRows.push_back({p.name, fmt("%.1f", p.seconds)});
+    timeRows.push_back({"total", fmt("%.1f", total)});
+    rep.table({"part", "s"}, timeRows);
+    writeFile(work / "report.md", rep.markdown());
+    writeFile(work / "report.html", rep.html());
     checkInterrupt();
 
     // Into place: figures and claims first, the reports last; each rename replaces one file atomically.

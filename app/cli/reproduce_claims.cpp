@@ -65,14 +65,14 @@ Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const 
   }
   const PlummerModel model(rc);
   const Polytrope e2{2.0, 1.0}, eg{cfg.gamma, 1.0};
-  // S and B of eq. (15) at every point, for γ = 2 and the study's γ.
-  std::array<std::vector<Vec3>, 2> smooth, bias;
-  for (std::size_t g = 0; g < 2; ++g)
-    for (int i = 0; i < kPoints; ++i) {
-      const Polytrope& eos = g == 0 ? e2 : eg;
-      smooth[g].push_back(smoothedExactField(model, eos, pts.col(i), h));
-      bias[g].push_back(sphBiasEq15(model, eos, pts.col(i), h));
-    }
+  // S at every point for γ = 2 and the study's γ, and B of eq. (15) for the latter (B is 0 for γ = 2).
+  std::array<std::vector<Vec3>, 2> smooth;
+  std::vector<Vec3> bias;
+  for (int i = 0; i < kPoints; ++i) {
+    smooth[0].push_back(smoothedExactField(model, e2, pts.col(i), h));
+    smooth[1].push_back(smoothedExactField(model, eg, pts.col(i), h));
+    bias.push_back(sphBiasEq15(model, eg, pts.col(i), h));
+  }
   // By symmetry the biases are radial. Each sample gives one number per estimator: the mean over the
   // points of (estimate − S)·r̂ / |S|. The points share the sample, so only the samples are independent:
   // the standard error is taken over the samples.
@@ -110,7 +110,7 @@ Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const 
   }
   double predicted = 0.0;
   for (int i = 0; i < kPoints; ++i)
-    predicted += bias[1][static_cast<std::size_t>(i)].dot(pts.col(i).normalized()) /
+    predicted += bias[static_cast<std::size_t>(i)].dot(pts.col(i).normalized()) /
                  smooth[1][static_cast<std::size_t>(i)].norm() / kPoints;
   auto pm = [](const Radial& r) { return num(r.mean()) + " ± " + num(r.se(), 2); };
   Claim c{"monte_carlo_bias",

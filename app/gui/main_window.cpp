@@ -156,9 +156,9 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
     }
   });
   connect(m_view, &VtkView::hovered, this, &MainWindow::onHover);
-  connect(m_view, &VtkView::clicked, this, [this](int panel, double x, double y) {
+  connect(m_view, &VtkView::clicked, this, [this](int panel, double x, double) {
     if (!m_shown) return;
-    const std::size_t q = scenes::nearestProbe(m_shown->rendered, panel, x, y, 0.5);
+    const std::size_t q = scenes::nearestProbe(m_shown->rendered, panel, x, 0.5);
     if (q != scenes::kNoProbe) selectProbe(q);
   });
   connect(m_view, &VtkView::framePainted, this, [this] {
@@ -282,9 +282,9 @@ void MainWindow::onResult(const Outcome& out) {
   updateStatus();
 }
 
-void MainWindow::onHover(int panel, double x, double y) {
+void MainWindow::onHover(int panel, double x, double) {
   if (!m_shown) return;
-  const std::size_t q = scenes::nearestProbe(m_shown->rendered, panel, x, y, 0.5);
+  const std::size_t q = scenes::nearestProbe(m_shown->rendered, panel, x, 0.5);
   if (q != scenes::kNoProbe && q != m_selected) selectProbe(q);
 }
 

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <fstream>
 #include <stdexcept>
 
 namespace sphx::scenes {
@@ -29,6 +30,13 @@ std::vector<std::uint8_t> encodePng(const Image& image) {
   if (bytes == nullptr) throw std::runtime_error("PNG encoding failed");
   const auto* b = bytes->GetPointer(0);
   return {b, b + bytes->GetNumberOfValues()};
+}
+
+void writePng(const std::filesystem::path& path, const Image& image) {
+  const std::vector<std::uint8_t> bytes = encodePng(image);
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!out.flush()) throw std::runtime_error("cannot write " + path.string());
 }
 
 Image readPng(const std::filesystem::path& path) {

@@ -13,6 +13,9 @@ struct Image {
 };
 
 std::vector<std::uint8_t> encodePng(const Image& image);
+// Writes the PNG to `path` directly (for private folders and test output; user-facing outputs go
+// through a temporary file and a rename). Throws std::runtime_error naming the path.
+void writePng(const std::filesystem::path& path, const Image& image);
 // Throws std::runtime_error naming the file if it cannot be read as a PNG.
 Image readPng(const std::filesystem::path& path);
 

@@ -122,13 +122,10 @@ Preset parsePreset(const std::string& text, const std::string& origin) {
     if (key != "scene" && key != "title" && key != "params" && key != "name") fail(origin, "unknown key '" + key + "'");
   if (!j.contains("scene") || !j["scene"].is_string()) fail(origin, "missing 'scene' (a scene name)");
   p.scene = j["scene"].get<std::string>();
-  const auto names = sceneNames();
-  if (std::find(names.begin(), names.end(), p.scene) == names.end()) {
-    try {
-      (void)makeScene(p.scene);
-    } catch (const std::invalid_argument& e) {
-      fail(origin, e.what());
-    }
+  try {
+    (void)makeScene(p.scene);  // its message lists the known scenes
+  } catch (const std::invalid_argument& e) {
+    fail(origin, e.what());
   }
   if (j.contains("title")) {
     if (!j["title"].is_string()) fail(origin, "'title' must be a string");

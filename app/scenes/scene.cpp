@@ -75,12 +75,11 @@ Rendered runScene(const Scene& scene, const SceneParams& p, Workbench& bench, co
   return out;
 }
 
-std::size_t nearestProbe(const Rendered& r, int panel, double x, double y, double radius) {
+std::size_t nearestProbe(const Rendered& r, int panel, double x, double radius) {
   std::size_t best = kNoProbe;
   double bestD = radius;
   for (const Anchor& a : r.anchors) {
     if (a.panel != panel) continue;
-    (void)y;  // the probes of a panel sit in columns: x alone decides
     const double d = std::abs(a.x - x);
     if (d <= bestD) {
       bestD = d;

@@ -59,7 +59,7 @@ struct ProbeInfo {
 // A point of a panel that stands for a probe: hovering near it selects the probe.
 struct Anchor {
   int panel = 0;
-  double x = 0.0, y = 0.0;
+  double x = 0.0;         // probes line up along x in every panel that has them
   std::size_t probe = 0;  // index into Rendered::probes
 };
 
@@ -85,9 +85,9 @@ std::vector<std::string> sceneNames();
 // Throws std::invalid_argument for an unknown name, listing the known ones.
 std::unique_ptr<Scene> makeScene(const std::string& name);
 
-// The probe whose anchor in `panel` is nearest to (x, y), within `radius` (in data units of x, the
-// distance measured along x, where the probes of a panel line up); kNoProbe if none.
-std::size_t nearestProbe(const Rendered& r, int panel, double x, double y, double radius);
+// The probe whose anchor in `panel` is nearest to x, within `radius` (in data units of x); kNoProbe
+// if none.
+std::size_t nearestProbe(const Rendered& r, int panel, double x, double radius);
 inline constexpr std::size_t kNoProbe = static_cast<std::size_t>(-1);
 // The ProbeInfo of probe q of a study result, with the errors `e` at the scene's h.
 ProbeInfo probeInfo(const StudyResult& r, std::size_t q, double rc, const std::string& shell, double h,

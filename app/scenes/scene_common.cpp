@@ -1,8 +1,10 @@
 #include "scene_common.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
 
 namespace sphx::scenes {
 
@@ -63,6 +65,20 @@ std::string methodLabel(const SceneParams& p) {
              (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
   }
   return "";
+}
+
+std::vector<std::size_t> byRadius(const StudyResult& r) {
+  std::vector<std::size_t> order(r.radius.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return r.radius[a] < r.radius[b]; });
+  return order;
+}
+
+std::vector<std::size_t> shellByRadius(const StudyResult& r, std::size_t s) {
+  std::vector<std::size_t> qs;
+  for (const std::size_t q : byRadius(r))
+    if (r.probes.shell[q] == static_cast<int>(s)) qs.push_back(q);
+  return qs;
 }
 
 std::string shellLabel(double shell) {

@@ -23,6 +23,11 @@ ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::si
 // "E_r-optimal h", "double kernel, k = 2", "N_n = 10 % of N, k = 1" …
 std::string methodLabel(const SceneParams& p);
 
+// The probes in order of increasing radius: all of them, or those of shell s (an index into
+// ShellProbes::shells).
+std::vector<std::size_t> byRadius(const StudyResult& r);
+std::vector<std::size_t> shellByRadius(const StudyResult& r, std::size_t s);
+
 std::string shellLabel(double shell);  // "r/r_c ≈ 1 (middle)"
 Colour shellColour(std::size_t shell);
 Dash shellDash(std::size_t shell);     // the paper's solid, dashed, dot-dashed

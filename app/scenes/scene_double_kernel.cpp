@@ -54,10 +54,7 @@ class DoubleKernel final : public Scene {
     const std::string dkName = p.method == Method::DoubleKernel ? "double kernel, k = " + fixed(p.ratio, 3)
                                                                 : methodLabel(p);
     for (std::size_t s = 0; s < shells.size(); ++s) {
-      std::vector<std::size_t> qs;
-      for (std::size_t q = 0; q < r.probes.ids.size(); ++q)
-        if (r.probes.shell[q] == static_cast<int>(s)) qs.push_back(q);
-      std::sort(qs.begin(), qs.end(), [&](std::size_t a, std::size_t b) { return r.radius[a] < r.radius[b]; });
+      const std::vector<std::size_t> qs = shellByRadius(r, s);
       Panel nn, er;
       nn.row = er.row = static_cast<int>(s);
       er.col = 1;
@@ -79,7 +76,7 @@ class DoubleKernel final : public Scene {
         for (Series* se : {&dkN, &erN, &dkE, &erE}) se->x.push_back(x);
         out.probes.push_back(probeInfo(r, q, p.rc, shellLabel(shells[s]), d.hMod, d.nNgbMod, d.errors));
         for (const int col : {0, 1})
-          out.anchors.push_back(Anchor{static_cast<int>(2 * s) + col, x, 0.0, out.probes.size() - 1});
+          out.anchors.push_back(Anchor{static_cast<int>(2 * s) + col, x, out.probes.size() - 1});
         dkN.y.push_back(percentOf(d.nNgbMod, p.n));
         erN.y.push_back(percentOf(o.nNgb, p.n));
         dkE.y.push_back(100.0 * d.errors.eR);

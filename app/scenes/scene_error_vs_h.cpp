@@ -33,9 +33,7 @@ class ErrorVsH final : public Scene {
     fig.cols = static_cast<int>(std::min<std::size_t>(np, 5));
     fig.rows = static_cast<int>((np + 4) / 5);
     fig.footnote = footnote(p, false) + "; one h for all particles; dots mark min E_r (black) and min E_mod (blue)";
-    std::vector<std::size_t> order(np);
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return r.radius[a] < r.radius[b]; });
+    const std::vector<std::size_t> order = byRadius(r);
     table.columns = {"id", "r_over_rc", "h_over_rc", "e_r", "e_mod", "e_dir", "n_ngb"};
     for (std::size_t i = 0; i < np; ++i) {
       const std::size_t q = order[i];
@@ -68,7 +66,7 @@ class ErrorVsH final : public Scene {
       // The whole panel is this probe: an anchor at every h, so hovering anywhere in it selects it.
       out.probes.push_back(probeInfo(r, q, p.rc, "", oR.h, oR.nNgb, oR.errors));
       for (std::size_t k = 0; k < c.computed; ++k)
-        out.anchors.push_back(Anchor{static_cast<int>(i), r.h[k] / p.rc, 0.0, out.probes.size() - 1});
+        out.anchors.push_back(Anchor{static_cast<int>(i), r.h[k] / p.rc, out.probes.size() - 1});
       Series mr{"", Series::Kind::Points, {oR.h / p.rc}, {oR.errors.eR}, Colour::Black, Dash::Solid, 9.0F};
       Series mm{"", Series::Kind::Points, {oM.h / p.rc}, {std::max(oM.errors.eMod, 1e-3)}, Colour::Blue,
                 Dash::Solid, 9.0F};

@@ -59,9 +59,7 @@ class MinErrorProfile final : public Scene {
                                                Dash::Dotted, Dash::Solid, Dash::Dashed};
     for (std::size_t g = 0; g < res.studies.size(); ++g) {
       const StudyResult& r = res.studies[g];
-      std::vector<std::size_t> order(r.radius.size());
-      std::iota(order.begin(), order.end(), std::size_t{0});
-      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return r.radius[a] < r.radius[b]; });
+      const std::vector<std::size_t> order = byRadius(r);
       const std::string label = "γ = " + gammaText(r.params.gamma);
       Series se{label, Series::Kind::Line, {}, {}, colours[g], dashes[g], 2.0F};
       Series sn = se;
@@ -69,7 +67,7 @@ class MinErrorProfile final : public Scene {
         const Optimum& o = r.optima[q].byEr;
         const double x = r.radius[q] / p.rc;
         out.probes.push_back(probeInfo(r, q, p.rc, "γ = " + gammaText(r.params.gamma), o.h, o.nNgb, o.errors));
-        for (const int panel : {0, 1}) out.anchors.push_back(Anchor{panel, x, 0.0, out.probes.size() - 1});
+        for (const int panel : {0, 1}) out.anchors.push_back(Anchor{panel, x, out.probes.size() - 1});
         se.x.push_back(x);
         se.y.push_back(100.0 * o.errors.eR);
         sn.x.push_back(x);

@@ -53,10 +53,7 @@ class Overlay final : public Scene {
     table.columns = {"shell", "id", "r_over_rc", "h", "n_ngb", "exact_modulus", "sph_modulus", "theta_rad", "e_r",
                      "e_mod", "e_dir", "cos_theta"};
     for (std::size_t s = 0; s < shells.size(); ++s) {
-      std::vector<std::size_t> qs;
-      for (std::size_t q = 0; q < r.probes.ids.size(); ++q)
-        if (r.probes.shell[q] == static_cast<int>(s)) qs.push_back(q);
-      std::sort(qs.begin(), qs.end(), [&](std::size_t a, std::size_t b) { return r.radius[a] < r.radius[b]; });
+      const std::vector<std::size_t> qs = shellByRadius(r, s);
       std::vector<ProbeEstimate> est;
       double longest = 0.0;
       for (const std::size_t q : qs) {
@@ -91,7 +88,7 @@ class Overlay final : public Scene {
         if (std::isfinite(theta) && std::isfinite(a))
           arrow(sph, x + 0.5 * kOffset, 0.0, -scale * a * std::sin(theta), -scale * a * cosTheta);
         out.probes.push_back(probeInfo(r, q, p.rc, shellLabel(shells[s]), pe.h, pe.nNgb, pe.errors));
-        out.anchors.push_back(Anchor{static_cast<int>(s), x, -0.5 * kLongest, out.probes.size() - 1});
+        out.anchors.push_back(Anchor{static_cast<int>(s), x, out.probes.size() - 1});
         eR.push_back(pe.errors.eR);
         cosT.push_back(cosTheta);
         table.add({methodName(p.method)}, {shells[s], static_cast<double>(r.probes.ids[q]), r.radius[q] / p.rc, pe.h,

@@ -46,10 +46,7 @@ class ShellStats final : public Scene {
     panels[0].legend = true;
     table.columns = {"shell", "index", "id", "r_over_rc", "h", "e_r", "e_mod", "e_dir", "cos_theta", "n_ngb_percent"};
     for (std::size_t s = 0; s < shells.size(); ++s) {
-      std::vector<std::size_t> qs;
-      for (std::size_t q = 0; q < r.probes.ids.size(); ++q)
-        if (r.probes.shell[q] == static_cast<int>(s)) qs.push_back(q);
-      std::sort(qs.begin(), qs.end(), [&](std::size_t a, std::size_t b) { return r.radius[a] < r.radius[b]; });
+      const std::vector<std::size_t> qs = shellByRadius(r, s);
       std::array<Series, 4> ser;
       for (Series& x : ser) {
         x.name = shellLabel(shells[s]);
@@ -65,7 +62,7 @@ class ShellStats final : public Scene {
         for (std::size_t k = 0; k < 4; ++k) {
           ser[k].x.push_back(x);
           ser[k].y.push_back(y[k]);
-          out.anchors.push_back(Anchor{static_cast<int>(k), x, y[k], out.probes.size() - 1});
+          out.anchors.push_back(Anchor{static_cast<int>(k), x, out.probes.size() - 1});
         }
         table.add({}, {shells[s], x, static_cast<double>(r.probes.ids[qs[i]]), r.radius[qs[i]] / p.rc, e.h,
                        e.errors.eR, e.errors.eMod, e.errors.eDir, e.errors.cosTheta, y[3]});

@@ -278,8 +278,7 @@ struct FigureView::Impl {
       chart->GetLegend()->SetLabelSize(px(14));
       std::array<double, 2> xr = fitRange(p, true), yr = fitRange(p, false);
       if (p.equalAspect && !p.x.log && !p.y.log) {
-        const double ux = (xr[1] - xr[0]) / w, uy = (yr[1] - yr[0]) / h;
-        (void)uy;
+        const double ux = (xr[1] - xr[0]) / w;  // data units per pixel along x
         yr[0] = yr[1] - ux * h;  // x is kept; y follows from the top down (the arrows hang from y = 0)
       }
       for (const int which : {vtkAxis::BOTTOM, vtkAxis::LEFT}) {

@@ -128,8 +128,9 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   const StudyParams& base = needs.studies.front().params;
   Study& s = studyFor(base);
   const ParticleSet& particles = s.particles();
-  const std::vector<ProbeCurves>& curves = s.curves();
-  const IdList& probes = s.probes().ids;
+  // The probes and their exact fields as studies[0] gave them: no stage is asked for again.
+  const std::vector<ProbeCurves>& curves = out.studies.front().curves;
+  const IdList& probes = out.studies.front().probes.ids;
   const Polytrope eos{base.gamma, base.K};
   for (const FieldNeed& f : needs.fields) {
     const SmoothingRule rule = FixedNeighbours{neighboursFor(f.neighbourPercent, particles.size())};

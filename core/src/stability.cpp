@@ -26,16 +26,24 @@ struct Compensated {
   double value() const { return sum + carry; }
 };
 
-// eq. (4) with the self term, in Real, over the particles within 2h of x_j.
-template <class Real>
-Real densityAt(const ParticleSet& ps, ParticleId j, double h, std::vector<Neighbour>& nb) {
+// eq. (4) with the self term over the particles within 2h of x_j, from one neighbour search: in
+// double as the estimators compute it, and in long double from the same positions.
+struct Densities {
+  double d;
+  long double l;
+};
+Densities densityAt(const ParticleSet& ps, ParticleId j, double h, std::vector<Neighbour>& nb) {
   const Positions& x = ps.positions();
-  ps.index().withinRadius(x.col(static_cast<Eigen::Index>(j)), CubicSpline::kSupport * h, nb);
-  Real rho = 0;
+  const Vec3 xj = x.col(static_cast<Eigen::Index>(j));
+  ps.index().withinRadius(xj, CubicSpline::kSupport * h, nb);
+  Densities rho{0.0, 0.0L};
   for (const Neighbour& k : nb) {
-    const Eigen::Matrix<Real, 3, 1> d =
-        (x.col(static_cast<Eigen::Index>(j)).cast<Real>() - x.col(static_cast<Eigen::Index>(k.index)).cast<Real>());
-    rho += Real(ps.masses()[k.index]) * CubicSpline::evaluateAs<Real>(std::sqrt(d.squaredNorm()), Real(h))[0];
+    const Vec3 xk = x.col(static_cast<Eigen::Index>(k.index));
+    const double m = ps.masses()[k.index];
+    rho.d += m * CubicSpline::evaluate((xj - xk).norm(), h).w;
+    const LVec dl = xj.cast<long double>() - xk.cast<long double>();
+    rho.l += static_cast<long double>(m) *
+             CubicSpline::evaluateAs<long double>(std::sqrt(dl.squaredNorm()), static_cast<long double>(h))[0];
   }
   return rho;
 }
@@ -59,8 +67,7 @@ PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const
   ps.index().withinRadius(xi, CubicSpline::kSupport * h, nb);
   const auto aD = [&](double rho) { return eos.K * std::pow(rho, eos.gamma - 2.0); };
   const auto aL = [&](long double rho) { return static_cast<long double>(eos.K) * std::pow(rho, static_cast<long double>(eos.gamma) - 2.0L); };
-  const double rhoI = densityAt<double>(ps, id, h, scratch);
-  const long double rhoIL = densityAt<long double>(ps, id, h, scratch);
+  const Densities rhoI = densityAt(ps, id, h, scratch);
   Vec3 naive = Vec3::Zero();
   std::array<Compensated, 3> comp{};
   LVec ref = LVec::Zero();
@@ -76,14 +83,13 @@ PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const
     if (r == 0.0) continue;  // coincident: ∇W(0) = 0
     const double m = ps.masses()[j.index];
     // eq. (3): m_j (P_i/ρ_i² + P_j/ρ_j²) ∂W/∂r (x_i − x_j)/r, once in double and once in long double.
-    const double rhoJ = densityAt<double>(ps, j.index, h, scratch);
-    const Vec3 t = (m * (aD(rhoI) + aD(rhoJ)) * CubicSpline::evaluate(r, h).dwdr / r) * d;
+    const Densities rhoJ = densityAt(ps, j.index, h, scratch);
+    const Vec3 t = (m * (aD(rhoI.d) + aD(rhoJ.d)) * CubicSpline::evaluate(r, h).dwdr / r) * d;
     naive += t;
     for (int c = 0; c < 3; ++c) comp[static_cast<std::size_t>(c)].add(t[c]);
-    const long double rhoJL = densityAt<long double>(ps, j.index, h, scratch);
     const LVec dl = xi.cast<long double>() - x.col(static_cast<Eigen::Index>(j.index)).cast<long double>();
     const long double rl = std::sqrt(dl.squaredNorm());
-    const LVec tl = (static_cast<long double>(m) * (aL(rhoIL) + aL(rhoJL)) *
+    const LVec tl = (static_cast<long double>(m) * (aL(rhoI.l) + aL(rhoJ.l)) *
                      CubicSpline::evaluateAs<long double>(rl, static_cast<long double>(h))[1] / rl) * dl;
     ref += tl;
     absSum += tl.norm();
@@ -95,8 +101,10 @@ PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const
   out.relNaive = relative(naive, ref);
   out.relCompensated = relative(compensated, ref);
   out.relEstimator = relative(production, ref);
-  const ErrorTerms e = decomposeError(exactPressureField(model, eos, xi), production);
+  const Vec3 exact = exactPressureField(model, eos, xi);
+  const ErrorTerms e = decomposeError(exact, production);
   out.flags = e.flags;
+  out.sphOverExact = exact.norm() > 0.0 ? production.norm() / exact.norm() : std::nan("");
   const bool numbersFinite = production.allFinite() && std::isfinite(out.relEstimator);
   const bool errorsFiniteOrFlagged =
       (std::isfinite(e.eR) && std::isfinite(e.eMod) && std::isfinite(e.eDir)) || e.flags != kErrorOk;
@@ -135,9 +143,7 @@ StabilityResult runStabilityCase(const StabilityCase& c) {
     res.probes.push_back(p);
   }
   res.centreCondition = res.probes.front().condition;
-  const FieldEstimate mid = sphPressureField(ps, eos, UniformH{h}, IdList{middle});
-  const double exact = exactPressureField(model, eos, ps.positions().col(static_cast<Eigen::Index>(middle))).norm();
-  res.limitRatio = exact > 0 ? mid.field.col(0).norm() / exact : std::nan("");
+  res.limitRatio = res.probes[1].sphOverExact;
   return res;
 }
 

@@ -31,8 +31,17 @@ TEST_F(Cli, RenderAPresetIsTheSceneWithThePapersParameters) {
                         " --data " + quote(file("f.csv").string()));
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(isPng(file("f.png")));
-  // fig9 is error-vs-h for 10 particles at r_c = 0.5: h/r_c and h share the factor r_c = 0.5.
   EXPECT_EQ(slurp(file("f.csv")).rfind("id,r_over_rc,h_over_rc,e_r,e_mod,e_dir,n_ngb\n", 0), 0U);
+  // The paper's fig. 9: error-vs-h at r_c = 0.5, γ = 5/3, 10 particles, seed 1. Asking for that scene
+  // with those values by hand gives the very same numbers.
+  const CliRun s = sphx("render --scene error-vs-h --rc 0.5 --gamma 5/3 --seed 1 --N 2000 --h-values 40 --size 600x400 --out " +
+                        quote(file("s.png").string()) + " --data " + quote(file("s.csv").string()));
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_EQ(slurp(file("f.csv")), slurp(file("s.csv")));
+  const CliRun t = sphx("render --scene error-vs-h --rc 0.25 --N 2000 --h-values 40 --size 600x400 --out " +
+                        quote(file("t.png").string()) + " --data " + quote(file("t.csv").string()));
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(slurp(file("f.csv")), slurp(file("t.csv")));  // r_c = 0.25 is not fig. 9's
 }
 
 TEST_F(Cli, RenderRefusesBadInputAndWritesNothing) {

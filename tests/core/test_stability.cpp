@@ -9,6 +9,8 @@
 #include <limits>
 
 #include "sphx/errors.hpp"
+#include "oracle/brute_force.hpp"
+#include "sphx/sampler.hpp"
 #include "sphx/stability.hpp"
 
 namespace sphx {
@@ -57,18 +59,53 @@ TEST(StabilityCases, AParticleAtTheCentreHasAnUndefinedRelativeErrorThatIsFlagge
   EXPECT_NE(r.probes.front().flags & kExactZero, 0U);
 }
 
-// eq. (8): as h → ∞ the SPH field falls as h^(1−3γ), so it vanishes for γ > 1/3 and grows below.
-TEST(StabilityCases, TheLargeHLimitHoldsAboveOneThirdAndFailsBelow) {
-  EXPECT_LT(runStabilityCase(named("h -> infinity")).limitRatio, 1e-10);           // γ = 5/3: h^−4
-  EXPECT_LT(runStabilityCase(named("h -> infinity, gamma = 0.5")).limitRatio, 0.1);  // h^−0.5: slowly
-  EXPECT_GT(runStabilityCase(named("h -> infinity, gamma = 0.3")).limitRatio, 1.0);  // h^+0.1: no limit
+// The largest separation in units of h, v_max = 2 max|x| / h: the kernel's next term after the
+// constant gradient weight is O(v) (the v³ of eq. (2)), so it sets the tolerances below.
+double vMax(const StabilityCase& c) {
+  const Positions x = samplePlummer(PlummerModel(c.rc), c.n, c.seed);
+  return 2.0 * x.colwise().norm().maxCoeff() / (c.hOverRc * c.rc);
 }
 
-// The compensated sum is never worse than the plain one by more than rounding of the result, and the
-// long double reference is the same sum: a case with cancellation shows a large condition.
-TEST(StabilityCases, CancellationAtLargeHIsVisibleInTheCondition) {
-  const StabilityResult r = runStabilityCase(named("h -> infinity"));
-  EXPECT_GT(r.centreCondition, 10.0);
+// eq. (8): as h → ∞ the SPH field goes as h^(1−3γ), so it vanishes for γ > 1/3 and grows below. Four
+// times the h must scale |SPH| by 4^(1−3γ), up to the O(v_max) corrections of the kernel.
+TEST(StabilityCases, TheLargeHLimitFollowsTheAnalyticPowerOfH) {
+  for (const char* name : {"h -> infinity", "h -> infinity, gamma = 0.5", "h -> infinity, gamma = 0.3"}) {
+    SCOPED_TRACE(name);
+    StabilityCase c = named(name);
+    const double r1 = runStabilityCase(c).limitRatio, tol = 2.0 * vMax(c);
+    c.hOverRc *= 4.0;
+    const double r4 = runStabilityCase(c).limitRatio;
+    const double expected = std::pow(4.0, 1.0 - 3.0 * c.gamma);
+    EXPECT_NEAR(r4 / r1, expected, tol * expected);
+  }
+  EXPECT_GT(runStabilityCase(named("h -> infinity, gamma = 0.3")).limitRatio, 1.0);  // no limit below 1/3
+}
+
+// The condition Σ|t_j| / |Σ t_j| of eq. (3)'s terms at the particle nearest the centre, recomputed from
+// the brute-force oracle's densities (every pair, no tree) and kernel: the two agree to the rounding
+// of the sums, about 2 (N + 16) ε κ relative. At h → ∞ the separations cancel: κ is large.
+TEST(StabilityCases, TheConditionAtLargeHMatchesTheOracleTerms) {
+  const StabilityCase c = named("h -> infinity");
+  const StabilityResult r = runStabilityCase(c);
+  const Positions x = samplePlummer(PlummerModel(c.rc), c.n, c.seed);
+  const Eigen::VectorXd m = Eigen::VectorXd::Constant(x.cols(), 1.0 / static_cast<double>(x.cols()));
+  const double h = c.hOverRc * c.rc;
+  const std::vector<double> rho = oracle::density(x, m, std::vector<double>(c.n, h));
+  const auto a = [&](std::size_t j) { return std::pow(rho[j], c.gamma - 2.0); };  // P/ρ² with K = 1
+  const std::size_t i = r.probes.front().id;
+  double sumAbs = 0.0;
+  Vec3 sum = Vec3::Zero();
+  for (std::size_t j = 0; j < c.n; ++j) {
+    const Vec3 d = x.col(static_cast<Eigen::Index>(i)) - x.col(static_cast<Eigen::Index>(j));
+    if (d.norm() == 0.0) continue;
+    const Vec3 t = m[static_cast<Eigen::Index>(j)] * (a(i) + a(j)) * oracle::kernelDwdr(d.norm(), h) / d.norm() * d;
+    sumAbs += t.norm();
+    sum += t;
+  }
+  const double expected = sumAbs / sum.norm();
+  EXPECT_GT(expected, 10.0);
+  EXPECT_NEAR(r.centreCondition, expected,
+              2.0 * (static_cast<double>(c.n) + 16.0) * std::numeric_limits<double>::epsilon() * expected * expected);
   EXPECT_LE(r.worstRelCompensated, r.worstRelNaive + 4 * std::numeric_limits<double>::epsilon());
 }
 

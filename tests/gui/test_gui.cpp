@@ -203,7 +203,7 @@ class GuiTest : public QObject {
     w.selectProbe(3);
     const auto& p = r.probes[3];
     QVERIFY(w.probePanel()->numbersText().contains(QString("particle %1").arg(p.id)));
-    QCOMPARE(scenes::nearestProbe(r, r.anchors[3].panel, r.anchors[3].x + 0.2, 0.0, 0.5), r.anchors[3].probe);
+    QCOMPARE(scenes::nearestProbe(r, r.anchors[3].panel, r.anchors[3].x + 0.2, 0.5), r.anchors[3].probe);
   }
 
   // Export PNG draws through the renderer of `sphx render`; Export CSV writes the table behind the view.

@@ -21,12 +21,6 @@ constexpr int kWidth = 1200, kHeight = 800;
 constexpr int kChannelTolerance = 48;           // anti-aliasing and last-digit shifts of a line
 constexpr double kMaxDifferingFraction = 0.002;  // 0.2 % of the pixels, about 1900 at 1200×800
 
-void write(const std::filesystem::path& p, const sphx::scenes::Image& img) {
-  const auto bytes = sphx::scenes::encodePng(img);
-  std::ofstream out(p, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -46,7 +40,7 @@ int main(int argc, char** argv) {
     const auto rendered = sphx::scenes::runScene(*sphx::scenes::makeScene(preset.scene), preset.params, bench, preset.title);
     const sphx::scenes::Image actual = sphx::scenes::renderFigure(rendered.figure, kWidth, kHeight);
     if (!std::filesystem::exists(baseline)) {
-      write(actualPath, actual);
+      sphx::scenes::writePng(actualPath, actual);
       std::cerr << name << ": no baseline " << baseline << "; wrote " << actualPath
                 << ". Look at it, and if it is right, copy it to the baseline.\n";
       return 1;
@@ -56,8 +50,8 @@ int main(int argc, char** argv) {
                 name.c_str(), d.differing, d.total, kChannelTolerance, 100.0 * d.fraction(), 100.0 * kMaxDifferingFraction,
                 d.maxChannelDiff);
     if (!d.sameSize || d.fraction() > kMaxDifferingFraction) {
-      write(actualPath, actual);
-      if (d.sameSize) write(diffPath, d.diff);
+      sphx::scenes::writePng(actualPath, actual);
+      if (d.sameSize) sphx::scenes::writePng(diffPath, d.diff);
       std::cerr << name << ": differs from " << baseline << "; output kept in " << actualPath
                 << (d.sameSize ? " and differences in " + diffPath.string() : std::string(" (size differs)")) << '\n';
       return 1;

@@ -286,12 +286,8 @@ TEST(ImageCompare, PngRoundTripIsLossless) {
   a.width = 5;
   a.height = 2;
   for (int i = 0; i < 30; ++i) a.rgb.push_back(static_cast<std::uint8_t>(i * 8));
-  const auto bytes = encodePng(a);
   const std::filesystem::path path = std::filesystem::temp_directory_path() / "sphx_png_roundtrip.png";
-  {
-    std::ofstream out(path, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  }
+  writePng(path, a);
   const Image b = readPng(path);
   std::filesystem::remove(path);
   EXPECT_EQ(b.width, 5);

@@ -20,6 +20,7 @@ struct PrecisionCheck {
   double relNaive = 0.0;      // |double sum − long double sum| / |long double sum|, terms in double
   double relCompensated = 0.0;  // the same for the Neumaier-compensated double sum
   double relEstimator = 0.0;  // sphPressureField's result against the long double sum
+  double sphOverExact = 0.0;  // |sphPressureField| / |exact ∇P/ρ| (NaN where the exact field is 0)
   std::uint32_t flags = 0;    // decomposeError's flags against the exact field
   bool finite = true;         // every output finite, or NaN with a flag
 };
@@ -47,7 +48,7 @@ struct StabilityResult {
   bool allFiniteOrFlagged = true;
   double worstRelEstimator = 0.0, worstRelNaive = 0.0, worstRelCompensated = 0.0;
   double centreCondition = 0.0;        // the condition at the particle nearest the centre
-  double limitRatio = 0.0;             // |SPH| / |exact| at the outermost probe (h → ∞: eq. (8))
+  double limitRatio = 0.0;             // |SPH| / |exact| at the probe nearest r = r_c (→ 0 as h → ∞, eq. (8))
 };
 
 StabilityResult runStabilityCase(const StabilityCase& c);
