@@ -101,10 +101,9 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
   const double* massd = mass.data();
 
   DensityTable t;
-  t.n = n;
-  t.k = kCount;
-  t.lnRho.resize(n * kCount);
-  t.slope.resize(n * kCount);
+  t.layout = SweepTableLayout{n, kCount};
+  t.lnRho.assign(t.layout.size(), 0.0);
+  t.slope.assign(t.layout.size(), 0.0);
 #pragma omp parallel
   {
     // kCopies interleaved histograms, so consecutive distances in one bin do not wait on each other's
@@ -152,8 +151,8 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
                          (2.0 * c2 - 3.0 * t1 * ih + 1.5 * t2 * ih2 - 0.25 * t3 * ih3);
         const double g = 3.0 * in.c - 7.5 * in.s2 * ih2 + 4.5 * in.s3 * ih3 +
                          (6.0 * c2 - 12.0 * t1 * ih + 7.5 * t2 * ih2 - 1.5 * t3 * ih3);
-        t.lnRho[k * n + j] = std::log(f * ih3 * std::numbers::inv_pi);  // eq. (4)
-        t.slope[k * n + j] = -g / f;
+        t.lnRho[t.layout.index(k, j)] = std::log(f * ih3 * std::numbers::inv_pi);  // eq. (4)
+        t.slope[t.layout.index(k, j)] = -g / f;
       }
     }
   }

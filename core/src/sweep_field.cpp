@@ -9,6 +9,13 @@
 
 #include "sphx/sweep.hpp"
 
+// glibc declares its vector variants only under -ffast-math; this declaration (the same function) lets
+// the pressure table call them without relaxing any other arithmetic.
+extern "C" {
+#pragma omp declare simd notinbranch
+double exp(double) noexcept;
+}
+
 namespace sphx {
 
 namespace {
@@ -29,57 +36,96 @@ std::string optimumFlagNames(std::uint32_t flags) {
   return s.empty() ? "ok" : s;
 }
 
-PressureTable buildPressureTable(const DensityTable& rho, const SweepGeometry& geometry, const Polytrope& eos) {
+namespace {
+
+// K exp(e·x) over a contiguous array, through glibc's vector exp (libmvec, within 4 ulp): the one
+// transcendental a change of γ needs, at every grid value of every particle.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void scaledExp(const double* __restrict x,
+                                                                          double* __restrict y, std::size_t n,
+                                                                          double e, double K) {
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i) y[i] = K * std::exp(e * x[i]);
+}
+
+}  // namespace
+
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, HugeVector<double> reuse) {
   PressureTable t;
-  t.n = rho.n;
-  t.a.assign(rho.n * rho.k, kNan);
-  const double e = eos.gamma - 2.0;
+  t.layout = rho.layout;
+  t.a = std::move(reuse);
+  t.a.resize(t.layout.size());  // every entry is written below
+  const std::size_t size = t.layout.size();
+  const std::size_t chunk = t.layout.n * kSweepBlock;  // one slab
 #pragma omp parallel for schedule(static)
-  for (std::size_t j = 0; j < rho.n; ++j)
-    for (std::size_t k = geometry.firstNeeded[j]; k < rho.k; ++k)
-      t.a[k * rho.n + j] = eos.K * std::exp(e * rho.lnRhoAt(k, j));  // P/ρ² = K ρ^(γ−2)
+  for (std::size_t from = 0; from < size; from += chunk)
+    scaledExp(&rho.lnRho[from], &t.a[from], std::min(chunk, size - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
   return t;
 }
 
 namespace {
 
-// Σ_q (a_i + a_j) f'(r_q/h) m_j u_q over the neighbours q < end of a probe, with f' of eq. (2) written
-// as its two polynomial pieces (q < split: r < h; then h ≤ r < 2h), so both loops are branch-free.
-// Built for AVX-512, AVX2 and baseline x86-64, chosen at run time.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void pressureSum(
-    const double* r, const double* mux, const double* muy, const double* muz, const ParticleId* j,
-    const double* a, double ai, std::size_t split, std::size_t end, double ih, double out[3]) {
-  double sx = 0.0, sy = 0.0, sz = 0.0;
-  for (std::size_t q = 0; q < split; ++q) {
-    const double v = r[q] * ih;
-    const double w = (ai + a[j[q]]) * (v * (-3.0 + 2.25 * v));
-    sx += w * mux[q];
-    sy += w * muy[q];
-    sz += w * muz[q];
-  }
-  for (std::size_t q = split; q < end; ++q) {
-    const double t = 2.0 - r[q] * ih;
-    const double w = (ai + a[j[q]]) * (-0.75 * t * t);
-    sx += w * mux[q];
-    sy += w * muy[q];
-    sz += w * muz[q];
+// One vector of kSweepBlock doubles: GCC lowers it to one AVX-512, two AVX2 or four SSE2 registers.
+using Block = double __attribute__((vector_size(kSweepBlock * sizeof(double))));
+
+// eq. (3)'s sum Σ_q (A_i + A_j) f'(r_q/h) m_j u_q at the kSweepBlock grid values k0 … k0 + 7 at once, one
+// lane per grid value, over the neighbours q < end of a probe. Each lane adds its terms in the order of
+// q, exactly as a scalar loop would; a term counts where r_q < 2h_k (d² < support2) and takes the inner
+// piece of f' where r_q < h_k (d² < core2), the same tests that define N_n and the pieces.
+// `slab` is the block's slab of A = P/ρ² (k0 a multiple of kSweepBlock). Built for AVX-512, AVX2 and baseline x86-64.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void pressureBlock(
+    const ProbeNeighbourhood& nb, std::size_t end, const double* slab,
+    const Block& ai, const Block& ih, const Block& support2, const Block& core2, Block out[3]) {
+  Block sx = {}, sy = {}, sz = {};
+  const Block zero = {};
+  for (std::size_t q = 0; q < end; ++q) {
+    Block aj;
+    __builtin_memcpy(&aj, slab + static_cast<std::size_t>(nb.j[q]) * kSweepBlock, sizeof aj);
+    const double d2 = nb.d2[q];
+    const Block v = nb.r[q] * ih;
+    const Block t = 2.0 - v;
+    const Block fp = d2 < core2 ? v * (-3.0 + 2.25 * v) : -0.75 * t * t;
+    const Block w = d2 < support2 ? (ai + aj) * fp : zero;
+    sx += w * nb.mux[q];
+    sy += w * nb.muy[q];
+    sz += w * nb.muz[q];
   }
   out[0] = sx;
   out[1] = sy;
   out[2] = sz;
 }
 
+// The fields of probe p at the grid values k0 + l for the lanes l in [lo, hi) of the block that starts
+// at k0 (a multiple of kSweepBlock); field[l] for those lanes.
+void fieldsOnGridBlock(const SweepContext& c, std::size_t p, std::size_t k0, std::size_t lo, std::size_t hi,
+                       Vec3* field) {
+  const ProbeNeighbourhood& nb = c.geometry.probes[p];
+  const HGrid& grid = c.geometry.grid;
+  const auto m = static_cast<std::size_t>(grid.perOctave());
+  Block ai, ih, support2, core2;
+  for (std::size_t l = 0; l < kSweepBlock; ++l) {
+    const bool used = l >= lo && l < hi;
+    const std::size_t k = used ? k0 + l : k0 + lo;
+    ai[l] = used ? c.pressure.at(k, nb.id) : 0.0;
+    ih[l] = 1.0 / grid.h(k);
+    support2[l] = used ? grid.bounds2()[k + m] : -1.0;  // (2h_k)²; an unused lane takes no term
+    core2[l] = grid.bounds2()[k];
+  }
+  Block s[3];
+  const double* slab = c.pressure.a.data() + c.pressure.layout.index(k0, 0);
+  pressureBlock(nb, nb.inside[k0 + hi - 1], slab, ai, ih, support2, core2, s);
+  for (std::size_t l = lo; l < hi; ++l) {
+    const double i = ih[l];
+    field[l] = (std::numbers::inv_pi * i * i * i * i) * Vec3(s[0][l], s[1][l], s[2][l]);  // ∂W/∂r = f'(v)/(π h⁴)
+  }
+}
+
 }  // namespace
 
 Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k) {
-  const ProbeNeighbourhood& nb = c.geometry.probes[p];
-  const double ih = 1.0 / c.geometry.grid.h(k);
-  const double* a = &c.pressure.a[k * c.pressure.n];
-  double s[3];
-  pressureSum(nb.r.data(), nb.mux.data(), nb.muy.data(), nb.muz.data(), nb.j.data(), a, a[nb.id], nb.core[k],
-              nb.inside[k], ih, s);
-  // eq. (3): ∂W/∂r = f'(v)/(π h⁴)
-  return (std::numbers::inv_pi * ih * ih * ih * ih) * Vec3(s[0], s[1], s[2]);
+  Vec3 f[kSweepBlock];
+  const std::size_t lane = k % kSweepBlock;
+  fieldsOnGridBlock(c, p, k - lane, lane, lane + 1, f);
+  return f[lane];
 }
 
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
@@ -93,32 +139,35 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   const std::size_t k = grid.cellOf(h);
   if (k == HGrid::npos) return Vec3::Constant(kNan);
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
-  // Cubic Hermite in t = ln h over [ln h_k, ln h_{k+1}], of width Δ = ln 2 / m.
+  // Cubic Hermite in t = ln h over [ln h_k, ln h_{k+1}], of width Δ = ln 2 / m, for A = K ρ^(γ−2), whose
+  // slope in ln h is (γ − 2) A d ln ρ/d ln h.
   const double delta = std::numbers::ln2 / grid.perOctave();
   const double t = std::log(h / grid.h(k)) / delta;
   const double t2 = t * t, t3 = t2 * t;
-  const double w00 = 2 * t3 - 3 * t2 + 1, w10 = (t3 - 2 * t2 + t) * delta, w01 = -2 * t3 + 3 * t2,
-               w11 = (t3 - t2) * delta;
-  const std::size_t n = c.density.n;
-  const double* y0 = &c.density.lnRho[k * n];
-  const double* y1 = &c.density.lnRho[(k + 1) * n];
-  const double* s0 = &c.density.slope[k * n];
-  const double* s1 = &c.density.slope[(k + 1) * n];
   const double e = c.eos.gamma - 2.0;
+  const double w00 = 2 * t3 - 3 * t2 + 1, w10 = (t3 - 2 * t2 + t) * delta * e, w01 = -2 * t3 + 3 * t2,
+               w11 = (t3 - t2) * delta * e;
+  const SweepTableLayout& layout = c.pressure.layout;
+  const double* a = c.pressure.a.data();
+  const double* s = c.density.slope.data();
   const auto pOverRho2 = [&](std::size_t j) {
-    return c.eos.K * std::exp(e * (w00 * y0[j] + w10 * s0[j] + w01 * y1[j] + w11 * s1[j]));
+    const std::size_t i0 = layout.index(k, j), i1 = layout.index(k + 1, j);
+    return w00 * a[i0] + w10 * (a[i0] * s[i0]) + w01 * a[i1] + w11 * (a[i1] * s[i1]);
   };
   const double ih = 1.0 / h;
   const double scale = std::numbers::inv_pi * ih * ih * ih * ih;
   const double ai = pOverRho2(nb.id);
   const std::uint32_t inside = sweepNeighbours(c.geometry, p, h);
-  Vec3 sum = Vec3::Zero();
+  double sx = 0.0, sy = 0.0, sz = 0.0;
   for (std::uint32_t q = 0; q < inside; ++q) {
     const double v = nb.r[q] * ih;
     const double fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : -0.75 * (2.0 - v) * (2.0 - v);
-    sum += ((ai + pOverRho2(nb.j[q])) * fp * scale) * Vec3(nb.mux[q], nb.muy[q], nb.muz[q]);
+    const double w = (ai + pOverRho2(nb.j[q])) * fp;
+    sx += w * nb.mux[q];
+    sy += w * nb.muy[q];
+    sz += w * nb.muz[q];
   }
-  return sum;
+  return scale * Vec3(sx, sy, sz);
 }
 
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const CancelCheck& cancelled) {
@@ -126,27 +175,44 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
   const std::size_t probes = c.geometry.probes.size();
   const std::size_t total = c.geometry.grid.size();
   std::vector<ProbeCurves> out(probes);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::size_t p = 0; p < probes; ++p) {
-    if (poll.stop()) continue;
-    ProbeCurves& pc = out[p];
-    pc.exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
-    ErrorCurve& cv = pc.curve;
-    for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
-    std::size_t bestR = 0, bestM = 0;
-    for (std::size_t k = 0; k < total; ++k) {
-      if (k >= c.geometry.grid.mainSize() && k >= bestR + kInteriorMargin && k >= bestM + kInteriorMargin) break;
-      const ErrorTerms t = decomposeError(pc.exact, sweepFieldOnGrid(c, p, k));
-      cv.eR.push_back(t.eR);
-      cv.eMod.push_back(t.eMod);
-      cv.eDir.push_back(t.eDir);
-      cv.cosTheta.push_back(t.cosTheta);
-      cv.nNgb.push_back(c.geometry.probes[p].inside[k]);
-      cv.flags.push_back(t.flags);
-      // NaN compares false: an undefined value never becomes the best.
-      if (!(cv.eR[bestR] <= t.eR) && !std::isnan(t.eR)) bestR = k;
-      if (!(cv.eMod[bestM] <= t.eMod) && !std::isnan(t.eMod)) bestM = k;
-      cv.computed = k + 1;
+  std::vector<std::size_t> bestR(probes, 0), bestM(probes, 0);
+  std::vector<char> done(probes, 0);
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (std::size_t p = 0; p < probes; ++p) {
+      out[p].exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
+      for (auto* v : {&out[p].curve.eR, &out[p].curve.eMod, &out[p].curve.eDir, &out[p].curve.cosTheta}) v->reserve(total);
+    }
+    // Block by block, every probe in turn: a block's slab of P/ρ² stays in cache while all probes read it.
+    // A probe stops once past the main grid with both minima kInteriorMargin values behind it.
+    for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
+      const std::size_t count = std::min(kSweepBlock, total - k0);
+#pragma omp for schedule(dynamic, 1)
+      for (std::size_t p = 0; p < probes; ++p) {
+        if (done[p] != 0 || poll.stop()) continue;
+        Vec3 fields[kSweepBlock];
+        fieldsOnGridBlock(c, p, k0, 0, count, fields);
+        ErrorCurve& cv = out[p].curve;
+        for (std::size_t l = 0; l < count; ++l) {
+          const std::size_t k = k0 + l;
+          if (k >= c.geometry.grid.mainSize() && k >= bestR[p] + kInteriorMargin && k >= bestM[p] + kInteriorMargin) {
+            done[p] = 1;
+            break;
+          }
+          const ErrorTerms t = decomposeError(out[p].exact, fields[l]);
+          cv.eR.push_back(t.eR);
+          cv.eMod.push_back(t.eMod);
+          cv.eDir.push_back(t.eDir);
+          cv.cosTheta.push_back(t.cosTheta);
+          cv.nNgb.push_back(c.geometry.probes[p].inside[k]);
+          cv.flags.push_back(t.flags);
+          // NaN compares false: an undefined value never becomes the best.
+          if (!(cv.eR[bestR[p]] <= t.eR) && !std::isnan(t.eR)) bestR[p] = k;
+          if (!(cv.eMod[bestM[p]] <= t.eMod) && !std::isnan(t.eMod)) bestM[p] = k;
+          cv.computed = k + 1;
+        }
+      }
     }
   }
   poll.finish();

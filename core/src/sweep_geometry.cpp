@@ -101,7 +101,6 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
 
   const std::vector<double>& b2 = g.grid.bounds2();
   const double support2 = b2[total - 1 + static_cast<std::size_t>(m)];
-  g.firstNeeded.assign(n, static_cast<std::uint32_t>(total));
   for (ProbeNeighbourhood& nb : g.probes) {
     const auto keep = static_cast<std::size_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), support2) - nb.d2.begin());
     nb.j.resize(keep);
@@ -126,13 +125,6 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
       while (c < keep && nb.d2[c] < b2[k]) ++c;
       nb.inside[k] = static_cast<std::uint32_t>(q);
       nb.core[k] = static_cast<std::uint32_t>(c);
-    }
-    // A neighbour j first enters at the first k whose support holds it; the probe itself is needed always.
-    g.firstNeeded[nb.id] = 0;
-    std::size_t k = 0;
-    for (std::size_t qq = 0; qq < keep; ++qq) {
-      while (k < total && nb.inside[k] <= qq) ++k;
-      g.firstNeeded[nb.j[qq]] = std::min(g.firstNeeded[nb.j[qq]], static_cast<std::uint32_t>(k));
     }
   }
   return g;

@@ -17,6 +17,7 @@
 #include "sphx/eos.hpp"
 #include "sphx/errors.hpp"
 #include "sphx/estimators.hpp"
+#include "sphx/huge_pages.hpp"
 #include "sphx/plummer.hpp"
 #include "sphx/types.hpp"
 
@@ -64,7 +65,6 @@ struct ProbeNeighbourhood {
 struct SweepGeometry {
   HGrid grid;
   std::vector<ProbeNeighbourhood> probes;
-  std::vector<std::uint32_t> firstNeeded;  // per particle: the first k at which some probe needs ρ_j(h_k)
 };
 
 // The grid runs log-spaced from the smallest h that gives a probe one neighbour to the largest h that
@@ -74,25 +74,41 @@ struct SweepGeometry {
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
                                  const CancelCheck& cancelled = {});
 
+// Grid values are handled in blocks of kSweepBlock (one 8-lane vector of doubles). A table over
+// (grid value k, particle j) stores each block of grid values as its own slab, particle after particle:
+// index(k, j) = ((k / 8)·n + j)·8 + k mod 8. One particle's 8 values of a block are one cache line, and
+// the slab a block's sums read (8 values × N) is a contiguous 640 KB at N = 10⁴, cached while every
+// probe reads it.
+inline constexpr std::size_t kSweepBlock = 8;
+struct SweepTableLayout {
+  std::size_t n = 0;  // particles
+  std::size_t k = 0;  // grid values
+  std::size_t blocks() const noexcept { return (k + kSweepBlock - 1) / kSweepBlock; }
+  std::size_t size() const noexcept { return blocks() * n * kSweepBlock; }
+  std::size_t index(std::size_t kk, std::size_t j) const noexcept {
+    return ((kk / kSweepBlock) * n + j) * kSweepBlock + kk % kSweepBlock;
+  }
+};
+
 // ln ρ_j(h_k) (eq. (4), self term included) and its slope d ln ρ/d ln h, exact at every grid value.
-// Stored k-major: value(k, j) = lnRho[k·n + j].
+// Lanes past the last grid value hold 0 and are never read.
 struct DensityTable {
-  std::size_t n = 0;
-  std::size_t k = 0;
-  std::vector<double> lnRho;
-  std::vector<double> slope;
-  double lnRhoAt(std::size_t kk, std::size_t j) const noexcept { return lnRho[kk * n + j]; }
-  double slopeAt(std::size_t kk, std::size_t j) const noexcept { return slope[kk * n + j]; }
+  SweepTableLayout layout;
+  HugeVector<double> lnRho;
+  HugeVector<double> slope;
+  double lnRhoAt(std::size_t kk, std::size_t j) const noexcept { return lnRho[layout.index(kk, j)]; }
+  double slopeAt(std::size_t kk, std::size_t j) const noexcept { return slope[layout.index(kk, j)]; }
 };
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const CancelCheck& cancelled = {});
 
-// K ρ_j(h_k)^(γ−2) for every (k, j) some probe needs (NaN elsewhere), k-major like DensityTable.
+// A = P/ρ² = K ρ_j(h_k)^(γ−2) at every (k, j), laid out like DensityTable. `reuse` lends the memory of
+// an earlier table (its contents are overwritten), which saves the kernel from clearing fresh pages.
 struct PressureTable {
-  std::size_t n = 0;
-  std::vector<double> a;
-  double at(std::size_t k, std::size_t j) const noexcept { return a[k * n + j]; }
+  SweepTableLayout layout;
+  HugeVector<double> a;
+  double at(std::size_t k, std::size_t j) const noexcept { return a[layout.index(k, j)]; }
 };
-PressureTable buildPressureTable(const DensityTable& rho, const SweepGeometry& geometry, const Polytrope& eos);
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, HugeVector<double> reuse = {});
 
 // Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
@@ -131,8 +147,9 @@ struct SweepContext {
 
 // eq. (3) at probe p and grid value k, with ρ exact on the grid.
 Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k);
-// eq. (3) at probe p and any h inside the grid: between grid values ln ρ_j is interpolated in ln h by
-// cubic Hermite polynomials from the exact values and slopes at the nodes (error bounded in the tests).
+// eq. (3) at probe p and any h inside the grid: between grid values P_j/ρ_j² = K ρ_j^(γ−2) is
+// interpolated in ln h by cubic Hermite polynomials from its exact values and slopes (γ − 2)·A·d ln ρ/d ln h
+// at the nodes (error bounded in the tests).
 // NaN outside [h_0, h_{size−1}).
 Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h);
 // N_n: other particles within 2h of probe p.
