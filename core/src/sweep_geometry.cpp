@@ -1,5 +1,8 @@
 // The h grid and each probe's sorted neighbourhood.
 #include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <utility>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -42,6 +45,33 @@ double hForCount(const std::vector<double>& sortedR, std::size_t count) {
   return hForNeighbourCount(sortedR[count - 1], sortedR[count]);
 }
 
+// Sorts (key, id) by key, equal keys keeping their order: a least-significant-digit radix sort over
+// 11-bit digits, skipping digits all keys share. The keys are the bits of d² ≥ 0, whose order as
+// unsigned integers is their order as doubles; ids come in increasing order, so ties end by id.
+// Several times faster than a comparison sort for the N distances of every probe.
+void sortByDistance(std::vector<std::uint64_t>& key, std::vector<ParticleId>& id) {
+  constexpr unsigned kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
+  const std::size_t n = key.size();
+  std::vector<std::uint64_t> key2(n);
+  std::vector<ParticleId> id2(n);
+  std::vector<std::size_t> start(kBuckets);
+  for (unsigned shift = 0; shift < 64; shift += kBits) {
+    std::fill(start.begin(), start.end(), 0);
+    for (const std::uint64_t k : key) ++start[(k >> shift) & (kBuckets - 1)];
+    if (n == 0 || start[(key[0] >> shift) & (kBuckets - 1)] == n) continue;  // one digit for all
+    std::size_t sum = 0;
+    for (std::size_t& c : start) sum += std::exchange(c, sum);
+    for (std::size_t q = 0; q < n; ++q) {
+      const std::size_t at = start[(key[q] >> shift) & (kBuckets - 1)]++;
+      key2[at] = key[q];
+      id2[at] = id[q];
+    }
+    key.swap(key2);
+    id.swap(id2);
+  }
+}
+
 }  // namespace
 
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
@@ -65,23 +95,25 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     ProbeNeighbourhood& nb = g.probes[p];
     nb.id = probes[p];
     const Vec3 xi = x.col(nb.id);
-    std::vector<double> d2(n);
+    std::vector<std::uint64_t> key;
+    std::vector<ParticleId> id;
+    key.reserve(n - 1);
+    id.reserve(n - 1);
     for (std::size_t j = 0; j < n; ++j) {
+      if (j == nb.id) continue;
       const double dx = xi.x() - x(0, static_cast<Eigen::Index>(j));
       const double dy = xi.y() - x(1, static_cast<Eigen::Index>(j));
       const double dz = xi.z() - x(2, static_cast<Eigen::Index>(j));
-      d2[j] = dx * dx + dy * dy + dz * dz;  // the order a kd-tree uses, so N_n agrees bit for bit
+      // the order a kd-tree uses, so N_n agrees bit for bit
+      key.push_back(std::bit_cast<std::uint64_t>(dx * dx + dy * dy + dz * dz));
+      id.push_back(static_cast<ParticleId>(j));
     }
-    std::vector<ParticleId> order;
-    order.reserve(n - 1);
-    for (std::size_t j = 0; j < n; ++j)
-      if (j != nb.id) order.push_back(static_cast<ParticleId>(j));
-    std::sort(order.begin(), order.end(), [&d2](ParticleId a, ParticleId b) { return d2[a] < d2[b] || (d2[a] == d2[b] && a < b); });
-    nb.j = std::move(order);
-    nb.d2.resize(nb.j.size());
-    nb.r.resize(nb.j.size());
-    for (std::size_t q = 0; q < nb.j.size(); ++q) {
-      nb.d2[q] = d2[nb.j[q]];
+    sortByDistance(key, id);  // by d², then by id
+    nb.j = std::move(id);
+    nb.d2.resize(key.size());
+    nb.r.resize(key.size());
+    for (std::size_t q = 0; q < key.size(); ++q) {
+      nb.d2[q] = std::bit_cast<double>(key[q]);
       nb.r[q] = std::sqrt(nb.d2[q]);
     }
     hLow[p] = hForCount(nb.r, 1);
