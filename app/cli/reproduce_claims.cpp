@@ -340,10 +340,19 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
       c.measured += std::string(r ? "; " : "") + "r_c = " + num(cfg.rcs[r]) + ": " + num(100.0 * perRc.back()) + " %";
     }
     c.measured += " (median min E_r over shells and seeds)";
-    const bool falls = std::is_sorted(perRc.rbegin(), perRc.rend()) && perRc.back() < perRc.front();
-    c.verdict = falls ? "confirmed"
-                      : "deviates: no change with r_c. With N and the seed fixed the sample only scales with r_c, and "
-                        "every relative error is invariant under that scaling, so E_r cannot depend on r_c here";
+    // Differences at the rounding level are no change: the sums differ only in their last bits.
+    constexpr double kSame = 1e-9;
+    const auto [lo, hi] = std::minmax_element(perRc.begin(), perRc.end());
+    const bool same = *hi - *lo <= kSame * *hi;
+    const bool falls = !same && perRc.back() < perRc.front() &&
+                       std::adjacent_find(perRc.begin(), perRc.end(), [](double a, double b) {
+                         return b > a * (1.0 + kSame);
+                       }) == perRc.end();
+    c.verdict = falls  ? "confirmed"
+                : same ? "deviates: no change with r_c (to 1e-9 relative). With N and the seed fixed the sample only "
+                         "scales with r_c, and every relative error is invariant under that scaling, so E_r cannot "
+                         "depend on r_c here"
+                       : "deviates: E_r does not fall steadily as r_c grows";
     out.claims.push_back(c);
   }
   out.claims.push_back(measureMonteCarlo(cfg, next));

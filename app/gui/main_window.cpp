@@ -107,7 +107,24 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   m_progress->setSizePolicy(keep);
   m_cancel->setEnabled(false);
   m_cancel->setToolTip(tr("Stop the running computation (Esc)"));
-  m_cancel->setShortcut(QKeySequence(Qt::Key_Escape));
+  // Esc works from the first moment of a computation, before the button shows it is running.
+  auto* escape = new QAction(this);
+  escape->setShortcut(QKeySequence(Qt::Key_Escape));
+  escape->setShortcutContext(Qt::WindowShortcut);
+  connect(escape, &QAction::triggered, this, [this] { m_computer->cancel(); });
+  addAction(escape);
+  // The progress bar and the Cancel button appear only for work that lasts: every widget change
+  // recomposes the whole window (with its GL view, in software on most test machines), which for a
+  // slider move of a few tens of milliseconds would cost as much as the move itself.
+  m_busyDelay.setSingleShot(true);
+  m_busyDelay.setInterval(250);
+  connect(&m_busyDelay, &QTimer::timeout, this, [this] {
+    if (!m_computer->busy()) return;
+    m_cancel->setEnabled(true);
+    m_progress->setRange(0, std::max(m_progressTotal, 1));
+    m_progress->setValue(m_progressDone);
+    m_progress->show();
+  });
 
   auto* centre = new QWidget;
   auto* centreCol = new QVBoxLayout(centre);
@@ -133,14 +150,21 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   connect(m_scene, &QComboBox::activated, this, &MainWindow::onSceneChosen);
   connect(m_cancel, &QPushButton::clicked, m_computer, &Computer::cancel);
   connect(m_computer, &Computer::started, this, [this] {
-    m_cancel->setEnabled(true);
     // A determinate bar: a busy animation would repaint the window (and composite the GL view in
     // software) all through the computation, taking CPU from it.
-    m_progress->setRange(0, 1);
-    m_progress->setValue(0);
-    m_progress->show();
+    m_progressDone = 0;
+    m_progressTotal = 1;
+    if (m_progress->isVisible()) {
+      m_progress->setRange(0, 1);
+      m_progress->setValue(0);
+    } else if (!m_busyDelay.isActive()) {
+      m_busyDelay.start();
+    }
   });
   connect(m_computer, &Computer::progressChanged, this, [this](int done, int total) {
+    m_progressDone = done;
+    m_progressTotal = total;
+    if (!m_progress->isVisible()) return;
     m_progress->setRange(0, std::max(total, 1));
     m_progress->setValue(done);
   });
@@ -150,8 +174,7 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
   });
   connect(m_computer, &Computer::cancelled, this, [this] {
     if (!m_computer->busy()) {
-      m_cancel->setEnabled(false);
-      m_progress->hide();
+      endBusy();
       m_status->setText(tr("Cancelled. ") + statusText());
     }
   });
@@ -275,11 +298,14 @@ void MainWindow::onResult(const Outcome& out) {
   m_view->setFigure(out.rendered.figure);
   if (m_selected >= out.rendered.probes.size()) m_selected = out.rendered.probes.empty() ? scenes::kNoProbe : 0;
   m_probe->showProbe(m_selected == scenes::kNoProbe ? nullptr : &out.rendered.probes[m_selected], out.preset.params.n);
-  if (!m_computer->busy()) {
-    m_cancel->setEnabled(false);
-    m_progress->hide();  // shown only while something runs
-  }
+  if (!m_computer->busy()) endBusy();
   updateStatus();
+}
+
+void MainWindow::endBusy() {
+  m_busyDelay.stop();
+  m_cancel->setEnabled(false);
+  m_progress->hide();  // shown only while something lasting runs
 }
 
 void MainWindow::onHover(int panel, double x, double) {

@@ -3,6 +3,7 @@
 // the probe's numbers on the right, the status bar below. It edits a Preset and shows what the
 // Computer returns; it computes nothing itself.
 #include <QMainWindow>
+#include <QTimer>
 #include <optional>
 
 #include "computer.hpp"
@@ -57,6 +58,7 @@ class MainWindow : public QMainWindow {
   void onSceneChosen(int index);
   void onResult(const Outcome& out);
   void onHover(int panel, double x, double y);
+  void endBusy();
   void showMessage(const QString& text);
   void updateStatus();
 
@@ -74,6 +76,8 @@ class MainWindow : public QMainWindow {
   QLabel* m_status;
   QProgressBar* m_progress;
   QPushButton* m_cancel;
+  QTimer m_busyDelay;
+  int m_progressDone = 0, m_progressTotal = 1;
 };
 
 }  // namespace sphx::gui

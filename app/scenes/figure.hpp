@@ -36,6 +36,9 @@ struct Axis {
   std::optional<std::array<double, 2>> range;  // fixed range; otherwise fitted to the data
   bool visible = true;
   std::vector<double> ticks;  // where the tick labels go (linear axes); empty: chosen by VTK
+  // A log axis's smallest value: data below it (0 included) are drawn at it. For errors that only
+  // rounding separates from 0, so that the plot shows no digits of noise.
+  std::optional<double> floor;
 };
 
 enum class Corner : std::uint8_t { TopRight, TopLeft, BottomLeft, BottomRight };

@@ -8,6 +8,8 @@ namespace sphx::scenes {
 
 namespace {
 
+constexpr double kEmodFloorPercent = 1e-7;  // 1e-9 relative: far above the sums' rounding (≈ 1e-12)
+
 class ShellStats final : public Scene {
  public:
   std::string name() const override { return "shell-stats"; }
@@ -24,7 +26,7 @@ class ShellStats final : public Scene {
     fig.title = "Errors, direction and neighbour count per probe in the three shells";
     fig.rows = 2;
     fig.cols = 2;
-    fig.footnote = footnote(p, true);
+    fig.footnote = footnote(p, true) + "; E_mod < 10⁻⁷ % (rounding) drawn at 10⁻⁷ %";
     struct Quantity {
       const char* title;
       const char* label;
@@ -44,6 +46,9 @@ class ShellStats final : public Scene {
       panels[k].y.log = qty[k].log;
     }
     panels[0].legend = true;
+    // At an E_mod-optimal h_mod, E_mod sits at a root of |a| − |e|: what remains is rounding, whose
+    // digits would only be noise on a log axis.
+    panels[1].y.floor = kEmodFloorPercent;
     table.columns = {"shell", "index", "id", "r_over_rc", "h", "e_r", "e_mod", "e_dir", "cos_theta", "n_ngb_percent"};
     for (std::size_t s = 0; s < shells.size(); ++s) {
       const std::vector<std::size_t> qs = shellByRadius(r, s);

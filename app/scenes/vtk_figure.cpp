@@ -59,17 +59,22 @@ int penType(Dash d) {
   return vtkPen::SOLID_LINE;
 }
 
+// A value as an axis draws it: raised to the axis's floor, if it has one.
+double floored(const Axis& ax, double v) { return ax.floor && std::isfinite(v) ? std::max(v, *ax.floor) : v; }
+
 // A fitted range for the data of one axis: finite values (and > 0 on a log axis), padded a little.
 std::array<double, 2> fitRange(const Panel& p, bool xAxis) {
   const Axis& ax = xAxis ? p.x : p.y;
   if (ax.range) return *ax.range;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const Series& s : p.series)
-    for (const double v : xAxis ? s.x : s.y)
+    for (const double raw : xAxis ? s.x : s.y) {
+      const double v = floored(ax, raw);
       if (std::isfinite(v) && (!ax.log || v > 0.0)) {
         lo = std::min(lo, v);
         hi = std::max(hi, v);
       }
+    }
   if (!(lo <= hi)) return ax.log ? std::array<double, 2>{0.1, 10.0} : std::array<double, 2>{0.0, 1.0};
   // A legend sits in the top right corner: leave it headroom above the data.
   const double headroom = !xAxis && p.legend && (p.legendCorner == Corner::TopRight || p.legendCorner == Corner::TopLeft) ? 0.2 : 0.0;
@@ -97,13 +102,14 @@ vtkSmartPointer<vtkTable> tableOf(const Series& s, const Axis& xa, const Axis& y
   const bool pairs = s.kind == Series::Kind::Segments;
   const std::size_t step = pairs ? 2 : 1;
   auto ok = [&](std::size_t i) {
-    return std::isfinite(s.x[i]) && std::isfinite(s.y[i]) && (!xa.log || s.x[i] > 0.0) && (!ya.log || s.y[i] > 0.0);
+    const double vx = floored(xa, s.x[i]), vy = floored(ya, s.y[i]);
+    return std::isfinite(vx) && std::isfinite(vy) && (!xa.log || vx > 0.0) && (!ya.log || vy > 0.0);
   };
   for (std::size_t i = 0; i + step - 1 < s.x.size(); i += step) {
     if (!ok(i) || (pairs && !ok(i + 1))) continue;  // undefined values are never drawn
     for (std::size_t k = i; k < i + step; ++k) {
-      x->InsertNextValue(s.x[k]);
-      y->InsertNextValue(s.y[k]);
+      x->InsertNextValue(floored(xa, s.x[k]));
+      y->InsertNextValue(floored(ya, s.y[k]));
     }
   }
   auto t = vtkSmartPointer<vtkTable>::New();

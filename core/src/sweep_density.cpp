@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "sphx/sweep.hpp"
+#include "vector_math.hpp"
 
 namespace sphx {
 
@@ -110,6 +111,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
     // stores; hist[b + 1]: bin b, hist[0]: below h_0.
     std::vector<Moments> copies(kCopies * (static_cast<std::size_t>(nb) + 1));  // + the overflow bin
     std::vector<Moments> hist(static_cast<std::size_t>(nb));
+    std::vector<double> rho(kCount), lnRho(kCount);
     std::vector<double> d2buf(n);
     std::vector<double> rbuf(n);
     std::vector<std::int32_t> guess(n);
@@ -151,9 +153,11 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
                          (2.0 * c2 - 3.0 * t1 * ih + 1.5 * t2 * ih2 - 0.25 * t3 * ih3);
         const double g = 3.0 * in.c - 7.5 * in.s2 * ih2 + 4.5 * in.s3 * ih3 +
                          (6.0 * c2 - 12.0 * t1 * ih + 7.5 * t2 * ih2 - 1.5 * t3 * ih3);
-        t.lnRho[t.layout.index(k, j)] = std::log(f * ih3 * std::numbers::inv_pi);  // eq. (4)
+        rho[k] = f * ih3 * std::numbers::inv_pi;  // eq. (4)
         t.slope[t.layout.index(k, j)] = -g / f;
       }
+      detail::logOf(rho.data(), lnRho.data(), kCount);
+      for (std::size_t k = 0; k < kCount; ++k) t.lnRho[t.layout.index(k, j)] = lnRho[k];
     }
   }
   poll.finish();

@@ -8,13 +8,8 @@
 #include <tuple>
 
 #include "sphx/sweep.hpp"
+#include "vector_math.hpp"
 
-// glibc declares its vector variants only under -ffast-math; this declaration (the same function) lets
-// the pressure table call them without relaxing any other arithmetic.
-extern "C" {
-#pragma omp declare simd notinbranch
-double exp(double) noexcept;
-}
 
 namespace sphx {
 
@@ -36,19 +31,6 @@ std::string optimumFlagNames(std::uint32_t flags) {
   return s.empty() ? "ok" : s;
 }
 
-namespace {
-
-// K exp(e·x) over a contiguous array, through glibc's vector exp (libmvec, within 4 ulp): the one
-// transcendental a change of γ needs, at every grid value of every particle.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void scaledExp(const double* __restrict x,
-                                                                          double* __restrict y, std::size_t n,
-                                                                          double e, double K) {
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) y[i] = K * std::exp(e * x[i]);
-}
-
-}  // namespace
-
 PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, HugeVector<double> reuse) {
   PressureTable t;
   t.layout = rho.layout;
@@ -58,7 +40,7 @@ PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, 
   const std::size_t chunk = t.layout.n * kSweepBlock;  // one slab
 #pragma omp parallel for schedule(static)
   for (std::size_t from = 0; from < size; from += chunk)
-    scaledExp(&rho.lnRho[from], &t.a[from], std::min(chunk, size - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
+    detail::scaledExp(&rho.lnRho[from], &t.a[from], std::min(chunk, size - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
   return t;
 }
 
