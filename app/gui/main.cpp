@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
       }
       if (code == 0 && cli.isSet(shot)) {
         QApplication::processEvents();
-        const QPixmap pix = window.grab();
+        const QPixmap pix = window.screenshot();
         QSaveFile f(cli.value(shot));
         if (!f.open(QIODevice::WriteOnly) || !pix.save(&f, "PNG") || !f.commit()) {
           std::fprintf(stderr, "sphx-gui: error: cannot write %s\n", cli.value(shot).toLocal8Bit().constData());

@@ -1,6 +1,7 @@
 #include "main_window.hpp"
 
 #include <QAction>
+#include <QPainter>
 #include <QApplication>
 #include <QCloseEvent>
 #include <QComboBox>
@@ -302,6 +303,16 @@ void MainWindow::onResult(const Outcome& out) {
   updateStatus();
 }
 
+QPixmap MainWindow::screenshot() {
+  QPixmap pix = grab();
+  const QImage frame = m_view->grabFramebuffer();
+  if (!frame.isNull()) {
+    QPainter painter(&pix);
+    painter.drawImage(QRect(m_view->mapTo(this, QPoint(0, 0)), m_view->size()), frame);
+  }
+  return pix;
+}
+
 void MainWindow::endBusy() {
   m_busyDelay.stop();
   m_cancel->setEnabled(false);
@@ -400,7 +411,7 @@ bool MainWindow::exportPng(const QString& path, int w, int h) {
       showMessage(err);
       return false;
     }
-    m_view->update();
+    m_view->redraw();
     return true;
   } catch (const std::exception& e) {
     showMessage(tr("PNG not written: %1").arg(QString::fromStdString(e.what())));

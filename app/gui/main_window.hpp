@@ -3,6 +3,7 @@
 // the probe's numbers on the right, the status bar below. It edits a Preset and shows what the
 // Computer returns; it computes nothing itself.
 #include <QMainWindow>
+#include <QPixmap>
 #include <QTimer>
 #include <optional>
 
@@ -30,6 +31,9 @@ class MainWindow : public QMainWindow {
   const std::optional<Outcome>& shown() const { return m_shown; }
   ParamPanel* params() const { return m_params; }
   VtkView* view() const { return m_view; }
+  // The whole window as shown, the VTK view's frame included (a plain grab() leaves the view's own
+  // GL surface out).
+  QPixmap screenshot();
   Computer* computer() const { return m_computer; }
   ProbePanel* probePanel() const { return m_probe; }
   QString message() const;     // the inline message, empty when none

@@ -3,16 +3,21 @@
 #include <QMouseEvent>
 #include <QOpenGLContext>
 #include <QOpenGLExtraFunctions>
+#include <QOpenGLFramebufferObject>
+#include <QOpenGLWindow>
+#include <QPixmap>
+#include <QScreen>
 #include <QSurfaceFormat>
+#include <QVBoxLayout>
 #include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkNew.h>
-#include <vtkOpenGLFramebufferObject.h>
 #include <vtkOpenGLState.h>
 #include <vtkRenderer.h>
 
 #include <cstdlib>
+#include <functional>
 
 namespace sphx::gui {
 
@@ -34,109 +39,153 @@ void prepareQtForVtk() {
   QSurfaceFormat::setDefaultFormat(fmt);
 }
 
-struct VtkView::Impl {
-  vtkNew<vtkGenericOpenGLRenderWindow> window;
-  scenes::FigureView figure;
-  bool hasFigure = false;
-  std::vector<unsigned long> observers;
+// The GL surface: the PLATFORM.md recipe (VTK's QVTKRenderWindowAdapter) on a QOpenGLWindow.
+class VtkWindow : public QOpenGLWindow {
+ public:
+  VtkWindow() {
+    m_window->SetMultiSamples(0);
+    m_window->SetFrameBlitModeToNoBlit();
+    m_window->AddRenderer(m_figure.renderer());
+    for (const unsigned long ev : {vtkCommand::WindowMakeCurrentEvent, vtkCommand::WindowIsCurrentEvent,
+                                   vtkCommand::WindowFrameEvent})
+      m_observers.push_back(m_window->AddObserver(ev, this, &VtkWindow::onWindowEvent));
+    // Keys go to the main window (its shortcuts, Esc among them), never to this surface.
+    setFlag(Qt::WindowDoesNotAcceptFocus);
+  }
+  ~VtkWindow() override {
+    if (context() != nullptr) makeCurrent();
+    for (const unsigned long id : m_observers) m_window->RemoveObserver(id);
+    m_window->Finalize();
+    m_window->SetReadyForRendering(false);
+    if (context() != nullptr) doneCurrent();
+  }
+  VtkWindow(const VtkWindow&) = delete;
+  VtkWindow& operator=(const VtkWindow&) = delete;
+
+  void setFigure(const scenes::Figure& figure) {
+    m_figure.setFigure(figure);
+    const qreal dpr = devicePixelRatio();
+    m_figure.resize(static_cast<int>(width() * dpr), static_cast<int>(height() * dpr));
+    update();
+  }
+  scenes::FigureView::Hit hitAt(const QPointF& pos) const {
+    const qreal dpr = devicePixelRatio();
+    const int px = static_cast<int>(pos.x() * dpr);
+    const int py = static_cast<int>((height() - pos.y()) * dpr);  // VTK's origin is bottom-left
+    return m_figure.hitTest(px, py);
+  }
+  QImage grab() {
+    if (context() == nullptr) return {};
+    makeCurrent();
+    const int* size = m_window->GetSize();
+    QOpenGLFramebufferObject fbo(size[0], size[1]);
+    drawInto(fbo.handle());
+    QImage img = fbo.toImage();  // top row first, as a raster image
+    doneCurrent();
+    return img;
+  }
+
+  std::function<void(const QPointF&)> onMove, onPress;
+
+ protected:
+  void initializeGL() override {
+    m_window->SetReadyForRendering(true);
+    m_window->SetOwnContext(false);
+    m_window->OpenGLInitContext();
+  }
+  void resizeGL(int w, int h) override {
+    const qreal dpr = devicePixelRatio();
+    const int pw = static_cast<int>(w * dpr), ph = static_cast<int>(h * dpr);
+    m_window->SetSize(pw, ph);
+    // The figure scales its fonts and margins with the device-pixel size itself (as `sphx render` does
+    // at that size), so VTK's DPI stays at 72: raising it too would scale the text twice.
+    m_figure.resize(pw, ph);
+  }
+  void paintGL() override { drawInto(defaultFramebufferObject()); }
+  void mouseMoveEvent(QMouseEvent* e) override {
+    if (onMove) onMove(e->position());
+  }
+  void mousePressEvent(QMouseEvent* e) override {
+    if (onPress) onPress(e->position());
+  }
+
+ private:
+  // Renders the figure and copies VTK's frame into the draw framebuffer `target`.
+  void drawInto(GLuint target) {
+    vtkOpenGLState* state = m_window->GetState();
+    state->Reset();
+    state->Push();
+    m_window->Render();
+    QOpenGLExtraFunctions* f = context()->extraFunctions();
+    const int* size = m_window->GetSize();
+    f->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target);
+    const GLenum bufs[1] = {target == 0 ? static_cast<GLenum>(GL_BACK) : static_cast<GLenum>(GL_COLOR_ATTACHMENT0)};
+    f->glDrawBuffers(1, bufs);
+    m_window->BlitDisplayFramebuffer(0, 0, 0, size[0], size[1], 0, 0, size[0], size[1], GL_COLOR_BUFFER_BIT,
+                                     GL_NEAREST);
+    // Force alpha to 1 so the frame never blends with what lies behind it.
+    f->glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+    f->glClearColor(0.0F, 0.0F, 0.0F, 1.0F);
+    f->glClear(GL_COLOR_BUFFER_BIT);
+    f->glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    state->Pop();
+  }
+  void onWindowEvent(vtkObject*, unsigned long event, void* callData) {
+    switch (event) {
+      case vtkCommand::WindowMakeCurrentEvent:
+        // Not QOpenGLWindow::makeCurrent(): that re-binds Qt's framebuffer behind VTK's state cache.
+        if (context() != nullptr) context()->makeCurrent(this);
+        break;
+      case vtkCommand::WindowIsCurrentEvent:
+        *static_cast<bool*>(callData) = context() != nullptr && QOpenGLContext::currentContext() == context();
+        break;
+      case vtkCommand::WindowFrameEvent:
+        break;  // drawInto blits the frame itself
+      default:
+        break;
+    }
+  }
+
+  vtkNew<vtkGenericOpenGLRenderWindow> m_window;
+  scenes::FigureView m_figure;
+  std::vector<unsigned long> m_observers;
 };
 
-VtkView::VtkView(QWidget* parent) : QOpenGLWidget(parent), m_impl(std::make_unique<Impl>()) {
-  setMouseTracking(true);
+VtkView::VtkView(QWidget* parent) : QWidget(parent), m_window(new VtkWindow) {
+  m_container = QWidget::createWindowContainer(m_window, this);
+  m_container->setFocusPolicy(Qt::NoFocus);
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(0, 0, 0, 0);
+  layout->addWidget(m_container);
   setMinimumSize(320, 240);
-  m_impl->window->SetMultiSamples(0);
-  m_impl->window->SetFrameBlitModeToNoBlit();
-  m_impl->window->AddRenderer(m_impl->figure.renderer());
-  for (const unsigned long ev : {vtkCommand::WindowMakeCurrentEvent, vtkCommand::WindowIsCurrentEvent,
-                                 vtkCommand::WindowFrameEvent})
-    m_impl->observers.push_back(m_impl->window->AddObserver(ev, this, &VtkView::onWindowEvent));
+  connect(m_window, &QOpenGLWindow::frameSwapped, this, &VtkView::framePainted);
+  m_window->onMove = [this](const QPointF& p) {
+    const auto hit = m_window->hitAt(p);
+    if (hit.panel >= 0) emit hovered(hit.panel, hit.x, hit.y);
+  };
+  m_window->onPress = [this](const QPointF& p) {
+    const auto hit = m_window->hitAt(p);
+    if (hit.panel >= 0) emit clicked(hit.panel, hit.x, hit.y);
+  };
 }
 
-VtkView::~VtkView() {
-  makeCurrent();
-  for (const unsigned long id : m_impl->observers) m_impl->window->RemoveObserver(id);
-  m_impl->window->Finalize();
-  m_impl->window->SetReadyForRendering(false);
-  doneCurrent();
+VtkView::~VtkView() = default;
+
+void VtkView::setFigure(const scenes::Figure& figure) { m_window->setFigure(figure); }
+
+void VtkView::redraw() { m_window->update(); }
+
+scenes::FigureView::Hit VtkView::hitAt(const QPoint& pos) const { return m_window->hitAt(QPointF(pos)); }
+
+QImage VtkView::grabFramebuffer() { return m_window->grab(); }
+
+qreal VtkView::viewDevicePixelRatio() const { return m_window->devicePixelRatio(); }
+
+QImage VtkView::presentedFrame() const {
+  QScreen* screen = m_window->screen();
+  return screen == nullptr ? QImage() : screen->grabWindow(m_window->winId()).toImage();
 }
 
-void VtkView::onWindowEvent(vtkObject*, unsigned long event, void* callData) {
-  switch (event) {
-    case vtkCommand::WindowMakeCurrentEvent:
-      // Not QOpenGLWidget::makeCurrent(): that re-binds Qt's framebuffer behind VTK's state cache.
-      if (context() != nullptr) context()->makeCurrent(context()->surface());
-      break;
-    case vtkCommand::WindowIsCurrentEvent:
-      *static_cast<bool*>(callData) = context() != nullptr && QOpenGLContext::currentContext() == context();
-      break;
-    case vtkCommand::WindowFrameEvent:
-      break;  // paintGL blits the frame itself
-    default:
-      break;
-  }
-}
-
-void VtkView::setFigure(const scenes::Figure& figure) {
-  m_impl->figure.setFigure(figure);
-  m_impl->hasFigure = true;
-  const qreal dpr = devicePixelRatioF();
-  m_impl->figure.resize(static_cast<int>(width() * dpr), static_cast<int>(height() * dpr));
-  update();
-}
-
-void VtkView::initializeGL() {
-  m_impl->window->SetReadyForRendering(true);
-  m_impl->window->SetOwnContext(false);
-  m_impl->window->OpenGLInitContext();
-}
-
-void VtkView::resizeGL(int w, int h) {
-  const qreal dpr = devicePixelRatioF();
-  const int pw = static_cast<int>(w * dpr), ph = static_cast<int>(h * dpr);
-  m_impl->window->SetSize(pw, ph);
-  // The figure scales its fonts and margins with the device-pixel size itself (as `sphx render` does
-  // at that size), so VTK's DPI stays at 72: raising it too would scale the text twice.
-  m_impl->figure.resize(pw, ph);
-}
-
-void VtkView::paintGL() {
-  vtkOpenGLState* state = m_impl->window->GetState();
-  state->Reset();
-  state->Push();
-  m_impl->window->Render();
-  QOpenGLExtraFunctions* f = context()->extraFunctions();
-  const int* size = m_impl->window->GetSize();
-  f->glBindFramebuffer(GL_DRAW_FRAMEBUFFER, defaultFramebufferObject());
-  const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
-  f->glDrawBuffers(1, bufs);
-  m_impl->window->BlitDisplayFramebuffer(0, 0, 0, size[0], size[1], 0, 0, size[0], size[1], GL_COLOR_BUFFER_BIT,
-                                         GL_NEAREST);
-  // Force alpha to 1 so the widget never blends with what lies behind it.
-  f->glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
-  f->glClearColor(0.0F, 0.0F, 0.0F, 1.0F);
-  f->glClear(GL_COLOR_BUFFER_BIT);
-  f->glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  state->Pop();
-  emit framePainted();
-}
-
-scenes::FigureView::Hit VtkView::hitAt(const QPoint& pos) const {
-  const qreal dpr = devicePixelRatioF();
-  const int px = static_cast<int>(pos.x() * dpr);
-  const int py = static_cast<int>((height() - pos.y()) * dpr);  // VTK's origin is bottom-left
-  return m_impl->figure.hitTest(px, py);
-}
-
-void VtkView::mouseMoveEvent(QMouseEvent* e) {
-  const auto hit = hitAt(e->position().toPoint());
-  if (hit.panel >= 0) emit hovered(hit.panel, hit.x, hit.y);
-  QOpenGLWidget::mouseMoveEvent(e);
-}
-
-void VtkView::mousePressEvent(QMouseEvent* e) {
-  const auto hit = hitAt(e->position().toPoint());
-  if (hit.panel >= 0) emit clicked(hit.panel, hit.x, hit.y);
-  QOpenGLWidget::mousePressEvent(e);
-}
+QWindow* VtkView::surface() const { return m_window; }
 
 }  // namespace sphx::gui

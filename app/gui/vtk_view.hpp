@@ -1,44 +1,52 @@
 #pragma once
-// The main view: a QOpenGLWidget that shows a scene's VTK props through a vtkGenericOpenGLRenderWindow
-// drawing into Qt's context (VTK's Qt module is Qt5-only here; see shared/design/PLATFORM.md). It draws
-// the same FigureView that `sphx render` draws off-screen, so the pixels match.
-#include <QOpenGLWidget>
+// The main view: a scene's VTK props drawn by a vtkGenericOpenGLRenderWindow into Qt's OpenGL context
+// (VTK's Qt module is Qt5-only here; see shared/design/PLATFORM.md). It draws the same FigureView that
+// `sphx render` draws off-screen, so the pixels match.
+//
+// The GL surface is a QOpenGLWindow of its own inside a window container, not a QOpenGLWidget: a
+// QOpenGLWidget makes Qt recompose the whole main window through OpenGL on every repaint of any
+// widget (a slider, the status bar), and in software GL (Mesa llvmpipe, the usual case on the test
+// machines) that cost 10-25 ms per slider move before the new frame could even be handled. Here the
+// widgets repaint as plain raster and the view presents only its own pixels.
+#include <QImage>
+#include <QWidget>
 #include <memory>
 
 #include "figure.hpp"
 #include "vtk_figure.hpp"
 
-class vtkGenericOpenGLRenderWindow;
-class vtkObject;
-
 namespace sphx::gui {
 
-class VtkView : public QOpenGLWidget {
+class VtkWindow;
+
+class VtkView : public QWidget {
   Q_OBJECT
  public:
   explicit VtkView(QWidget* parent = nullptr);
   ~VtkView() override;
 
   void setFigure(const scenes::Figure& figure);
-  // The panel and data coordinates under a widget position (logical pixels, origin top-left).
+  // Draws the current figure again at the next frame.
+  void redraw();
+  // The panel and data coordinates under a view position (logical pixels, origin top-left).
   scenes::FigureView::Hit hitAt(const QPoint& pos) const;
+  // The current figure rendered into an image of the view's size in device pixels (empty before the
+  // view is first shown).
+  QImage grabFramebuffer();
+  qreal viewDevicePixelRatio() const;
+  // The pixels the window system shows for the view now (read back from the screen).
+  QImage presentedFrame() const;
+  // The GL surface itself, which receives the mouse events.
+  QWindow* surface() const;
 
  signals:
-  void framePainted();                           // after every paintGL
+  void framePainted();                           // after every frame is presented
   void hovered(int panel, double x, double y);   // mouse moves over a panel
   void clicked(int panel, double x, double y);
 
- protected:
-  void initializeGL() override;
-  void resizeGL(int w, int h) override;
-  void paintGL() override;
-  void mouseMoveEvent(QMouseEvent* e) override;
-  void mousePressEvent(QMouseEvent* e) override;
-
  private:
-  void onWindowEvent(vtkObject* caller, unsigned long event, void* callData);
-  struct Impl;
-  std::unique_ptr<Impl> m_impl;
+  VtkWindow* m_window;  // owned by the container widget
+  QWidget* m_container;
 };
 
 // Call before constructing QApplication: the OpenGL 3.2 core format VTK needs and the xcb platform.

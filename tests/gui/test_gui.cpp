@@ -204,6 +204,19 @@ class GuiTest : public QObject {
     const auto& p = r.probes[3];
     QVERIFY(w.probePanel()->numbersText().contains(QString("particle %1").arg(p.id)));
     QCOMPARE(scenes::nearestProbe(r, r.anchors[3].panel, r.anchors[3].x + 0.2, 0.5), r.anchors[3].probe);
+    // A real mouse move over the view's surface: across the first panel until a vector is under it.
+    QWindow* surface = w.view()->surface();
+    QSignalSpy hovered(w.view(), &gui::VtkView::hovered);
+    std::size_t shownProbe = scenes::kNoProbe;
+    for (int i = 1; i < 40 && shownProbe == scenes::kNoProbe; ++i) {
+      QTest::mouseMove(surface, QPoint(surface->width() * i / 40, surface->height() / 6));
+      QCoreApplication::processEvents();
+      if (hovered.isEmpty()) continue;
+      shownProbe = scenes::nearestProbe(r, hovered.last()[0].toInt(), hovered.last()[1].toDouble(), 0.5);
+    }
+    QVERIFY2(!hovered.isEmpty(), "no mouse move over the view reached a panel");
+    QVERIFY2(shownProbe != scenes::kNoProbe, "no vector under the mouse across the first panel");
+    QVERIFY(w.probePanel()->numbersText().contains(QString("particle %1").arg(r.probes[shownProbe].id)));
   }
 
   // Export PNG draws through the renderer of `sphx render`; Export CSV writes the table behind the view.
@@ -253,6 +266,12 @@ class GuiTest : public QObject {
           d.differing, d.total, d.maxChannelDiff);
     QVERIFY(d.sameSize);
     QVERIFY2(d.fraction() <= 0.002, qPrintable(QString("%1 of %2 pixels differ").arg(d.differing).arg(d.total)));
+    // And what the window system shows, read back from the screen, is that frame too.
+    const scenes::Image onScreen = toImage(view.presentedFrame());
+    const auto s = scenes::compareImages(offscreen, onScreen, 48);
+    qInfo("on screen against off-screen render: %zu of %zu pixels differ", s.differing, s.total);
+    QVERIFY(s.sameSize);
+    QVERIFY2(s.fraction() <= 0.002, qPrintable(QString("%1 of %2 pixels differ on screen").arg(s.differing).arg(s.total)));
   }
 };
 
