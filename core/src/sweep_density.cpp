@@ -23,17 +23,20 @@ struct Moments {
   double c = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
 };
 
-// A fast guess of floor(m · log2(r/h0)) from the bits of d²/h0² (d² ≥ 0), branch-free so the loop
-// vectorises; the caller corrects it exactly against the boundaries. Below h_0 it is meaningless.
+// A fast lower bound on floor(m · log2(r/h0)) from the bits of d²/h0² (d² ≥ 0), branch-free so the loop
+// vectorises; the caller raises it to the exact bin against the boundaries. Below h_0 it is meaningless
+// (the caller clamps it to the bin below h_0).
 inline std::int32_t binGuess(double scaled2, double halfM) {
   const auto bits = std::bit_cast<std::uint64_t>(scaled2);
   const auto hi = static_cast<std::int32_t>(bits >> 32U);
   const auto e = static_cast<double>((hi >> 20) - 1023);
   const double f = std::bit_cast<double>((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL) - 1.0;
-  // A least-squares quartic for log2(1 + f) on [0, 1): |error| < 2e-4, so a guess is rarely off.
+  // A least-squares quartic for log2(1 + f) on [0, 1): its error lies within [−1.9e-4, +0.83e-4]
+  // (checked on 4·10⁶ points of [0, 1)). Lowering the result by 2e-4 per unit of log2 makes the guess
+  // never exceed the true bin, and fall short of it by one only within 0.4e-3·m/2 bins of a boundary.
   const double log2 = e + f * (1.4385479301484034 + f * (-0.6780894558914803 +
                                                         f * (0.32364630764016955 - 0.08429465580647866 * f)));
-  return static_cast<std::int32_t>(halfM * log2 + 4096.0) - 4096;  // floor for values above −4096
+  return static_cast<std::int32_t>(halfM * (log2 - 2e-4) + 4096.0) - 4096;  // floor for values above −4096
 }
 
 // Distances, their square roots and bin guesses from particle (xj, yj, zj) to every particle: the
@@ -50,18 +53,17 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void distancesFrom(
   for (std::size_t l = 0; l < n; ++l) guess[l] = binGuess(d2buf[l] * inv0, halfM);
 }
 
-// Each distance into its exact bin (the guess corrected against the boundaries) and its mass-weighted
+// Each distance into its exact bin (the guess raised against the boundaries) and its mass-weighted
 // moments into one of kCopies interleaved histograms.
 constexpr std::size_t kCopies = 4;
 __attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
     const double* __restrict d2buf, const double* __restrict rbuf, const std::int32_t* __restrict guess,
-    const double* __restrict mass, std::size_t n, const double* __restrict lower, const double* __restrict upper,
-    std::int32_t nbi, Moments* __restrict copies) {
+    const double* __restrict mass, std::size_t n, const double* __restrict upper, std::int32_t nbi,
+    Moments* __restrict copies) {
   for (std::size_t l = 0; l < n; ++l) {
     const double d2 = d2buf[l];
     auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
-    while (d2 >= upper[i]) ++i;  // the infinite sentinels end both loops
-    while (d2 < lower[i]) --i;
+    while (d2 >= upper[i]) ++i;  // from below to the exact bin; the infinite last bound ends the loop
     Moments& h = copies[i * kCopies + (l % kCopies)];
     const double ml = mass[l];
     const double r = rbuf[l];
@@ -83,14 +85,11 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
   const auto nb = static_cast<long>(b2.size());  // boundaries 0 … nb−1; bins −1 … nb−2 kept
   const double inv0 = 1.0 / b2[0];
   const double halfM = 0.5 * grid.perOctave();
-  // Bin i = b + 1 holds [lower[i], upper[i]): i = 0 everything below h_0, i = nb everything beyond the
-  // largest support (dropped). The infinite ends are sentinels for the correction loops.
+  // Bin i = b + 1 holds [b2[i − 1], upper[i] = b2[i]): i = 0 everything below h_0, i = nb everything
+  // beyond the largest support (dropped). Its infinite upper end is the sentinel of the correction loop.
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<double> lower(static_cast<std::size_t>(nb) + 1), upper(static_cast<std::size_t>(nb) + 1);
-  for (std::size_t i = 0; i <= static_cast<std::size_t>(nb); ++i) {
-    lower[i] = i == 0 ? -kInf : b2[i - 1];
-    upper[i] = i == static_cast<std::size_t>(nb) ? kInf : b2[i];
-  }
+  std::vector<double> upper(static_cast<std::size_t>(nb) + 1);
+  for (std::size_t i = 0; i <= static_cast<std::size_t>(nb); ++i) upper[i] = i == static_cast<std::size_t>(nb) ? kInf : b2[i];
   const auto nbi = static_cast<std::int32_t>(nb);
   const Positions& x = particles.positions();
   const Eigen::VectorXd& mass = particles.masses();
@@ -124,7 +123,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
       // Two passes the compiler can vectorise (distances, then a bin guess from their bits), then the
       // exact bin and the moments.
       distancesFrom(xj, yj, zj, pxd, pyd, pzd, n, inv0, halfM, d2buf.data(), rbuf.data(), guess.data());
-      binMoments(d2buf.data(), rbuf.data(), guess.data(), massd, n, lower.data(), upper.data(), nbi, copies.data());
+      binMoments(d2buf.data(), rbuf.data(), guess.data(), massd, n, upper.data(), nbi, copies.data());
       for (std::size_t i = 0; i < hist.size(); ++i) {
         Moments sum;
         for (std::size_t c = 0; c < kCopies; ++c) {
