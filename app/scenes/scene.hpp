@@ -89,6 +89,10 @@ std::unique_ptr<Scene> makeScene(const std::string& name);
 // if none.
 std::size_t nearestProbe(const Rendered& r, int panel, double x, double radius);
 inline constexpr std::size_t kNoProbe = static_cast<std::size_t>(-1);
+
+// E_mod below this (relative) is rounding: at an E_mod-optimal h, |a| − |e| sits at a root, and the
+// sums' rounding (about 1e-12 relative) is all that remains. Plots and readouts show it as "< 1e-9".
+inline constexpr double kEmodRoundingFloor = 1e-9;
 // The ProbeInfo of probe q of a study result, with the errors `e` at the scene's h.
 ProbeInfo probeInfo(const StudyResult& r, std::size_t q, double rc, const std::string& shell, double h,
                     std::uint32_t nNgb, const ErrorTerms& e);

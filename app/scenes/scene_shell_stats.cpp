@@ -8,8 +8,6 @@ namespace sphx::scenes {
 
 namespace {
 
-constexpr double kEmodFloorPercent = 1e-7;  // 1e-9 relative: far above the sums' rounding (≈ 1e-12)
-
 class ShellStats final : public Scene {
  public:
   std::string name() const override { return "shell-stats"; }
@@ -48,7 +46,7 @@ class ShellStats final : public Scene {
     panels[0].legend = true;
     // At an E_mod-optimal h_mod, E_mod sits at a root of |a| − |e|: what remains is rounding, whose
     // digits would only be noise on a log axis.
-    panels[1].y.floor = kEmodFloorPercent;
+    panels[1].y.floor = 100.0 * kEmodRoundingFloor;
     table.columns = {"shell", "index", "id", "r_over_rc", "h", "e_r", "e_mod", "e_dir", "cos_theta", "n_ngb_percent"};
     for (std::size_t s = 0; s < shells.size(); ++s) {
       const std::vector<std::size_t> qs = shellByRadius(r, s);

@@ -4,6 +4,8 @@
   bench/peers/compare_peers.py [--sphx build/release/app/cli/sphx] [--N 10000] [--rc 0.25]
                                [--gamma 1.6666666666666667] [--h 0.05,0.15] [--repeat 7]
 
+Then times `sphx bench sweep` on the same particles, against one PySPH whole field at the largest h.
+
 Peers (Debian packages, run with /usr/bin/python3): PySPH 1.0b1 (python3-pysph, OpenMP) computes the
 same density, eq. (4), and pressure field, eq. (3); VTK 9.1's vtkSPHInterpolator (python3-vtk9)
 computes the density. Each tool times its own evaluation (median of --repeat runs) in the same run.
@@ -85,7 +87,24 @@ def main():
                 print("the peers disagree with sphx", file=sys.stderr)
                 print(json.dumps({"workload": "peers", "agree": False, "results": results}))
                 return 1
-    print(json.dumps({"workload": "peers", "agree": True, "n": a.N, "results": results}))
+        # The sweep (all E(h) curves and both optima for 90 probes) against one PySPH whole field at the
+        # largest h, on the same particles in the same run (the sweep issue's yardstick).
+        sweep = last_json([a.sphx, "bench", "sweep", "--particles", parts, "--rc", str(a.rc), "--gamma", repr(a.gamma),
+                           "--repeat", str(a.repeat)])
+    top = max(results, key=lambda r: r["h"])
+    sweep_row = {
+        "sweep_median_s": sweep["median_s"],
+        "regamma_median_s": sweep["regamma_median_s"],
+        "pysph_field_h": top["h"],
+        "pysph_field_median_s": top["pysph_median_s"],
+        "sweep_over_pysph_field": sweep["median_s"] / top["pysph_median_s"],
+        "regamma_over_pysph_field": sweep["regamma_median_s"] / top["pysph_median_s"],
+    }
+    print(f"sweep ({sweep['probes']:.0f} probes x {sweep['grid_values']:.0f} h values, both optima): "
+          f"{sweep['median_s'] * 1e3:.1f} ms = {sweep_row['sweep_over_pysph_field']:.2f} x one PySPH field at "
+          f"h = {top['h']}; after a change of gamma {sweep['regamma_median_s'] * 1e3:.1f} ms = "
+          f"{sweep_row['regamma_over_pysph_field']:.3f} x")
+    print(json.dumps({"workload": "peers", "agree": True, "n": a.N, "results": results, "sweep": sweep_row}))
     return 0
 
 

@@ -1,5 +1,6 @@
 #include "sphx/neighbours.hpp"
 
+#include <mutex>
 #include <nanoflann.hpp>
 
 namespace sphx {
@@ -44,11 +45,19 @@ constexpr std::size_t kLeafSize = 16;
 
 }  // namespace
 
+// The tree is built on the first search (thread-safe): a set whose every query goes to the
+// whole-field engine never pays for it (0.25 s at N = 10⁶).
 struct NeighbourIndex::Impl {
   ColumnCloud cloud;
-  Tree tree;
-  explicit Impl(Positions p)
-      : cloud{std::move(p)}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize)) {}
+  std::once_flag once;
+  std::unique_ptr<Tree> built;
+  explicit Impl(Positions p) : cloud{std::move(p)} {}
+  const Tree& tree() {
+    std::call_once(once, [this] {
+      built = std::make_unique<Tree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
+    });
+    return *built;
+  }
 };
 
 NeighbourIndex::NeighbourIndex(Positions points) : m_impl(std::make_unique<Impl>(std::move(points))) {}
@@ -63,7 +72,7 @@ void NeighbourIndex::withinRadius(const Vec3& centre, double radius, std::vector
   RadiusCollector collector(radius * radius, out);
   collector.init();
   if (size() == 0 || !(radius > 0.0)) return;
-  m_impl->tree.findNeighbors(collector, centre.data(), nanoflann::SearchParams(32, 0.0F, false));
+  m_impl->tree().findNeighbors(collector, centre.data(), nanoflann::SearchParams(32, 0.0F, false));
 }
 
 void NeighbourIndex::nearest(const Vec3& centre, std::size_t k, std::vector<Neighbour>& out) const {
@@ -72,7 +81,7 @@ void NeighbourIndex::nearest(const Vec3& centre, std::size_t k, std::vector<Neig
   std::vector<double> d2(k);
   nanoflann::KNNResultSet<double, ParticleId> result(k);
   result.init(ids.data(), d2.data());
-  if (k > 0) m_impl->tree.findNeighbors(result, centre.data(), nanoflann::SearchParams());
+  if (k > 0) m_impl->tree().findNeighbors(result, centre.data(), nanoflann::SearchParams());
   out.resize(result.size());
   for (std::size_t i = 0; i < out.size(); ++i) out[i] = {ids[i], d2[i]};
 }
