@@ -112,7 +112,9 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   if (everyParticle && std::is_same_v<K, CubicSpline>) {
     checkSmoothingRule(rule, n);
     const BucketTree& tree = particles.buckets();
-    WholeField w = wholeField(tree, eos, engineSmoothingLengths(tree, rule));
+    WholeField w = std::holds_alternative<FixedNeighbours>(rule)
+                       ? wholeFieldFixedCount(tree, eos, std::get<FixedNeighbours>(rule).count)
+                       : wholeField(tree, eos, engineSmoothingLengths(tree, rule));
     out.h = std::move(w.h);
     out.rho = std::move(w.rho);
     out.neighbours = std::move(w.neighbours);

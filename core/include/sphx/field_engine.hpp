@@ -79,4 +79,8 @@ std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count);
 // eq. (4) then eq. (3), gather form, with h per particle in original order.
 WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h);
 
+// Usual SPH: h from fixedNeighbourH, then eq. (4) and eq. (3) in the gather form, each particle summing
+// over the neighbour list its h search found (the same result as wholeField with those h).
+WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count);
+
 }  // namespace sphx
