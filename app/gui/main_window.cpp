@@ -189,6 +189,7 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
     if (m_paintPending != 0) {
       const quint64 s = m_paintPending;
       m_paintPending = 0;
+      showSelectedProbe();
       emit viewUpdated(s);
     }
   });
@@ -298,7 +299,8 @@ void MainWindow::onResult(const Outcome& out) {
   m_paintPending = out.serial;  // before setFigure, which may paint at once
   m_view->setFigure(out.rendered.figure);
   if (m_selected >= out.rendered.probes.size()) m_selected = out.rendered.probes.empty() ? scenes::kNoProbe : 0;
-  m_probe->showProbe(m_selected == scenes::kNoProbe ? nullptr : &out.rendered.probes[m_selected], out.preset.params.n);
+  // The probe's plot follows once the new frame is on screen: redrawn now, its chart would be painted
+  // before the frame and delay it.
   if (!m_computer->busy()) endBusy();
   updateStatus();
 }
@@ -311,6 +313,12 @@ QPixmap MainWindow::screenshot() {
     painter.drawImage(QRect(m_view->mapTo(this, QPoint(0, 0)), m_view->size()), frame);
   }
   return pix;
+}
+
+void MainWindow::showSelectedProbe() {
+  if (!m_shown) return;
+  const auto& probes = m_shown->rendered.probes;
+  m_probe->showProbe(m_selected < probes.size() ? &probes[m_selected] : nullptr, m_shown->preset.params.n);
 }
 
 void MainWindow::endBusy() {

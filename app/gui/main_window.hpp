@@ -63,6 +63,7 @@ class MainWindow : public QMainWindow {
   void onResult(const Outcome& out);
   void onHover(int panel, double x, double y);
   void endBusy();
+  void showSelectedProbe();
   void showMessage(const QString& text);
   void updateStatus();
 
