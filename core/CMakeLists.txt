@@ -15,6 +15,7 @@ add_library(sphx_core
   src/stability.cpp
   src/bias.cpp
   src/field_engine.cpp
+  src/huge_pages.cpp
 )
 add_library(sphx::core ALIAS sphx_core)
 target_include_directories(sphx_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

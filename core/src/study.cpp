@@ -108,14 +108,9 @@ const DensityTable& Study::densities() {
 
 const PressureTable& Study::pressure() {
   const DensityTable& d = densities();
-  auto& stage = m_stages->pressure;
-  const auto key = std::make_tuple(m_stages->densities.generation, m_params.gamma, m_params.K);
-  // A new γ overwrites the old table's memory rather than asking for fresh pages.
-  HugeVector<double> spare;
-  if (stage.value && !(stage.key && *stage.key == key)) spare = std::move(stage.value->a);
-  return stage.get(key, m_counts.pressure, [&] {
-    return buildPressureTable(d, Polytrope{m_params.gamma, m_params.K}, std::move(spare));
-  });
+  return m_stages->pressure.get(std::make_tuple(m_stages->densities.generation, m_params.gamma, m_params.K),
+                                m_counts.pressure,
+                                [&] { return buildPressureTable(d, Polytrope{m_params.gamma, m_params.K}); });
 }
 
 SweepContext Study::context() {

@@ -31,10 +31,9 @@ std::string optimumFlagNames(std::uint32_t flags) {
   return s.empty() ? "ok" : s;
 }
 
-PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, HugeVector<double> reuse) {
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos) {
   PressureTable t;
   t.layout = rho.layout;
-  t.a = std::move(reuse);
   t.a.resize(t.layout.size());  // every entry is written below
   const std::size_t size = t.layout.size();
   const std::size_t chunk = t.layout.n * kSweepBlock;  // one slab

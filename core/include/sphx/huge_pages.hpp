@@ -1,16 +1,21 @@
 #pragma once
-// An allocator for the sweep's large tables (tens of MB read at random rows): it asks the kernel for
-// 2 MiB pages (madvise MADV_HUGEPAGE, honoured where transparent huge pages are set to "madvise" or
-// "always"), so that random rows do not each miss the TLB. Elsewhere it is plain aligned memory.
-#include <sys/mman.h>
-
+// An allocator for the sweep's large tables (tens of MB each, read at random rows). Blocks of 2 MiB
+// and more ask the kernel for 2 MiB pages (madvise MADV_HUGEPAGE, honoured where transparent huge
+// pages are "madvise" or "always"), so that random rows do not each miss the TLB, and freed blocks are
+// kept for the next table of about their size (up to 256 MB in all): a new sample, γ or study then
+// writes into memory it already owns instead of waiting for the kernel to clear fresh pages (15-25 ms
+// for the three tables of a sweep at N = 10⁴).
 #include <cstddef>
-#include <cstdlib>
 #include <new>
 #include <utility>
 #include <vector>
 
 namespace sphx {
+
+namespace detail {
+void* hugeAllocate(std::size_t bytes);             // throws std::bad_alloc
+void hugeFree(void* p, std::size_t bytes) noexcept;
+}  // namespace detail
 
 template <class T>
 struct HugePageAllocator {
@@ -19,22 +24,8 @@ struct HugePageAllocator {
   template <class U>
   HugePageAllocator(const HugePageAllocator<U>&) noexcept {}  // NOLINT(google-explicit-constructor)
 
-  static constexpr std::size_t kHuge = std::size_t{2} << 20U;
-
-  T* allocate(std::size_t n) {
-    const std::size_t bytes = n * sizeof(T);
-    if (bytes < kHuge) {
-      void* p = std::aligned_alloc(64, (bytes + 63) / 64 * 64);
-      if (p == nullptr) throw std::bad_alloc();
-      return static_cast<T*>(p);
-    }
-    const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
-    void* p = std::aligned_alloc(kHuge, rounded);
-    if (p == nullptr) throw std::bad_alloc();
-    (void)madvise(p, rounded, MADV_HUGEPAGE);  // advice only: without it the pages are ordinary ones
-    return static_cast<T*>(p);
-  }
-  void deallocate(T* p, std::size_t) noexcept { std::free(p); }
+  T* allocate(std::size_t n) { return static_cast<T*>(detail::hugeAllocate(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t n) noexcept { detail::hugeFree(p, n * sizeof(T)); }
   // resize() leaves new values uninitialised (the tables write every entry); assign(n, v) still fills.
   template <class U>
   void construct(U* p) noexcept {

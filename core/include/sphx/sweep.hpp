@@ -101,14 +101,13 @@ struct DensityTable {
 };
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const CancelCheck& cancelled = {});
 
-// A = P/ρ² = K ρ_j(h_k)^(γ−2) at every (k, j), laid out like DensityTable. `reuse` lends the memory of
-// an earlier table (its contents are overwritten), which saves the kernel from clearing fresh pages.
+// A = P/ρ² = K ρ_j(h_k)^(γ−2) at every (k, j), laid out like DensityTable.
 struct PressureTable {
   SweepTableLayout layout;
   HugeVector<double> a;
   double at(std::size_t k, std::size_t j) const noexcept { return a[layout.index(k, j)]; }
 };
-PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, HugeVector<double> reuse = {});
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos);
 
 // Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value

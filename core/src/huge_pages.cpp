@@ -1,0 +1,89 @@
+#include "sphx/huge_pages.hpp"
+
+#include <sys/mman.h>
+
+#include <cstdlib>
+#include <mutex>
+
+namespace sphx::detail {
+
+namespace {
+
+constexpr std::size_t kHuge = std::size_t{2} << 20U;
+constexpr std::size_t kCacheLimit = std::size_t{256} << 20U;
+
+struct Block {
+  void* p;
+  std::size_t bytes;  // as allocated: a multiple of kHuge
+};
+
+struct Cache {
+  std::mutex lock;
+  std::vector<Block> blocks;  // oldest first
+  std::size_t bytes = 0;
+  ~Cache() {
+    for (const Block& b : blocks) std::free(b.p);
+  }
+};
+
+Cache& cache() {
+  static Cache c;
+  return c;
+}
+
+std::size_t rounded(std::size_t bytes) { return (bytes + kHuge - 1) / kHuge * kHuge; }
+
+}  // namespace
+
+void* hugeAllocate(std::size_t bytes) {
+  if (bytes < kHuge) {
+    void* p = std::aligned_alloc(64, (bytes + 63) / 64 * 64);
+    if (p == nullptr) throw std::bad_alloc();
+    return p;
+  }
+  const std::size_t want = rounded(bytes);
+  {
+    // The smallest kept block that holds the request without wasting more than half of it again.
+    Cache& c = cache();
+    const std::lock_guard<std::mutex> hold(c.lock);
+    std::size_t best = c.blocks.size();
+    for (std::size_t i = 0; i < c.blocks.size(); ++i)
+      if (c.blocks[i].bytes >= want && 2 * c.blocks[i].bytes <= 3 * want &&
+          (best == c.blocks.size() || c.blocks[i].bytes < c.blocks[best].bytes))
+        best = i;
+    if (best < c.blocks.size()) {
+      void* p = c.blocks[best].p;
+      c.bytes -= c.blocks[best].bytes;
+      c.blocks.erase(c.blocks.begin() + static_cast<std::ptrdiff_t>(best));
+      return p;
+    }
+  }
+  void* p = std::aligned_alloc(kHuge, want);
+  if (p == nullptr) throw std::bad_alloc();
+  (void)madvise(p, want, MADV_HUGEPAGE);  // advice only: without it the pages are ordinary ones
+  return p;
+}
+
+void hugeFree(void* p, std::size_t bytes) noexcept {
+  if (p == nullptr) return;
+  if (bytes < kHuge) {
+    std::free(p);
+    return;
+  }
+  const std::size_t size = rounded(bytes);
+  Cache& c = cache();
+  std::vector<void*> release;
+  {
+    const std::lock_guard<std::mutex> hold(c.lock);
+    c.blocks.push_back(Block{p, size});
+    c.bytes += size;
+    while (c.bytes > kCacheLimit && !c.blocks.empty()) {  // the oldest go back to the system
+      release.push_back(c.blocks.front().p);
+      c.bytes -= c.blocks.front().bytes;
+      c.blocks.erase(c.blocks.begin());
+    }
+  }
+  for (void* q : release) std::free(q);
+}
+
+}  // namespace sphx::detail
