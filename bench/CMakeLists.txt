@@ -3,6 +3,8 @@ find_package(benchmark REQUIRED)
 add_executable(sphx_bench_kernels bench_kernels.cpp)
 target_link_libraries(sphx_bench_kernels PRIVATE sphx_core benchmark::benchmark)
 sphx_set_warnings(sphx_bench_kernels)
+# As in the core: the square-root loop vectorises only without errno.
+target_compile_options(sphx_bench_kernels PRIVATE -fno-math-errno)
 
 # The computation behind each slider of the explorer (display-free).
 add_executable(sphx_bench_scenes bench_scenes.cpp)

@@ -1,6 +1,9 @@
 // Kernel and estimator micro-benchmarks: build/release/bench/sphx_bench_kernels
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <vector>
+
 #include "sphx/estimators.hpp"
 #include "sphx/sampler.hpp"
 
@@ -28,7 +31,12 @@ const ParticleSet& plummer10k() {
 
 void BM_TreeBuild(benchmark::State& state) {
   const Positions x = samplePlummer(PlummerModel(0.25), static_cast<std::size_t>(state.range(0)), 1);
-  for (auto _ : state) benchmark::DoNotOptimize(NeighbourIndex(x));
+  std::vector<Neighbour> out;
+  for (auto _ : state) {
+    const NeighbourIndex index(x);
+    index.nearest(x.col(0), 1, out);  // the tree is built on the first search
+    benchmark::DoNotOptimize(out.data());
+  }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_TreeBuild)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
@@ -63,5 +71,27 @@ void BM_WholeFieldFixedNeighbours(benchmark::State& state) {
 BENCHMARK(BM_WholeFieldFixedNeighbours)->Arg(64)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
+
+// The two slow operations of every pair term: the square root (density and force) and the division
+// (force), in the widest vectors the machine has, on data in the first-level cache. Items are lanes:
+// the rate bounds the pair terms per second of the whole-field engine.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void sqrtAll(const double* x, double* y, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) y[i] = std::sqrt(x[i]);
+}
+__attribute__((target_clones("avx512f", "avx2", "default"))) void divAll(const double* x, double* y, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) y[i] = 1.5 / x[i];
+}
+template <void (*Op)(const double*, double*, std::size_t)>
+void BM_VectorLanes(benchmark::State& state) {
+  std::vector<double> x(2048), y(2048);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 1.0 + 1e-3 * static_cast<double>(i);
+  for (auto _ : state) {
+    Op(x.data(), y.data(), x.size());
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(x.size()));
+}
+BENCHMARK(BM_VectorLanes<sqrtAll>)->Name("BM_SqrtLanes");
+BENCHMARK(BM_VectorLanes<divAll>)->Name("BM_DivLanes");
 
 BENCHMARK_MAIN();
