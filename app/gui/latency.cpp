@@ -37,11 +37,13 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
   QStringList lines;
   // The longest gap between ticks of a 5 ms timer: how long the event loop was ever blocked.
   QElapsedTimer sinceTick;
-  qint64 worstGap = 0;
+  qint64 worstGap = 0, sliderGap = 0;
   QTimer ticker;
   ticker.setInterval(5);
   QObject::connect(&ticker, &QTimer::timeout, [&] {
-    worstGap = std::max(worstGap, sinceTick.restart());
+    const qint64 gap = sinceTick.restart();
+    worstGap = std::max(worstGap, gap);
+    sliderGap = std::max(sliderGap, gap);
   });
   struct Slider {
     const char* name;
@@ -59,6 +61,7 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
   ticker.start();
   for (const Slider& s : sliders) {
     std::vector<double> ms, compute;
+    sliderGap = 0;
     for (int i = 0; i < moves; ++i) {
       QElapsedTimer t;
       t.start();
@@ -76,6 +79,7 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
                   {"min_ms", sorted.empty() ? -1.0 : sorted.front()},
                   {"max_ms", sorted.empty() ? -1.0 : sorted.back()},
                   {"compute_median_ms", compute.empty() ? -1.0 : compute[compute.size() / 2]},
+                  {"event_loop_max_gap_ms", static_cast<double>(sliderGap)},
                   {"moves", static_cast<int>(ms.size())}};
     lines << QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
   }

@@ -115,40 +115,95 @@ std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
   return static_cast<std::uint32_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), s2) - nb.d2.begin());
 }
 
-Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
-  const HGrid& grid = c.geometry.grid;
-  const std::size_t k = grid.cellOf(h);
-  if (k == HGrid::npos) return Vec3::Constant(kNan);
+namespace {
+
+// A = K ρ^(γ−2) over one grid cell [h_k, h_{k+1}) of a probe, for the probe and its `count` nearest
+// neighbours: the node values and the products value × d ln ρ/d ln h at both ends, four contiguous
+// doubles each, so that many evaluations inside one cell (Brent's) stream them instead of gathering.
+struct CellTerms {
+  std::size_t k = HGrid::npos;
+  double self[4] = {};
+  std::vector<double> terms;  // 4 per neighbour, nearest first
+};
+
+void fillCellTerms(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) {
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
-  // Cubic Hermite in t = ln h over [ln h_k, ln h_{k+1}], of width Δ = ln 2 / m, for A = K ρ^(γ−2), whose
-  // slope in ln h is (γ − 2) A d ln ρ/d ln h.
+  const SweepTableLayout& layout = c.pressure.layout;
+  const double* a = c.pressure.a.data();
+  const double* s = c.density.slope.data();
+  const auto put = [&](std::size_t j, double* at) {
+    const std::size_t i0 = layout.index(k, j), i1 = layout.index(k + 1, j);
+    at[0] = a[i0];
+    at[1] = a[i0] * s[i0];
+    at[2] = a[i1];
+    at[3] = a[i1] * s[i1];
+  };
+  out.k = k;
+  put(nb.id, out.self);
+  out.terms.resize(4 * count);
+  for (std::size_t q = 0; q < count; ++q) put(nb.j[q], &out.terms[4 * q]);
+}
+
+// eq. (3) at h inside the cell of `cell`: A by cubic Hermite in t = ln h over [ln h_k, ln h_{k+1}], of
+// width Δ = ln 2 / m, from its node values and its slopes (γ − 2)·A·d ln ρ/d ln h.
+Vec3 fieldInCell(const SweepContext& c, std::size_t p, const CellTerms& cell, double h) {
+  const HGrid& grid = c.geometry.grid;
+  const ProbeNeighbourhood& nb = c.geometry.probes[p];
   const double delta = std::numbers::ln2 / grid.perOctave();
-  const double t = std::log(h / grid.h(k)) / delta;
+  const double t = std::log(h / grid.h(cell.k)) / delta;
   const double t2 = t * t, t3 = t2 * t;
   const double e = c.eos.gamma - 2.0;
   const double w00 = 2 * t3 - 3 * t2 + 1, w10 = (t3 - 2 * t2 + t) * delta * e, w01 = -2 * t3 + 3 * t2,
                w11 = (t3 - t2) * delta * e;
-  const SweepTableLayout& layout = c.pressure.layout;
-  const double* a = c.pressure.a.data();
-  const double* s = c.density.slope.data();
-  const auto pOverRho2 = [&](std::size_t j) {
-    const std::size_t i0 = layout.index(k, j), i1 = layout.index(k + 1, j);
-    return w00 * a[i0] + w10 * (a[i0] * s[i0]) + w01 * a[i1] + w11 * (a[i1] * s[i1]);
-  };
+  const auto pOverRho2 = [&](const double* u) { return w00 * u[0] + w10 * u[1] + w01 * u[2] + w11 * u[3]; };
   const double ih = 1.0 / h;
   const double scale = std::numbers::inv_pi * ih * ih * ih * ih;
-  const double ai = pOverRho2(nb.id);
+  const double ai = pOverRho2(cell.self);
   const std::uint32_t inside = sweepNeighbours(c.geometry, p, h);
+  const double* u = cell.terms.data();
   double sx = 0.0, sy = 0.0, sz = 0.0;
   for (std::uint32_t q = 0; q < inside; ++q) {
     const double v = nb.r[q] * ih;
     const double fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : -0.75 * (2.0 - v) * (2.0 - v);
-    const double w = (ai + pOverRho2(nb.j[q])) * fp;
+    const double w = (ai + pOverRho2(u + 4 * static_cast<std::size_t>(q))) * fp;
     sx += w * nb.mux[q];
     sy += w * nb.muy[q];
     sz += w * nb.muz[q];
   }
   return scale * Vec3(sx, sy, sz);
+}
+
+// sweepFieldAt for many h of one probe: the terms of the last two cells visited are kept.
+class ProbeFieldAt {
+ public:
+  ProbeFieldAt(const SweepContext& c, std::size_t p) : m_c(c), m_p(p) {}
+  Vec3 operator()(double h) {
+    const std::size_t k = m_c.geometry.grid.cellOf(h);
+    if (k == HGrid::npos) return Vec3::Constant(kNan);
+    CellTerms* cell = m_cells[0].k == k ? &m_cells[0] : m_cells[1].k == k ? &m_cells[1] : nullptr;
+    if (cell == nullptr) {
+      cell = &m_cells[m_next];
+      m_next ^= 1U;
+      fillCellTerms(m_c, m_p, k, m_c.geometry.probes[m_p].inside[k + 1], *cell);
+    }
+    return fieldInCell(m_c, m_p, *cell, h);
+  }
+
+ private:
+  const SweepContext& m_c;
+  std::size_t m_p;
+  CellTerms m_cells[2];
+  unsigned m_next = 0;
+};
+
+}  // namespace
+
+Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
+  const std::size_t k = c.geometry.grid.cellOf(h);
+  if (k == HGrid::npos) return Vec3::Constant(kNan);
+  CellTerms cell;
+  fillCellTerms(c, p, k, sweepNeighbours(c.geometry, p, h), cell);
+  return fieldInCell(c, p, cell, h);
 }
 
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const CancelCheck& cancelled) {
@@ -215,6 +270,7 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
     return o;
   }
   const HGrid& grid = c.geometry.grid;
+  ProbeFieldAt fieldAt(c, p);  // many evaluations in the two cells around the grid minimum
   double h = grid.h(best);
   if (best == 0) o.flags |= kOptimumAtLowEdge;
   if (best + 1 == n && n == grid.size()) o.flags |= kOptimumAtHighEdge;
@@ -228,7 +284,7 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
       // E_mod = |σ| with σ(h) = (|e| − |a(h)|)/|e|: where σ changes sign the minimum is its root, a kink
       // that Brent's parabolas approach slowly; a bracketing root finder gets it in a few steps.
       const double ne = pc.exact.norm();
-      const auto sigma = [&](double s) { return (ne - sweepFieldAt(c, p, s * h0).norm()) / ne; };
+      const auto sigma = [&](double s) { return (ne - fieldAt(s * h0).norm()) / ne; };
       const double sLo = sigma(lo), sMid = (ne - sweepFieldOnGrid(c, p, best).norm()) / ne, sHi = sigma(hi);
       for (const auto& [a, b, fa, fb] : {std::tuple{lo, 1.0, sLo, sMid}, std::tuple{1.0, hi, sMid, sHi}}) {
         if (found || !(fa * fb < 0.0)) continue;
@@ -242,7 +298,7 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
     }
     if (!found) {
       const auto f = [&](double s) {
-        const double v = decomposeError(pc.exact, sweepFieldAt(c, p, s * h0)).*objective;
+        const double v = decomposeError(pc.exact, fieldAt(s * h0)).*objective;
         return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
       };
       const auto [s, value] = boost::math::tools::brent_find_minima(f, lo, hi, kBrentBits);
@@ -250,7 +306,7 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
     }
   }
   o.h = h;
-  o.errors = decomposeError(pc.exact, h == grid.h(best) ? sweepFieldOnGrid(c, p, best) : sweepFieldAt(c, p, h));
+  o.errors = decomposeError(pc.exact, h == grid.h(best) ? sweepFieldOnGrid(c, p, best) : fieldAt(h));
   o.nNgb = sweepNeighbours(c.geometry, p, h);
   o.flags |= o.errors.flags;
   return o;
