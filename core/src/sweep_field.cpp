@@ -221,10 +221,12 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
       for (auto* v : {&out[p].curve.eR, &out[p].curve.eMod, &out[p].curve.eDir, &out[p].curve.cosTheta}) v->reserve(total);
     }
     // Block by block, every probe in turn: a block's slab of P/ρ² stays in cache while all probes read it.
-    // A probe stops once past the main grid with both minima kInteriorMargin values behind it.
+    // A probe stops once past the main grid with both minima kInteriorMargin values behind it. Each
+    // probe stays on one thread (round robin), so no block waits for the others: a probe's state is
+    // its own.
     for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
       const std::size_t count = std::min(kSweepBlock, total - k0);
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static, 1) nowait
       for (std::size_t p = 0; p < probes; ++p) {
         if (done[p] != 0 || poll.stop()) continue;
         Vec3 fields[kSweepBlock];
