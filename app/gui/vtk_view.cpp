@@ -24,6 +24,8 @@ namespace sphx::gui {
 void prepareQtForVtk() {
   // GLEW inside VTK fails on EGL/Wayland: use xcb unless the user chose otherwise.
   if (std::getenv("QT_QPA_PLATFORM") == nullptr) qputenv("QT_QPA_PLATFORM", "xcb");
+  // A window's update request waits 5 ms by default before it paints; a new frame should not.
+  if (std::getenv("QT_QPA_UPDATE_IDLE_TIME") == nullptr) qputenv("QT_QPA_UPDATE_IDLE_TIME", "0");
   QSurfaceFormat fmt;
   fmt.setRenderableType(QSurfaceFormat::OpenGL);
   fmt.setVersion(3, 2);
