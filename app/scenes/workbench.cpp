@@ -15,7 +15,10 @@ namespace sphx::scenes {
 
 namespace {
 
-constexpr std::size_t kMaxCachedStudies = 12;
+// Samples kept for a return to an earlier value: enough for the most of any one figure (fig. 10's r_c
+// panels), few enough that the memory of an evicted study's tables (about 110 MB at N = 10⁴) is soon
+// reused by the next one rather than the kernel clearing fresh pages for every move.
+constexpr std::size_t kMaxCachedStudies = 6;
 
 void add(StageCounts& into, const StageCounts& c) {
   into.particles += c.particles;
