@@ -2,6 +2,7 @@
 
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <mutex>
 
@@ -31,7 +32,13 @@ Cache& cache() {
   return c;
 }
 
-std::size_t rounded(std::size_t bytes) { return (bytes + kHuge - 1) / kHuge * kHuge; }
+// Blocks come in size classes a quarter octave apart (2 MiB multiples): a table that grows a little
+// (a few % more particles) still fits the block of its predecessor, for at most 19 % of slack.
+std::size_t rounded(std::size_t bytes) {
+  std::size_t size = kHuge;
+  while (size < bytes) size = std::max(size + kHuge, (static_cast<std::size_t>(static_cast<double>(size) * 1.1892) + kHuge - 1) / kHuge * kHuge);
+  return size;
+}
 
 }  // namespace
 
