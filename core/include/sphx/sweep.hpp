@@ -5,7 +5,7 @@
 // The stages, each reusable when only later parameters change:
 //   geometry  — the h grid and each probe's neighbours sorted by distance (particles, probes, grid size)
 //   densities — ln ρ_j(h_k) and d ln ρ_j/d ln h at every grid value for every particle (no γ)
-//   pressure  — P_j/ρ_j² = K ρ_j^(γ−2) where a probe needs it (γ)
+//   pressure  — P_j/ρ_j² = K ρ_j^(γ−2) at every grid value for every particle (γ)
 //   curves    — E_r, E_mod, E_dir, cos Θ and N_n on the grid (γ, the exact field)
 //   optima    — the grid minimum refined by Brent inside its grid cells
 #include <cstdint>
