@@ -12,6 +12,7 @@ add_executable(sphx_core_tests
   core/test_limits.cpp
   core/test_stats.cpp
   core/test_sweep.cpp
+  core/test_huge_pages.cpp
   core/test_probes.cpp
   core/test_stability.cpp
   core/test_bias.cpp
