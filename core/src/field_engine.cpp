@@ -267,6 +267,7 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
     std::vector<double> cx, cy, cz, d2;
     std::vector<std::pair<double, std::uint32_t>> near;  // (d², candidate)
     double guess2 = 0.0;  // (2h)² of the previous particle (along the curve): a good first cut
+    double bucketMax2 = 0.0, lastBucketMax2 = 0.0;  // the largest such value in this and the last bucket
 #pragma omp for schedule(dynamic, 4)
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
@@ -278,10 +279,12 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
       }
       const double density = static_cast<double>(node.hi - node.lo) / volume;
       // A particle inside the box finds its neighbours within `reach` of the box, so the first reach is
-      // the (count+1)-th neighbour distance of the previous particle along the curve (a close guess,
-      // with 10 % to spare) or, for a thread's first bucket, the radius holding count + 2 particles
-      // at the bucket's own density plus its size. A reach too short only costs one more try.
-      double reach = guess2 > 0.0 ? 1.1 * std::sqrt(guess2)
+      // the largest (count+1)-th neighbour distance in the previous bucket along the curve (a close
+      // guess, with 10 % to spare) or, for a thread's first bucket, the radius holding count + 2
+      // particles at the bucket's own density plus its size. A reach too short only costs one more try.
+      lastBucketMax2 = bucketMax2 > 0.0 ? bucketMax2 : lastBucketMax2;
+      bucketMax2 = 0.0;
+      double reach = lastBucketMax2 > 0.0 ? 1.1 * std::sqrt(lastBucketMax2)
                                   : std::cbrt(3.0 * static_cast<double>(count + 2) / (4.0 * std::numbers::pi * density)) +
                                         std::sqrt(diag2);
       if (!(reach > minReach) || !std::isfinite(reach)) reach = minReach;  // one particle, or coincident ones
@@ -336,6 +339,7 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
               const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
               hSorted[i] = h;
               guess2 = outer2;
+              bucketMax2 = std::max(bucketMax2, outer2);
               if (!(h > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
               if (lists != nullptr) {
                 // The others within 2h: all among the count + 1 nearest (2h < the (count+1)-th distance).
