@@ -22,14 +22,13 @@ struct Cache {
   std::mutex lock;
   std::vector<Block> blocks;  // oldest first
   std::size_t bytes = 0;
-  ~Cache() {
-    for (const Block& b : blocks) std::free(b.p);
-  }
 };
 
+// Never destroyed: a table in a static object may be freed after every other static is gone. What the
+// cache holds at exit goes back with the process.
 Cache& cache() {
-  static Cache c;
-  return c;
+  static Cache* c = new Cache;
+  return *c;
 }
 
 // Blocks come in size classes a quarter octave apart (2 MiB multiples): a table that grows a little
