@@ -35,10 +35,11 @@ std::uint64_t neighbourSum(const std::vector<std::uint32_t>& nn) {
   return s;
 }
 
-// Each particle's h under `rule`, from the engine (every particle at once).
-std::vector<double> engineSmoothingLengths(const BucketTree& tree, const SmoothingRule& rule) {
-  return std::holds_alternative<UniformH>(rule) ? std::vector<double>(tree.size(), std::get<UniformH>(rule).h)
-                                                : fixedNeighbourH(tree, std::get<FixedNeighbours>(rule).count);
+// The whole field under `rule`, from the engine (every particle at once): usual SPH sums over the
+// neighbour lists its h search finds.
+WholeField engineField(const BucketTree& tree, const Polytrope& eos, const SmoothingRule& rule) {
+  if (const auto* fixed = std::get_if<FixedNeighbours>(&rule)) return wholeFieldFixedCount(tree, eos, fixed->count);
+  return wholeField(tree, eos, std::vector<double>(tree.size(), std::get<UniformH>(rule).h));
 }
 
 void checkIds(const IdList& ids, std::size_t n) {
@@ -112,9 +113,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   if (everyParticle && std::is_same_v<K, CubicSpline>) {
     checkSmoothingRule(rule, n);
     const BucketTree& tree = particles.buckets();
-    WholeField w = std::holds_alternative<FixedNeighbours>(rule)
-                       ? wholeFieldFixedCount(tree, eos, std::get<FixedNeighbours>(rule).count)
-                       : wholeField(tree, eos, engineSmoothingLengths(tree, rule));
+    WholeField w = engineField(tree, eos, rule);
     out.h = std::move(w.h);
     out.rho = std::move(w.rho);
     out.neighbours = std::move(w.neighbours);
@@ -199,11 +198,10 @@ FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& e
   const std::size_t n = particles.size();
   checkSmoothingRule(modulus, n);
   const BucketTree& tree = particles.buckets();
-  std::vector<double> hMod = engineSmoothingLengths(tree, modulus);
-  std::vector<double> hDir(hMod);
+  WholeField mod = engineField(tree, eos, modulus);
+  std::vector<double> hDir(mod.h);
   for (double& h : hDir) h *= ratio;
   const WholeField dir = wholeField(tree, eos, std::move(hDir));
-  WholeField mod = wholeField(tree, eos, std::move(hMod));
   FieldEstimate out;
   out.ids = allParticles(n);
   out.h = std::move(mod.h);

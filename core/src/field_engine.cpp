@@ -376,6 +376,19 @@ std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sor
   return out;
 }
 
+// The engine's results, computed in curve order, in the original order (h already is).
+WholeField inOriginalOrder(const BucketTree& tree, std::vector<double> h, const std::vector<double>& rho,
+                           const std::vector<std::uint32_t>& count, const std::vector<double>& gx,
+                           const std::vector<double>& gy, const std::vector<double>& gz) {
+  WholeField out;
+  out.h = std::move(h);
+  out.rho = toOriginalOrder(tree, rho);
+  out.neighbours = toOriginalOrder(tree, count);
+  out.field.resize(3, static_cast<Eigen::Index>(tree.size()));
+  for (std::size_t s = 0; s < tree.size(); ++s) out.field.col(tree.order()[s]) = Vec3(gx[s], gy[s], gz[s]);
+  return out;
+}
+
 }  // namespace
 
 std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
@@ -426,13 +439,7 @@ WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, st
       gz[i] = sz * scale;
     }
   }
-  WholeField out;
-  out.h = toOriginalOrder(tree, hs);
-  out.rho = toOriginalOrder(tree, rho);
-  out.neighbours = toOriginalOrder(tree, lists.len);
-  out.field.resize(3, static_cast<Eigen::Index>(n));
-  for (std::size_t s = 0; s < n; ++s) out.field.col(tree.order()[s]) = Vec3(gx[s], gy[s], gz[s]);
-  return out;
+  return inOriginalOrder(tree, toOriginalOrder(tree, hs), rho, lists.len, gx, gy, gz);
 }
 
 namespace {
@@ -636,18 +643,7 @@ WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<
     wholeFieldUniform(tree, eos, h[0], rho, a, gx, gy, gz, count);
   else
     wholeFieldGather(tree, eos, hs, rho, a, gx, gy, gz, count);
-  WholeField out;
-  out.h = std::move(h);
-  out.rho.resize(n);
-  out.neighbours.resize(n);
-  out.field.resize(3, static_cast<Eigen::Index>(n));
-  for (std::size_t s = 0; s < n; ++s) {
-    const ParticleId i = tree.order()[s];
-    out.rho[i] = rho[s];
-    out.neighbours[i] = count[s];
-    out.field.col(i) = Vec3(gx[s], gy[s], gz[s]);
-  }
-  return out;
+  return inOriginalOrder(tree, std::move(h), rho, count, gx, gy, gz);
 }
 
 }  // namespace sphx
