@@ -10,7 +10,6 @@
 #include "sphx/sweep.hpp"
 #include "vector_math.hpp"
 
-
 namespace sphx {
 
 namespace {
@@ -259,8 +258,10 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
 
 namespace {
 
-Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, const std::vector<double>& values,
-               double ErrorTerms::*objective) {
+// `fieldAt` evaluates probe p between grid values; both optima of a probe share it, and with it the
+// cell terms when their grid minima lie in the same cells.
+Optimum refine(const SweepContext& c, std::size_t p, ProbeFieldAt& fieldAt, const ProbeCurves& pc,
+               const std::vector<double>& values, double ErrorTerms::*objective) {
   Optimum o;
   const std::size_t n = pc.curve.computed;
   std::size_t best = n;
@@ -272,7 +273,6 @@ Optimum refine(const SweepContext& c, std::size_t p, const ProbeCurves& pc, cons
     return o;
   }
   const HGrid& grid = c.geometry.grid;
-  ProbeFieldAt fieldAt(c, p);  // many evaluations in the two cells around the grid minimum
   double h = grid.h(best);
   if (best == 0) o.flags |= kOptimumAtLowEdge;
   if (best + 1 == n && n == grid.size()) o.flags |= kOptimumAtHighEdge;
@@ -323,8 +323,9 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t p = 0; p < curves.size(); ++p) {
     if (poll.stop()) continue;
-    out[p].byEr = refine(c, p, curves[p], curves[p].curve.eR, &ErrorTerms::eR);
-    out[p].byEmod = refine(c, p, curves[p], curves[p].curve.eMod, &ErrorTerms::eMod);
+    ProbeFieldAt fieldAt(c, p);  // many evaluations in the cells around the grid minima
+    out[p].byEr = refine(c, p, fieldAt, curves[p], curves[p].curve.eR, &ErrorTerms::eR);
+    out[p].byEmod = refine(c, p, fieldAt, curves[p], curves[p].curve.eMod, &ErrorTerms::eMod);
   }
   poll.finish();
   return out;
