@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "oracle/brute_force.hpp"
@@ -19,6 +20,32 @@ StudyParams smallStudy() {
   p.probes = ShellProbes{4};
   p.hValues = 120;  // ~26 values per doubling of h, close to the default grid at N = 10⁴
   return p;
+}
+
+// Each probe's neighbourhood is every other particle ordered by d², ties by id, as a comparison sort of
+// (d², id) pairs gives it; the sample has exact ties (copies of particles and mirror images).
+TEST(Sweep, NeighbourhoodsAreSortedByDistanceThenId) {
+  Positions x = samplePlummer(PlummerModel(0.25), 800, 17);
+  for (Eigen::Index k = 0; k < 40; ++k) x.col(100 + k) = x.col(k);                 // coincident pairs
+  for (Eigen::Index k = 0; k < 40; ++k) x.col(200 + k) = 2.0 * x.col(0) - x.col(300 + k);  // mirrored about 0
+  const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
+  const IdList probes = {0, 5, 100, 401};
+  const SweepGeometry g = buildSweepGeometry(ps, probes, 40);
+  for (std::size_t p = 0; p < probes.size(); ++p) {
+    std::vector<std::pair<double, ParticleId>> expected;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      if (static_cast<ParticleId>(j) == probes[p]) continue;
+      const Vec3 d = x.col(probes[p]) - x.col(j);
+      expected.emplace_back(d.x() * d.x() + d.y() * d.y() + d.z() * d.z(), static_cast<ParticleId>(j));
+    }
+    std::sort(expected.begin(), expected.end());
+    const ProbeNeighbourhood& nb = g.probes[p];
+    ASSERT_LE(nb.j.size(), expected.size());
+    for (std::size_t q = 0; q < nb.j.size(); ++q) {
+      ASSERT_EQ(nb.j[q], expected[q].second) << "probe " << probes[p] << " position " << q;
+      ASSERT_EQ(nb.d2[q], expected[q].first);
+    }
+  }
 }
 
 TEST(Sweep, GridDoublesExactlyEveryOctaveAndSpansTheProbes) {
