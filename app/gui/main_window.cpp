@@ -336,7 +336,7 @@ void MainWindow::onHover(int panel, double x, double) {
 void MainWindow::selectProbe(std::size_t index) {
   if (!m_shown || index >= m_shown->rendered.probes.size()) return;
   m_selected = index;
-  m_probe->showProbe(&m_shown->rendered.probes[index], m_shown->preset.params.n);
+  showSelectedProbe();
 }
 
 void MainWindow::showMessage(const QString& text) {

@@ -154,20 +154,19 @@ class VtkWindow : public QOpenGLWindow {
 };
 
 VtkView::VtkView(QWidget* parent) : QWidget(parent), m_window(new VtkWindow) {
-  m_container = QWidget::createWindowContainer(m_window, this);
-  m_container->setFocusPolicy(Qt::NoFocus);
+  QWidget* container = QWidget::createWindowContainer(m_window, this);
+  container->setFocusPolicy(Qt::NoFocus);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
-  layout->addWidget(m_container);
+  layout->addWidget(container);
   setMinimumSize(320, 240);
   connect(m_window, &QOpenGLWindow::frameSwapped, this, &VtkView::framePainted);
+  // The panel and data coordinates under the mouse, if it is over a panel.
   m_window->onMove = [this](const QPointF& p) {
-    const auto hit = m_window->hitAt(p);
-    if (hit.panel >= 0) emit hovered(hit.panel, hit.x, hit.y);
+    if (const auto hit = m_window->hitAt(p); hit.panel >= 0) emit hovered(hit.panel, hit.x, hit.y);
   };
   m_window->onPress = [this](const QPointF& p) {
-    const auto hit = m_window->hitAt(p);
-    if (hit.panel >= 0) emit clicked(hit.panel, hit.x, hit.y);
+    if (const auto hit = m_window->hitAt(p); hit.panel >= 0) emit clicked(hit.panel, hit.x, hit.y);
   };
 }
 
@@ -177,11 +176,7 @@ void VtkView::setFigure(const scenes::Figure& figure) { m_window->setFigure(figu
 
 void VtkView::redraw() { m_window->update(); }
 
-scenes::FigureView::Hit VtkView::hitAt(const QPoint& pos) const { return m_window->hitAt(QPointF(pos)); }
-
 QImage VtkView::grabFramebuffer() { return m_window->grab(); }
-
-qreal VtkView::viewDevicePixelRatio() const { return m_window->devicePixelRatio(); }
 
 QImage VtkView::presentedFrame() const {
   QScreen* screen = m_window->screen();

@@ -28,12 +28,9 @@ class VtkView : public QWidget {
   void setFigure(const scenes::Figure& figure);
   // Draws the current figure again at the next frame.
   void redraw();
-  // The panel and data coordinates under a view position (logical pixels, origin top-left).
-  scenes::FigureView::Hit hitAt(const QPoint& pos) const;
   // The current figure rendered into an image of the view's size in device pixels (empty before the
   // view is first shown).
   QImage grabFramebuffer();
-  qreal viewDevicePixelRatio() const;
   // The pixels the window system shows for the view now (read back from the screen).
   QImage presentedFrame() const;
   // The GL surface itself, which receives the mouse events.
@@ -45,8 +42,7 @@ class VtkView : public QWidget {
   void clicked(int panel, double x, double y);
 
  private:
-  VtkWindow* m_window;  // owned by the container widget
-  QWidget* m_container;
+  VtkWindow* m_window;  // owned by its window container, a child of this widget
 };
 
 // Call before constructing QApplication: the OpenGL 3.2 core format VTK needs and the xcb platform.
