@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <iterator>
 #include <mutex>
 
 namespace sphx::detail {
@@ -35,7 +36,10 @@ Cache& cache() {
 // (a few % more particles) still fits the block of its predecessor, for at most 19 % of slack.
 std::size_t rounded(std::size_t bytes) {
   std::size_t size = kHuge;
-  while (size < bytes) size = std::max(size + kHuge, (static_cast<std::size_t>(static_cast<double>(size) * 1.1892) + kHuge - 1) / kHuge * kHuge);
+  while (size < bytes) {
+    const auto next = static_cast<std::size_t>(static_cast<double>(size) * 1.1892);  // 2^(1/4)
+    size = std::max(size + kHuge, (next + kHuge - 1) / kHuge * kHuge);
+  }
   return size;
 }
 
@@ -49,20 +53,17 @@ void* hugeAllocate(std::size_t bytes) {
   }
   const std::size_t want = rounded(bytes);
   {
-    // The smallest kept block that holds the request without wasting more than half of it again.
+    // A kept block of the request's class, the most recently freed first; its size is the class, so
+    // freeing it again records it exactly.
     Cache& c = cache();
     const std::lock_guard<std::mutex> hold(c.lock);
-    std::size_t best = c.blocks.size();
-    for (std::size_t i = 0; i < c.blocks.size(); ++i)
-      if (c.blocks[i].bytes >= want && 2 * c.blocks[i].bytes <= 3 * want &&
-          (best == c.blocks.size() || c.blocks[i].bytes < c.blocks[best].bytes))
-        best = i;
-    if (best < c.blocks.size()) {
-      void* p = c.blocks[best].p;
-      c.bytes -= c.blocks[best].bytes;
-      c.blocks.erase(c.blocks.begin() + static_cast<std::ptrdiff_t>(best));
-      return p;
-    }
+    for (auto it = c.blocks.rbegin(); it != c.blocks.rend(); ++it)
+      if (it->bytes == want) {
+        void* p = it->p;
+        c.bytes -= it->bytes;
+        c.blocks.erase(std::next(it).base());
+        return p;
+      }
   }
   void* p = std::aligned_alloc(kHuge, want);
   if (p == nullptr) throw std::bad_alloc();
