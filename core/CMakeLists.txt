@@ -15,6 +15,7 @@ add_library(sphx_core
   src/stability.cpp
   src/bias.cpp
   src/field_engine.cpp
+  src/field_fixed_count.cpp
   src/huge_pages.cpp
 )
 add_library(sphx::core ALIAS sphx_core)
@@ -29,4 +30,4 @@ target_compile_options(sphx_core PRIVATE -fno-math-errno)
 set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The density pass has AVX clones; without contraction every clone computes the same d² bits as the
 # scalar neighbour lists and the oracle.
-set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp src/field_fixed_count.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

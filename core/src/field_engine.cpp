@@ -1,5 +1,7 @@
 #include "sphx/field_engine.hpp"
 
+#include "field_engine_internal.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -11,6 +13,10 @@
 #include <string>
 
 namespace sphx {
+
+using engine::inOriginalOrder;
+using engine::splineF;
+using engine::splineGOverV;
 
 namespace {
 
@@ -128,21 +134,6 @@ void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std:
 
 namespace {
 
-// The two pieces of eq. (2) without branches, for the vector loops: f(v) for W = f/(π h³), and
-// g(v) = f'(v)/v for ∂W/∂r / r = g/(π h⁵). Outside the support the callers mask the value to 0.
-inline double splineF(double v) {
-  const double t = 2.0 - v;
-  const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
-  const double outer = 0.25 * t * t * t;
-  return v < 1.0 ? inner : outer;
-}
-inline double splineGOverV(double v) {
-  const double t = 2.0 - v;
-  const double inner = -3.0 + 2.25 * v;
-  const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
-  return v < 1.0 ? inner : outer;
-}
-
 // Σ_j m_j f(r_ij/h) and the count of j with r_ij < 2h over a contiguous run, f of eq. (2).
 __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void densityRun(
     double xi, double yi, double zi, double ih, double support2, const double* x, const double* y,
@@ -223,224 +214,7 @@ __attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) v
   out[2] += sz;
 }
 
-__attribute__((target_clones("avx512f", "avx2", "arch=x86-64-v2", "default"))) void squaredDistances(
-    double xi, double yi, double zi, const double* __restrict x, const double* __restrict y,
-    const double* __restrict z, std::size_t n, double* __restrict d2) {
-  for (std::size_t j = 0; j < n; ++j) {
-    const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-    d2[j] = dx * dx + dy * dy + dz * dz;
-  }
-}
-
 }  // namespace
-
-namespace {
-
-// Each particle's others within its support 2h, sorted by curve index: the neighbour lists of usual SPH.
-struct NeighbourLists {
-  std::size_t stride = 0;            // count: no particle has more neighbours than that
-  std::vector<std::uint32_t> ids;    // particle s's list: ids[s·stride …], len[s] of them
-  std::vector<std::uint32_t> len;
-};
-
-// h for `count` neighbours of every particle (curve order) and, if `lists` is given, those neighbours.
-std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourLists* lists) {
-  const std::size_t n = tree.size();
-  if (count == 0 || n < 2 || count >= n - 1)
-    throw std::invalid_argument("the neighbour count (" + std::to_string(count) + ") must be between 1 and N - 2");
-  const auto& nodes = tree.nodes();
-  const auto& buckets = tree.buckets();
-  std::vector<double> hSorted(n);
-  if (lists != nullptr) {
-    lists->stride = count;
-    lists->ids.resize(n * count);
-    lists->len.assign(n, 0);
-  }
-  std::atomic<long long> degenerate{-1};
-  const auto& root = nodes[0];
-  double rootSize = 0.0;
-  for (int k = 0; k < 3; ++k) rootSize = std::max(rootSize, root.max[k] - root.min[k]);
-  const double minReach = std::max(rootSize, 1e-300) * 1e-6;
-#pragma omp parallel
-  {
-    std::vector<std::uint32_t> ranges, cidx;
-    std::vector<double> cx, cy, cz, d2;
-    std::vector<std::pair<double, std::uint32_t>> near;  // (d², candidate)
-    double guess2 = 0.0;  // (2h)² of the previous particle (along the curve): a good first cut
-    double bucketMax2 = 0.0, lastBucketMax2 = 0.0;  // the largest such value in this and the last bucket
-#pragma omp for schedule(dynamic, 4)
-    for (std::size_t b = 0; b < buckets.size(); ++b) {
-      const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
-      double diag2 = 0.0, volume = 1.0;
-      for (int k = 0; k < 3; ++k) {
-        const double e = node.max[k] - node.min[k];
-        diag2 += e * e;
-        volume *= std::max(e, 1e-300);
-      }
-      const double density = static_cast<double>(node.hi - node.lo) / volume;
-      // A particle inside the box finds its neighbours within `reach` of the box, so the first reach is
-      // the largest (count+1)-th neighbour distance in the previous bucket along the curve (a close
-      // guess, with 10 % to spare) or, for a thread's first bucket, the radius holding count + 2
-      // particles at the bucket's own density plus its size. A reach too short only costs one more try.
-      lastBucketMax2 = bucketMax2 > 0.0 ? bucketMax2 : lastBucketMax2;
-      bucketMax2 = 0.0;
-      double reach = lastBucketMax2 > 0.0 ? 1.1 * std::sqrt(lastBucketMax2)
-                                  : std::cbrt(3.0 * static_cast<double>(count + 2) / (4.0 * std::numbers::pi * density)) +
-                                        std::sqrt(diag2);
-      if (!(reach > minReach) || !std::isfinite(reach)) reach = minReach;  // one particle, or coincident ones
-      std::vector<std::uint32_t> pending(node.hi - node.lo);
-      std::iota(pending.begin(), pending.end(), node.lo);
-      while (!pending.empty()) {
-        // Every particle within reach of the bucket's box, gathered once for the whole bucket.
-        tree.rangesNear(buckets[b], reach, ranges);
-        std::size_t c = 0;
-        for (std::size_t r = 0; r < ranges.size(); r += 2) c += ranges[r + 1] - ranges[r];
-        cx.resize(c);
-        cy.resize(c);
-        cz.resize(c);
-        cidx.resize(c);
-        for (std::size_t r = 0, at = 0; r < ranges.size(); r += 2) {
-          const std::uint32_t lo = ranges[r], len = ranges[r + 1] - lo;
-          std::copy_n(tree.x().data() + lo, len, cx.data() + at);
-          std::copy_n(tree.y().data() + lo, len, cy.data() + at);
-          std::copy_n(tree.z().data() + lo, len, cz.data() + at);
-          std::iota(cidx.data() + at, cidx.data() + at + len, lo);
-          at += len;
-        }
-        d2.resize(c);
-        std::vector<std::uint32_t> again;
-        for (const std::uint32_t i : pending) {
-          squaredDistances(tree.x()[i], tree.y()[i], tree.z()[i], cx.data(), cy.data(), cz.data(), c, d2.data());
-          // Select among the distances below a little more than the previous particle's support when
-          // there are enough (a small pool makes the selection cheap), widening the cut if not, and
-          // finally among them all. Branch-free compaction: every value is written, the cursor moves
-          // only for the kept ones.
-          near.resize(c + 1);
-          std::size_t kept = 0;
-          for (const double widen : {1.21, 1.69, 2.56, std::numeric_limits<double>::infinity()}) {
-            const double cut = guess2 > 0.0 ? widen * guess2 : std::numeric_limits<double>::infinity();
-            kept = 0;
-            for (std::size_t k = 0; k < c; ++k) {
-              near[kept] = {d2[k], static_cast<std::uint32_t>(k)};
-              kept += d2[k] < cut ? 1 : 0;
-            }
-            if (kept >= count + 2 || !(guess2 > 0.0)) break;
-          }
-          // The (count+1)-th other inside the reach: every particle within reach of the bucket's box was
-          // visited, so none nearer to i can be missing.
-          if (kept >= count + 2) {
-            const auto byD2 = [](const auto& u, const auto& v) { return u.first < v.first; };
-            const auto mid = near.begin() + static_cast<std::ptrdiff_t>(count + 1);
-            std::nth_element(near.begin(), mid, near.begin() + static_cast<std::ptrdiff_t>(kept), byD2);
-            const double outer2 = mid->first;
-            if (outer2 < reach * reach || c == n) {
-              // Below position count+1 all values are smaller: the count-th is their largest.
-              const double inner2 = std::max_element(near.begin(), mid, byD2)->first;
-              const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
-              hSorted[i] = h;
-              guess2 = outer2;
-              bucketMax2 = std::max(bucketMax2, outer2);
-              if (!(h > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
-              if (lists != nullptr) {
-                // The others within 2h: all among the count + 1 nearest (2h < the (count+1)-th distance).
-                const double support2 = (2.0 * h) * (2.0 * h);
-                std::uint32_t* out = &lists->ids[static_cast<std::size_t>(i) * count];
-                std::uint32_t m = 0;
-                for (auto it = near.begin(); it != mid; ++it)
-                  if (it->first < support2 && cidx[it->second] != i && m < count) out[m++] = cidx[it->second];
-                std::sort(out, out + m);  // curve order: the sums do not depend on the selection's order
-                lists->len[i] = m;
-              }
-              continue;
-            }
-          }
-          again.push_back(i);
-        }
-        pending.swap(again);
-        reach *= 1.6;
-      }
-    }
-  }
-  if (degenerate.load() >= 0)
-    throw std::invalid_argument("cannot choose h for " + std::to_string(count) + " neighbours: more than " +
-                                std::to_string(count + 1) + " particles coincide at particle " +
-                                std::to_string(degenerate.load()));
-  return hSorted;
-}
-
-// Back from curve order to the original order.
-template <class T>
-std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sorted) {
-  std::vector<T> out(sorted.size());
-  for (std::size_t s = 0; s < sorted.size(); ++s) out[tree.order()[s]] = sorted[s];
-  return out;
-}
-
-// The engine's results, computed in curve order, in the original order (h already is).
-WholeField inOriginalOrder(const BucketTree& tree, std::vector<double> h, const std::vector<double>& rho,
-                           const std::vector<std::uint32_t>& count, const std::vector<double>& gx,
-                           const std::vector<double>& gy, const std::vector<double>& gz) {
-  WholeField out;
-  out.h = std::move(h);
-  out.rho = toOriginalOrder(tree, rho);
-  out.neighbours = toOriginalOrder(tree, count);
-  out.field.resize(3, static_cast<Eigen::Index>(tree.size()));
-  for (std::size_t s = 0; s < tree.size(); ++s) out.field.col(tree.order()[s]) = Vec3(gx[s], gy[s], gz[s]);
-  return out;
-}
-
-}  // namespace
-
-std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
-  return toOriginalOrder(tree, knn(tree, count, nullptr));
-}
-
-WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count) {
-  NeighbourLists lists;
-  const std::vector<double> hs = knn(tree, count, &lists);
-  const std::size_t n = tree.size();
-  const double* x = tree.x().data();
-  const double* y = tree.y().data();
-  const double* z = tree.z().data();
-  const double* m = tree.m().data();
-  std::vector<double> rho(n), a(n), gx(n), gy(n), gz(n);
-  // eq. (4), then eq. (3) in the gather form with each particle's own h, over its neighbour list.
-#pragma omp parallel
-  {
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double ih = 1.0 / hs[i];
-      const std::uint32_t* nb = &lists.ids[i * lists.stride];
-      double sum = m[i];  // the self term, f(0) = 1
-      for (std::uint32_t q = 0; q < lists.len[i]; ++q) {
-        const std::uint32_t j = nb[q];
-        const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-        sum += m[j] * splineF(std::sqrt(dx * dx + dy * dy + dz * dz) * ih);
-      }
-      rho[i] = sum * std::numbers::inv_pi * ih * ih * ih;
-      a[i] = eos.pressureOverRhoSquared(rho[i]);
-    }
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double ih = 1.0 / hs[i];
-      const std::uint32_t* nb = &lists.ids[i * lists.stride];
-      double sx = 0.0, sy = 0.0, sz = 0.0;
-      for (std::uint32_t q = 0; q < lists.len[i]; ++q) {
-        const std::uint32_t j = nb[q];
-        const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-        const double w = m[j] * (a[i] + a[j]) * splineGOverV(std::sqrt(dx * dx + dy * dy + dz * dz) * ih);
-        sx += w * dx;
-        sy += w * dy;
-        sz += w * dz;
-      }
-      const double scale = std::numbers::inv_pi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
-      gx[i] = sx * scale;
-      gy[i] = sy * scale;
-      gz[i] = sz * scale;
-    }
-  }
-  return inOriginalOrder(tree, toOriginalOrder(tree, hs), rho, lists.len, gx, gy, gz);
-}
 
 namespace {
 
