@@ -1,6 +1,7 @@
 #include "sphx/field_engine.hpp"
 
 #include "field_engine_internal.hpp"
+#include "radix_sort.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -56,16 +57,17 @@ BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t
   }
   m_order.resize(n);
   std::iota(m_order.begin(), m_order.end(), ParticleId{0});
-  std::sort(m_order.begin(), m_order.end(),
-            [&key](ParticleId a, ParticleId b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
-  std::vector<std::uint64_t> sortedKey(n);
+  std::vector<std::uint64_t> sortedKey = std::move(key);
+  detail::sortByKey(sortedKey, m_order);  // ties (coincident particles) by id
   m_x.resize(n);
   m_y.resize(n);
   m_z.resize(n);
   m_m.resize(n);
-  for (std::size_t s = 0; s < n; ++s) {
+  const auto count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t t = 0; t < count; ++t) {
+    const auto s = static_cast<std::size_t>(t);
     const auto i = static_cast<Eigen::Index>(m_order[s]);
-    sortedKey[s] = key[m_order[s]];
     m_x[s] = x(0, i);
     m_y[s] = x(1, i);
     m_z[s] = x(2, i);

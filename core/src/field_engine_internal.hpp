@@ -24,24 +24,35 @@ inline double splineGOverV(double v) {
   return v < 1.0 ? inner : outer;
 }
 
-// Back from curve order to the original order.
+// Back from curve order to the original order. The writes scatter over the whole array (a cache miss
+// each at large N), so the threads share them.
 template <class T>
 std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sorted) {
   std::vector<T> out(sorted.size());
-  for (std::size_t s = 0; s < sorted.size(); ++s) out[tree.order()[s]] = sorted[s];
+  const auto n = static_cast<std::ptrdiff_t>(sorted.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t s = 0; s < n; ++s) {
+    const auto k = static_cast<std::size_t>(s);
+    out[tree.order()[k]] = sorted[k];
+  }
   return out;
 }
 
 // The engine's results, computed in curve order, in the original order (h already is).
 inline WholeField inOriginalOrder(const BucketTree& tree, std::vector<double> h, const std::vector<double>& rho,
-                           const std::vector<std::uint32_t>& count, const std::vector<double>& gx,
-                           const std::vector<double>& gy, const std::vector<double>& gz) {
+                                  const std::vector<std::uint32_t>& count, const std::vector<double>& gx,
+                                  const std::vector<double>& gy, const std::vector<double>& gz) {
   WholeField out;
   out.h = std::move(h);
   out.rho = toOriginalOrder(tree, rho);
   out.neighbours = toOriginalOrder(tree, count);
   out.field.resize(3, static_cast<Eigen::Index>(tree.size()));
-  for (std::size_t s = 0; s < tree.size(); ++s) out.field.col(tree.order()[s]) = Vec3(gx[s], gy[s], gz[s]);
+  const auto n = static_cast<std::ptrdiff_t>(tree.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t s = 0; s < n; ++s) {
+    const auto k = static_cast<std::size_t>(s);
+    out.field.col(tree.order()[k]) = Vec3(gx[k], gy[k], gz[k]);
+  }
   return out;
 }
 

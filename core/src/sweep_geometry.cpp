@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "radix_sort.hpp"
 #include "sphx/sweep.hpp"
 
 namespace sphx {
@@ -43,33 +44,6 @@ namespace {
 double hForCount(const std::vector<double>& sortedR, std::size_t count) {
   count = std::clamp<std::size_t>(count, 1, sortedR.size() - 1);
   return hForNeighbourCount(sortedR[count - 1], sortedR[count]);
-}
-
-// Sorts (key, id) by key, equal keys keeping their order: a least-significant-digit radix sort over
-// 11-bit digits, skipping digits all keys share. The keys are the bits of d² ≥ 0, whose order as
-// unsigned integers is their order as doubles; ids come in increasing order, so ties end by id.
-// Several times faster than a comparison sort for the N distances of every probe.
-void sortByDistance(std::vector<std::uint64_t>& key, std::vector<ParticleId>& id) {
-  constexpr unsigned kBits = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
-  const std::size_t n = key.size();
-  std::vector<std::uint64_t> key2(n);
-  std::vector<ParticleId> id2(n);
-  std::vector<std::size_t> start(kBuckets);
-  for (unsigned shift = 0; shift < 64; shift += kBits) {
-    std::fill(start.begin(), start.end(), 0);
-    for (const std::uint64_t k : key) ++start[(k >> shift) & (kBuckets - 1)];
-    if (n == 0 || start[(key[0] >> shift) & (kBuckets - 1)] == n) continue;  // one digit for all
-    std::size_t sum = 0;
-    for (std::size_t& c : start) sum += std::exchange(c, sum);
-    for (std::size_t q = 0; q < n; ++q) {
-      const std::size_t at = start[(key[q] >> shift) & (kBuckets - 1)]++;
-      key2[at] = key[q];
-      id2[at] = id[q];
-    }
-    key.swap(key2);
-    id.swap(id2);
-  }
 }
 
 }  // namespace
@@ -108,7 +82,7 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
       key.push_back(std::bit_cast<std::uint64_t>(dx * dx + dy * dy + dz * dz));
       id.push_back(static_cast<ParticleId>(j));
     }
-    sortByDistance(key, id);  // by d², then by id
+    detail::sortByKey(key, id);  // by d², then by id
     nb.j = std::move(id);
     nb.d2.resize(key.size());
     nb.r.resize(key.size());
