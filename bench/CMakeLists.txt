@@ -5,6 +5,8 @@ target_link_libraries(sphx_bench_kernels PRIVATE sphx_core benchmark::benchmark)
 sphx_set_warnings(sphx_bench_kernels)
 # As in the core: the square-root loop vectorises only without errno.
 target_compile_options(sphx_bench_kernels PRIVATE -fno-math-errno)
+# BM_FmaLanes measures fused multiply-adds: a * m + c must contract to one (ISO C++ mode turns that off).
+set_source_files_properties(bench_kernels.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
 
 # The computation behind each slider of the explorer (display-free).
 add_executable(sphx_bench_scenes bench_scenes.cpp)

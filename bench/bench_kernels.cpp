@@ -1,8 +1,6 @@
 // Kernel and estimator micro-benchmarks: build/release/bench/sphx_bench_kernels
 #include <benchmark/benchmark.h>
 
-#include <immintrin.h>
-
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -97,48 +95,34 @@ void BM_VectorLanes(benchmark::State& state) {
 BENCHMARK(BM_VectorLanes<sqrtAll>)->Name("BM_SqrtLanes");
 BENCHMARK(BM_VectorLanes<divAll>)->Name("BM_DivLanes");
 
-// The machine's flop limit: fused multiply-adds on 12 independent register chains (more than the FMA
-// latency times the pipes, so nothing waits), in the widest vectors the machine has. Items are FMA
-// lanes (2 flops each). Multiplies and FMAs share these pipes, so their rate bounds every pair term.
-constexpr int kChains = 12;
-__attribute__((target("avx512f"))) double fmaChains512(std::int64_t reps) {
-  __m512d a[kChains];
-  for (int k = 0; k < kChains; ++k) a[k] = _mm512_set1_pd(1.0 + 1e-3 * k);
-  const __m512d m = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-6);
+// The machine's flop limit: fused multiply-adds on independent chains of 8 lanes (one AVX-512
+// register or two AVX2 ones; 6 chains cover the FMA latency times the pipes, so nothing waits), in the
+// widest vectors the machine has. Items are FMA lanes (2 flops each). Multiplies and FMAs share these
+// pipes, so their rate bounds every pair term. (This file is built with FMA contraction on.)
+using Lanes8 = double __attribute__((vector_size(64)));
+constexpr int kChains = 6;
+__attribute__((target_clones("avx512f", "arch=x86-64-v3", "default"))) double fmaChains(std::int64_t reps) {
+  Lanes8 a[kChains];
+  for (int k = 0; k < kChains; ++k) a[k] = Lanes8{} + (2.0 + k);  // away from the fixed point c / (1 − m) = 1
+  const Lanes8 m = Lanes8{} + 0.999999, c = Lanes8{} + 1e-6;
   for (std::int64_t r = 0; r < reps; ++r)
-    for (int k = 0; k < kChains; ++k) a[k] = _mm512_fmadd_pd(a[k], m, c);
-  __m512d s = a[0];
-  for (int k = 1; k < kChains; ++k) s = _mm512_add_pd(s, a[k]);
-  alignas(64) double out[8];
-  _mm512_store_pd(out, s);
-  return out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7];
-}
-__attribute__((target("avx2,fma"))) double fmaChains256(std::int64_t reps) {
-  __m256d a[kChains];
-  for (int k = 0; k < kChains; ++k) a[k] = _mm256_set1_pd(1.0 + 1e-3 * k);
-  const __m256d m = _mm256_set1_pd(0.999999), c = _mm256_set1_pd(1e-6);
-  for (std::int64_t r = 0; r < reps; ++r)
-    for (int k = 0; k < kChains; ++k) a[k] = _mm256_fmadd_pd(a[k], m, c);
-  __m256d s = a[0];
-  for (int k = 1; k < kChains; ++k) s = _mm256_add_pd(s, a[k]);
-  alignas(32) double out[4];
-  _mm256_store_pd(out, s);
-  return out[0] + out[1] + out[2] + out[3];
+    for (int k = 0; k < kChains; ++k) a[k] = a[k] * m + c;
+  double sum = 0.0;
+  for (int k = 0; k < kChains; ++k)
+    for (int l = 0; l < 8; ++l) sum += a[k][l];
+  return sum;
 }
 void BM_FmaLanes(benchmark::State& state) {
-  const bool wide = __builtin_cpu_supports("avx512f") != 0;
-  if (!wide && __builtin_cpu_supports("fma") == 0) {
-    state.SkipWithError("no FMA instructions on this machine");
-    return;
-  }
   constexpr std::int64_t kReps = 4096;
   for (auto _ : state) {
     std::int64_t reps = kReps;
     benchmark::DoNotOptimize(reps);  // else the pure call is hoisted out of the timing loop
-    benchmark::DoNotOptimize(wide ? fmaChains512(reps) : fmaChains256(reps));
+    benchmark::DoNotOptimize(fmaChains(reps));
   }
-  state.SetItemsProcessed(state.iterations() * kReps * kChains * (wide ? 8 : 4));
-  state.SetLabel(wide ? "AVX-512" : "AVX2");
+  state.SetItemsProcessed(state.iterations() * kReps * kChains * 8);
+  state.SetLabel(__builtin_cpu_supports("avx512f") != 0 ? "AVX-512"
+                 : __builtin_cpu_supports("fma") != 0   ? "AVX2 + FMA"
+                                                        : "no FMA: multiply and add");
 }
 BENCHMARK(BM_FmaLanes);
 
