@@ -41,6 +41,16 @@ inline double boxDistance2(const BucketTree::Node& a, const BucketTree::Node& b)
   return d2;
 }
 
+// The largest distance² from box a of any point in box b: per axis the farther of b's two faces.
+inline double farthestGap2(const BucketTree::Node& a, const BucketTree::Node& b) {
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double gap = std::max(0.0, std::max(a.min[k] - b.min[k], b.max[k] - a.max[k]));
+    d2 += gap * gap;
+  }
+  return d2;
+}
+
 }  // namespace
 
 BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize) {
@@ -120,7 +130,9 @@ void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std:
   while (top > 0) {
     const Node& node = m_nodes[static_cast<std::size_t>(stack[--top])];
     if (boxDistance2(a, node) >= r2) continue;
-    if (node.left < 0) {
+    // A node wholly within reach gives its whole range at once (its leaves would all pass), which spares
+    // the walk through the inside of the reach, where most of the particles are.
+    if (node.left < 0 || farthestGap2(a, node) < r2) {
       if (!ranges.empty() && ranges.back() == node.lo) {
         ranges.back() = node.hi;  // adjacent along the curve: one longer contiguous run
       } else {
