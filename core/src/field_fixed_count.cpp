@@ -43,6 +43,7 @@ struct NeighbourLists {
   std::size_t stride = 0;            // count: no particle has more neighbours than that
   std::vector<std::uint32_t> ids;    // particle s's list: ids[s·stride …], len[s] of them
   std::vector<std::uint32_t> len;
+  std::vector<double> kernelSum;     // Σ_j m_j f(r_sj/h_s) over the list and s itself, f of eq. (2)
 };
 
 // h for `count` neighbours of every particle (curve order) and, if `lists` is given, those neighbours.
@@ -57,6 +58,7 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
     lists->stride = count;
     lists->ids.resize(n * count);
     lists->len.assign(n, 0);
+    lists->kernelSum.resize(n);
   }
   std::atomic<long long> degenerate{-1};
   const auto& root = nodes[0];
@@ -177,14 +179,22 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
               if (lists != nullptr) {
                 // The others within 2h: all among the count + 1 nearest (2h < the (count+1)-th distance),
                 // taken in curve order, so the sums over them do not depend on the selection's order.
+                // The density's kernel sum is taken on the way, from the distances at hand.
                 const double support2 = (2.0 * h) * (2.0 * h);
+                const double ih = 1.0 / h;
+                const double* mass = tree.m().data();
                 std::uint32_t* out = &lists->ids[static_cast<std::size_t>(i) * count];
                 std::uint32_t m = 0;
+                double sum = mass[i];  // the self term, f(0) = 1
                 for (std::size_t k = 0; k < q; ++k) {
                   const std::uint32_t j = cidx[keptAt[k]];
-                  if (keptD2[k] < support2 && j != i && m < count) out[m++] = j;
+                  if (keptD2[k] < support2 && j != i && m < count) {
+                    out[m++] = j;
+                    sum += mass[j] * splineF(std::sqrt(keptD2[k]) * ih);
+                  }
                 }
                 lists->len[i] = m;
+                lists->kernelSum[i] = sum;
               }
               continue;
             }
@@ -219,20 +229,14 @@ WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, st
   const double* z = tree.z().data();
   const double* m = tree.m().data();
   std::vector<double> rho(n), a(n), gx(n), gy(n), gz(n);
-  // eq. (4), then eq. (3) in the gather form with each particle's own h, over its neighbour list.
+  // eq. (4) from the kernel sums the search took, then eq. (3) in the gather form with each particle's own h,
+  // over its neighbour list.
 #pragma omp parallel
   {
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       const double ih = 1.0 / hs[i];
-      const std::uint32_t* nb = &lists.ids[i * lists.stride];
-      double sum = m[i];  // the self term, f(0) = 1
-      for (std::uint32_t q = 0; q < lists.len[i]; ++q) {
-        const std::uint32_t j = nb[q];
-        const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-        sum += m[j] * splineF(std::sqrt(dx * dx + dy * dy + dz * dz) * ih);
-      }
-      rho[i] = sum * std::numbers::inv_pi * ih * ih * ih;
+      rho[i] = lists.kernelSum[i] * std::numbers::inv_pi * ih * ih * ih;
       a[i] = eos.pressureOverRhoSquared(rho[i]);
     }
 #pragma omp for schedule(static)
