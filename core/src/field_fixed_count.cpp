@@ -69,9 +69,9 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
   {
     std::vector<std::uint32_t> ranges, cidx;
     std::vector<double> cx, cy, cz, d2;
-    std::vector<double> keptD2, work;
+    std::vector<double> keptD2;
     std::vector<std::uint32_t> keptAt;
-    double guess2 = 0.0;  // (2h)² of the previous particle (along the curve): a good first cut
+    double guess2 = 0.0;  // the (count+1)-th distance² of the previous particle (along the curve): a first cut
     double bucketMax2 = 0.0, lastBucketMax2 = 0.0;  // the largest such value in this and the last bucket
 #pragma omp for schedule(dynamic, 4)
     for (std::size_t b = 0; b < buckets.size(); ++b) {
@@ -141,8 +141,8 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
           if (kept < want) {
             cut = inf;
             kept = c;
-          } else if (kept > 2 * want && cut < inf) {
-            const double over3 = 1.3 * static_cast<double>(want) / static_cast<double>(kept);
+          } else if (kept > want + want / 8 && cut < inf) {
+            const double over3 = 1.06 * static_cast<double>(want) / static_cast<double>(kept);
             const double narrower = cut * std::cbrt(over3 * over3);
             const std::size_t fewer = countBelow(d2.data(), c, narrower);
             if (fewer >= want) {
@@ -164,13 +164,13 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
               q += d2[k] < cut ? 1 : 0;
             }
             if (cut == inf) q = c;
-            work.assign(keptD2.begin(), keptD2.begin() + static_cast<std::ptrdiff_t>(q));
-            const auto mid = work.begin() + static_cast<std::ptrdiff_t>(count + 1);
-            std::nth_element(work.begin(), mid, work.end());
+            // Selected in place: the list below reads the distances through keptAt, still in order.
+            const auto mid = keptD2.begin() + static_cast<std::ptrdiff_t>(count + 1);
+            std::nth_element(keptD2.begin(), mid, keptD2.begin() + static_cast<std::ptrdiff_t>(q));
             const double outer2 = *mid;
             if (outer2 < reach * reach || c == n) {
               // Below position count+1 all values are smaller: the count-th is their largest.
-              const double inner2 = *std::max_element(work.begin(), mid);
+              const double inner2 = *std::max_element(keptD2.begin(), mid);
               const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
               hSorted[i] = h;
               guess2 = outer2;
@@ -188,9 +188,10 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
                 double sum = mass[i];  // the self term, f(0) = 1
                 for (std::size_t k = 0; k < q; ++k) {
                   const std::uint32_t j = cidx[keptAt[k]];
-                  if (keptD2[k] < support2 && j != i && m < count) {
+                  const double dj2 = d2[keptAt[k]];
+                  if (dj2 < support2 && j != i && m < count) {
                     out[m++] = j;
-                    sum += mass[j] * splineF(std::sqrt(keptD2[k]) * ih);
+                    sum += mass[j] * splineF(std::sqrt(dj2) * ih);
                   }
                 }
                 lists->len[i] = m;
