@@ -120,7 +120,8 @@ std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi, int bit, cons
   return id;
 }
 
-void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std::uint32_t>& ranges) const {
+void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std::uint32_t>& ranges,
+                            std::uint32_t from) const {
   ranges.clear();
   const Node& a = m_nodes[static_cast<std::size_t>(bucket)];
   const double r2 = radius * radius;
@@ -129,14 +130,15 @@ void BucketTree::rangesNear(std::int32_t bucket, double radius, std::vector<std:
   stack[top++] = 0;
   while (top > 0) {
     const Node& node = m_nodes[static_cast<std::size_t>(stack[--top])];
-    if (boxDistance2(a, node) >= r2) continue;
+    if (node.hi <= from || boxDistance2(a, node) >= r2) continue;
     // A node wholly within reach gives its whole range at once (its leaves would all pass), which spares
     // the walk through the inside of the reach, where most of the particles are.
     if (node.left < 0 || farthestGap2(a, node) < r2) {
-      if (!ranges.empty() && ranges.back() == node.lo) {
+      const std::uint32_t lo = std::max(node.lo, from);
+      if (!ranges.empty() && ranges.back() == lo) {
         ranges.back() = node.hi;  // adjacent along the curve: one longer contiguous run
       } else {
-        ranges.push_back(node.lo);
+        ranges.push_back(lo);
         ranges.push_back(node.hi);
       }
       continue;
@@ -259,17 +261,6 @@ struct Candidates {
   }
 };
 
-// The part of `ranges` from sorted index `from` on: earlier buckets already visited those pairs.
-void clipRanges(std::vector<std::uint32_t>& ranges, std::uint32_t from) {
-  std::size_t kept = 0;
-  for (std::size_t r = 0; r < ranges.size(); r += 2) {
-    if (ranges[r + 1] <= from) continue;
-    ranges[kept++] = std::max(ranges[r], from);
-    ranges[kept++] = ranges[r + 1];
-  }
-  ranges.resize(kept);
-}
-
 // One h for every particle: pairs visited once (symmetric forms), per-thread accumulators reduced after.
 void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, std::vector<double>& rho,
                        std::vector<double>& a, std::vector<double>& gx, std::vector<double>& gy,
@@ -295,8 +286,7 @@ void wholeFieldUniform(const BucketTree& tree, const Polytrope& eos, double h, s
     for (std::size_t b = 0; b < buckets.size(); ++b) {
       const auto& node = nodes[static_cast<std::size_t>(buckets[b])];
       std::vector<std::uint32_t>& ranges = bucketRanges[b];
-      tree.rangesNear(buckets[b], 2.0 * h, ranges);
-      clipRanges(ranges, node.lo);
+      tree.rangesNear(buckets[b], 2.0 * h, ranges, node.lo);  // earlier particles visited these pairs already
       cand.gather(tree, ranges, nullptr, true);
       const std::size_t c = cand.index.size();
       for (std::uint32_t q = 0; q < node.hi - node.lo; ++q) {

@@ -32,8 +32,10 @@ class BucketTree {
   };
   const std::vector<Node>& nodes() const noexcept { return m_nodes; }
   const std::vector<std::int32_t>& buckets() const noexcept { return m_buckets; }
-  // The sorted-index ranges of every particle within `radius` of the node's box, merged where adjacent.
-  void rangesNear(std::int32_t node, double radius, std::vector<std::uint32_t>& ranges) const;
+  // The sorted-index ranges of every particle with index ≥ from within `radius` of the node's box, in
+  // curve order, merged where adjacent.
+  void rangesNear(std::int32_t node, double radius, std::vector<std::uint32_t>& ranges,
+                  std::uint32_t from = 0) const;
   // The largest nodes whose box diagonal is at most maxDiagonal(node id) (or buckets, where even those
   // are larger), in curve order: they cover every particle once.
   template <class F>
