@@ -2,10 +2,12 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <map>
 #include <cstdint>
 #include <vector>
 
 #include "sphx/estimators.hpp"
+#include "sphx/field_engine.hpp"
 #include "sphx/sampler.hpp"
 
 namespace {
@@ -72,6 +74,47 @@ void BM_WholeFieldFixedNeighbours(benchmark::State& state) {
 BENCHMARK(BM_WholeFieldFixedNeighbours)->Arg(64)->Arg(1000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
+
+// The (count+1)-th nearest neighbour of every particle, the search of usual SPH: nanoflann's k-d tree
+// (one query per particle) against the engine's bucket search (fixedNeighbourH), on the same particles,
+// both threads, tree builds included.
+const Positions& plummer(std::size_t n) {
+  static std::map<std::size_t, Positions> samples;
+  auto it = samples.find(n);
+  if (it == samples.end()) it = samples.emplace(n, samplePlummer(PlummerModel(0.25), n, 1)).first;
+  return it->second;
+}
+void BM_KnnNanoflann(benchmark::State& state) {
+  const Positions& x = plummer(static_cast<std::size_t>(state.range(0)));
+  const auto n = static_cast<std::ptrdiff_t>(x.cols());
+  for (auto _ : state) {
+    const NeighbourIndex index(x);
+    double sum = 0.0;
+#pragma omp parallel reduction(+ : sum)
+    {
+      std::vector<Neighbour> out;
+#pragma omp for schedule(dynamic, 256)
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        index.nearest(x.col(i), 66, out);  // the particle itself and 65 others
+        sum += out.back().dist2;
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_KnnNanoflann)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_KnnEngine(benchmark::State& state) {
+  const Positions& x = plummer(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    const BucketTree tree(x, Eigen::VectorXd::Ones(x.cols()));
+    const std::vector<double> h = fixedNeighbourH(tree, 64);
+    benchmark::DoNotOptimize(h.data());
+  }
+  state.SetItemsProcessed(state.iterations() * x.cols());
+}
+BENCHMARK(BM_KnnEngine)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The two slow operations of every pair term: the square root (density and force) and the division
 // (force), in the widest vectors the machine has, on data in the first-level cache. Items are lanes:
