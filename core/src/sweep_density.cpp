@@ -54,24 +54,43 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void distancesFrom(
 }
 
 // Each distance into its exact bin (the guess raised against the boundaries) and its mass-weighted
-// moments into one of kCopies interleaved histograms.
+// moments into one of kCopies interleaved histograms; unweighted where mass is null (equal masses, which
+// the caller applies once per bin: a load and four multiplies fewer per distance).
 constexpr std::size_t kCopies = 4;
-__attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
-    const double* __restrict d2buf, const double* __restrict rbuf, const std::int32_t* __restrict guess,
-    const double* __restrict mass, std::size_t n, const double* __restrict upper, std::int32_t nbi,
-    Moments* __restrict copies) {
+template <bool kWeighted>
+__attribute__((always_inline)) inline void binMomentsOf(const double* __restrict d2buf, const double* __restrict rbuf,
+                                                        const std::int32_t* __restrict guess,
+                                                        const double* __restrict mass, std::size_t n,
+                                                        const double* __restrict upper, std::int32_t nbi,
+                                                        Moments* __restrict copies) {
   for (std::size_t l = 0; l < n; ++l) {
     const double d2 = d2buf[l];
     auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
     while (d2 >= upper[i]) ++i;  // from below to the exact bin; the infinite last bound ends the loop
     Moments& h = copies[i * kCopies + (l % kCopies)];
-    const double ml = mass[l];
     const double r = rbuf[l];
-    h.c += ml;
-    h.s1 += ml * r;
-    h.s2 += ml * d2;
-    h.s3 += ml * r * d2;
+    if constexpr (kWeighted) {
+      const double ml = mass[l];
+      h.c += ml;
+      h.s1 += ml * r;
+      h.s2 += ml * d2;
+      h.s3 += ml * r * d2;
+    } else {
+      h.c += 1.0;
+      h.s1 += r;
+      h.s2 += d2;
+      h.s3 += r * d2;
+    }
   }
+}
+__attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
+    const double* __restrict d2buf, const double* __restrict rbuf, const std::int32_t* __restrict guess,
+    const double* __restrict mass, std::size_t n, const double* __restrict upper, std::int32_t nbi,
+    Moments* __restrict copies) {
+  if (mass != nullptr)
+    binMomentsOf<true>(d2buf, rbuf, guess, mass, n, upper, nbi, copies);
+  else
+    binMomentsOf<false>(d2buf, rbuf, guess, mass, n, upper, nbi, copies);
 }
 
 }  // namespace
@@ -98,7 +117,10 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
   const double* pxd = px.data();
   const double* pyd = py.data();
   const double* pzd = pz.data();
-  const double* massd = mass.data();
+  // Equal masses (the usual case): unweighted moments, scaled by the one mass per bin below.
+  const bool equalMasses = (mass.array() == mass[0]).all();
+  const double* massd = equalMasses ? nullptr : mass.data();
+  const double binMass = equalMasses ? mass[0] : 1.0;
 
   DensityTable t;
   t.layout = SweepTableLayout{n, kCount};
@@ -133,7 +155,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
           sum.s2 += part.s2;
           sum.s3 += part.s3;
         }
-        hist[i] = sum;
+        hist[i] = {binMass * sum.c, binMass * sum.s1, binMass * sum.s2, binMass * sum.s3};
       }
       // Prefix sums: hist[i] then holds the moments of every distance below h_i (i ≥ 0 … boundary i).
       for (std::size_t i = 1; i < hist.size(); ++i) {

@@ -86,6 +86,22 @@ TEST(Sweep, DensityTableMatchesOracleAtEveryGridValue) {
   }
 }
 
+// Unequal masses take the weighted binning (equal ones are binned unweighted and scaled per bin).
+TEST(Sweep, DensityTableWithUnequalMassesMatchesOracle) {
+  Study s(smallStudy());
+  const HGrid& grid = s.geometry().grid;
+  const Positions& x = s.particles().positions();
+  Eigen::VectorXd m(x.cols());
+  for (Eigen::Index j = 0; j < m.size(); ++j) m[j] = 1e-3 * (1.0 + 0.5 * std::sin(0.7 * static_cast<double>(j)));
+  const ParticleSet ps(x, m);
+  const DensityTable t = buildDensityTable(ps, grid);
+  for (std::size_t k = 0; k < grid.size(); k += 7) {
+    const std::vector<double> rho = oracle::density(x, m, std::vector<double>(ps.size(), grid.h(k)));
+    for (std::size_t j = 0; j < ps.size(); j += 13)
+      EXPECT_NEAR(std::exp(t.lnRhoAt(k, j)) / rho[j], 1.0, 1e-12) << "k " << k << " j " << j;
+  }
+}
+
 TEST(Sweep, DensitySlopeMatchesFiniteDifferences) {
   Study s(smallStudy());
   const DensityTable& t = s.densities();
