@@ -124,8 +124,9 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
 
   DensityTable t;
   t.layout = SweepTableLayout{n, kCount};
-  t.lnRho.assign(t.layout.size(), 0.0);
-  t.slope.assign(t.layout.size(), 0.0);
+  // Every entry is written below (a cancelled table is thrown away), so the tables are not zeroed first.
+  t.lnRho.resize(t.layout.size());
+  t.slope.resize(t.layout.size());
 #pragma omp parallel
   {
     // kCopies interleaved histograms, so consecutive distances in one bin do not wait on each other's
