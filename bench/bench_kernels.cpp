@@ -27,13 +27,20 @@ void BM_CubicSplineEvaluate(benchmark::State& state) {
 }
 BENCHMARK(BM_CubicSplineEvaluate);
 
+// The benchmarks' Plummer samples (r_c = 0.25, seed 1), one per N, drawn once.
+const Positions& plummer(std::size_t n) {
+  static std::map<std::size_t, Positions> samples;
+  auto it = samples.find(n);
+  if (it == samples.end()) it = samples.emplace(n, samplePlummer(PlummerModel(0.25), n, 1)).first;
+  return it->second;
+}
 const ParticleSet& plummer10k() {
-  static const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(0.25), 10000, 1), 1.0);
+  static const ParticleSet ps = ParticleSet::equalMass(plummer(10000), 1.0);
   return ps;
 }
 
 void BM_TreeBuild(benchmark::State& state) {
-  const Positions x = samplePlummer(PlummerModel(0.25), static_cast<std::size_t>(state.range(0)), 1);
+  const Positions& x = plummer(static_cast<std::size_t>(state.range(0)));
   std::vector<Neighbour> out;
   for (auto _ : state) {
     const NeighbourIndex index(x);
@@ -78,12 +85,6 @@ BENCHMARK(BM_WholeFieldFixedNeighbours)->Arg(64)->Arg(1000)->Unit(benchmark::kMi
 // The (count+1)-th nearest neighbour of every particle, the search of usual SPH: nanoflann's k-d tree
 // (one query per particle) against the engine's bucket search (fixedNeighbourH), on the same particles,
 // both threads, tree builds included.
-const Positions& plummer(std::size_t n) {
-  static std::map<std::size_t, Positions> samples;
-  auto it = samples.find(n);
-  if (it == samples.end()) it = samples.emplace(n, samplePlummer(PlummerModel(0.25), n, 1)).first;
-  return it->second;
-}
 void BM_KnnNanoflann(benchmark::State& state) {
   const Positions& x = plummer(static_cast<std::size_t>(state.range(0)));
   const auto n = static_cast<std::ptrdiff_t>(x.cols());

@@ -32,24 +32,19 @@ std::uint64_t spread(std::uint64_t v) {
   return v;
 }
 
-inline double boxDistance2(const BucketTree::Node& a, const BucketTree::Node& b) {
+// Σ_k max(0, a.min_k − low_k, high_k − a.max_k)²: how far outside box a the faces low and high lie.
+inline double outside2(const BucketTree::Node& a, const double* low, const double* high) {
   double d2 = 0.0;
   for (int k = 0; k < 3; ++k) {
-    const double gap = std::max(0.0, std::max(a.min[k] - b.max[k], b.min[k] - a.max[k]));
+    const double gap = std::max(0.0, std::max(a.min[k] - low[k], high[k] - a.max[k]));
     d2 += gap * gap;
   }
   return d2;
 }
-
+// The smallest distance² between boxes a and b: b's near faces.
+inline double boxDistance2(const BucketTree::Node& a, const BucketTree::Node& b) { return outside2(a, b.max, b.min); }
 // The largest distance² from box a of any point in box b: per axis the farther of b's two faces.
-inline double farthestGap2(const BucketTree::Node& a, const BucketTree::Node& b) {
-  double d2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double gap = std::max(0.0, std::max(a.min[k] - b.min[k], b.max[k] - a.max[k]));
-    d2 += gap * gap;
-  }
-  return d2;
-}
+inline double farthestGap2(const BucketTree::Node& a, const BucketTree::Node& b) { return outside2(a, b.min, b.max); }
 
 }  // namespace
 

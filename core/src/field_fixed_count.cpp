@@ -67,7 +67,7 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
   const double minReach = std::max(rootSize, 1e-300) * 1e-6;
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, cidx;
+    std::vector<std::uint32_t> ranges, cidx, pending, again;
     std::vector<double> cx, cy, cz, d2;
     std::vector<double> keptD2;
     std::vector<std::uint32_t> keptAt;
@@ -93,7 +93,7 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
                                   : std::cbrt(3.0 * static_cast<double>(count + 2) / (4.0 * std::numbers::pi * density)) +
                                         std::sqrt(diag2);
       if (!(reach > minReach) || !std::isfinite(reach)) reach = minReach;  // one particle, or coincident ones
-      std::vector<std::uint32_t> pending(node.hi - node.lo);
+      pending.resize(node.hi - node.lo);
       std::iota(pending.begin(), pending.end(), node.lo);
       bool grown = false;
       while (!pending.empty()) {
@@ -123,7 +123,7 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
           at += len;
         }
         d2.resize(c);
-        std::vector<std::uint32_t> again;
+        again.clear();
         for (const std::uint32_t i : pending) {
           squaredDistances(tree.x()[i], tree.y()[i], tree.z()[i], cx.data(), cy.data(), cz.data(), c, d2.data());
           // A cut below which lie at least count + 2 values (the particle itself and count + 1 others),
@@ -163,7 +163,6 @@ std::vector<double> knn(const BucketTree& tree, std::size_t count, NeighbourList
               keptAt[q] = static_cast<std::uint32_t>(k);
               q += d2[k] < cut ? 1 : 0;
             }
-            if (cut == inf) q = c;
             // Selected in place: the list below reads the distances through keptAt, still in order.
             const auto mid = keptD2.begin() + static_cast<std::ptrdiff_t>(count + 1);
             std::nth_element(keptD2.begin(), mid, keptD2.begin() + static_cast<std::ptrdiff_t>(q));
