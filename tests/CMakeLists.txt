@@ -4,6 +4,7 @@ include(GoogleTest)
 # Display-free tests of the core: physics against analytic values, limits and a brute-force oracle.
 add_executable(sphx_core_tests
   oracle/brute_force.cpp
+  oracle/test_global_optimum.cpp
   core/test_kernel.cpp
   core/test_plummer.cpp
   core/test_sampler.cpp

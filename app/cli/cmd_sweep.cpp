@@ -22,6 +22,9 @@ struct SweepArgs {
   std::size_t hValues = 200;
   std::string out;
   std::string optima;
+  std::string crossings;
+  std::string window = "0:100";
+  std::string emodChoice = "lowest-er";
 };
 
 void writeOptimum(std::ostream& os, const Optimum& o) {
@@ -38,6 +41,7 @@ void runSweep(const SweepArgs& a) {
   p.gamma = a.gamma;
   p.mass = a.mass;
   p.hValues = a.hValues;
+  p.optimum = optimumOptions(a.window, a.emodChoice);
   if (n < 3) throw UsageError(a.particles + " has " + std::to_string(n) + " particles; a sweep needs at least 3");
   if (!a.probes.empty()) {
     p.probes = ExplicitProbes{parseProbeIds(a.probes, n, a.particles)};
@@ -52,6 +56,7 @@ void runSweep(const SweepArgs& a) {
 
   AtomicOutput out(a.out);
   std::unique_ptr<AtomicOutput> opt = a.optima.empty() ? nullptr : std::make_unique<AtomicOutput>(a.optima);
+  std::unique_ptr<AtomicOutput> cross = a.crossings.empty() ? nullptr : std::make_unique<AtomicOutput>(a.crossings);
   const auto& optima = study.optima();
   const auto& curves = study.curves();
   const SweepGeometry& g = study.geometry();
@@ -70,17 +75,31 @@ void runSweep(const SweepArgs& a) {
   if (opt) {
     std::ostream& o = opt->stream();
     o << "id,shell,r,r_over_rc,h_Er,n_ngb_Er,E_r_at_Er,E_mod_at_Er,E_dir_at_Er,cos_theta_at_Er,flags_Er,"
-         "h_Emod,n_ngb_Emod,E_r_at_Emod,E_mod_at_Emod,E_dir_at_Emod,cos_theta_at_Emod,flags_Emod\n";
+         "h_Emod,n_ngb_Emod,E_r_at_Emod,E_mod_at_Emod,E_dir_at_Emod,cos_theta_at_Emod,flags_Emod,"
+         "nn_window,emod_choice,h_Er_global,n_ngb_Er_global,E_r_at_Er_global,h_Emod_global,n_ngb_Emod_global,"
+         "crossings\n";
     for (std::size_t q = 0; q < optima.size(); ++q) {
       const double r = study.particles().positions().col(probes.ids[q]).norm();
       o << probes.ids[q] << ',' << probes.shell[q] << ',' << formatNumber(r) << ',' << formatNumber(r / a.rc);
       writeOptimum(o, optima[q].byEr);
       writeOptimum(o, optima[q].byEmod);
-      o << '\n';
+      const ProbeOptima& po = optima[q];
+      o << ',' << windowText(p.optimum.window) << ',' << modulusChoiceName(p.optimum.modulus) << ','
+        << formatNumber(po.globalEr.h) << ',' << po.globalEr.nNgb << ',' << formatNumber(po.globalEr.errors.eR) << ','
+        << formatNumber(po.globalEmod.h) << ',' << po.globalEmod.nNgb << ',' << po.crossings.size() << '\n';
     }
+  }
+  if (cross) {
+    std::ostream& o = cross->stream();
+    o << "id,h,n_ngb,E_r,E_dir\n";
+    for (std::size_t q = 0; q < optima.size(); ++q)
+      for (const Crossing& c : optima[q].crossings)
+        o << probes.ids[q] << ',' << formatNumber(c.h) << ',' << c.nNgb << ',' << formatNumber(c.eR) << ','
+          << formatNumber(c.eDir) << '\n';
   }
   out.commit();
   if (opt) opt->commit();
+  if (cross) cross->commit();
 }
 }  // namespace
 
@@ -98,11 +117,16 @@ void addSweepCommand(CLI::App& app) {
                      ->capture_default_str();
   auto* ids = cmd->add_option("--probes", args->probes, "instead: comma-separated 0-based particle ids");
   shells->excludes(ids);
-  cmd->add_option("--h-values", args->hValues, "log-spaced h values from ~1 neighbour to ~50 % of N")
+  cmd->add_option("--h-values", args->hValues,
+                  "log-spaced h values from below the first neighbour to ~50 % of N (the curves go on at the same "
+                  "spacing until E_r provably cannot fall lower)")
       ->check(CLI::Range(2, 100000))
       ->capture_default_str();
   cmd->add_option("--out", args->out, "curves CSV: one row per (probe, h)")->required();
   cmd->add_option("--optima", args->optima, "optima CSV: one row per probe");
+  cmd->add_option("--crossings", args->crossings,
+                  "CSV of every crossing |a| = |e| (E_mod = 0) of each probe: id,h,n_ngb,E_r,E_dir");
+  addOptimumOptions(*cmd, args->window, args->emodChoice);
   cmd->callback([args] { runSweep(*args); });
 }
 

@@ -76,6 +76,29 @@ IdList parseProbeIds(const std::string& text, std::size_t n, const std::string& 
   return ids;
 }
 
+OptimumOptions optimumOptions(const std::string& window, const std::string& emodChoice) {
+  OptimumOptions o;
+  try {
+    o.window = parseNeighbourWindow(window);
+    o.modulus = parseModulusChoice(emodChoice);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return o;
+}
+
+void addOptimumOptions(CLI::App& cmd, std::string& window, std::string& emodChoice) {
+  cmd.add_option("--nn-window", window,
+                 "take the optima over the h whose neighbour count lies in LO:HI % of N (the global optimum is "
+                 "still reported, and flagged outside_window when it lies outside)")
+      ->capture_default_str();
+  cmd.add_option("--emod-choice", emodChoice,
+                 "which crossing |a| = |e| is the E_mod-optimal h: lowest-er (lowest E_r among the crossings), "
+                 "smallest-h (the first) or nearest-er (nearest in ln h to the E_r optimum)")
+      ->check(CLI::IsMember({"lowest-er", "smallest-h", "nearest-er"}))
+      ->capture_default_str();
+}
+
 void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {
   auto* rc = cmd.add_option("--rc", opts.rc, "Plummer radius r_c of eq. (12)")->transform(positiveReal());
   if (rcRequired) rc->required(); else rc->capture_default_str();

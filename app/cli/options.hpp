@@ -5,6 +5,7 @@
 #include <string>
 
 #include "sphx/plummer.hpp"
+#include "sphx/sweep.hpp"
 #include "sphx/types.hpp"
 
 namespace sphx::cli {
@@ -25,6 +26,11 @@ CLI::Validator positiveReal();
 IdList parseIdList(const std::string& text);
 // --probes for a file of n particles: parseIdList, and every id below n (the message names `source`).
 IdList parseProbeIds(const std::string& text, std::size_t n, const std::string& source);
+
+// --nn-window LO:HI and --emod-choice NAME as the core's options; UsageError for a bad window.
+OptimumOptions optimumOptions(const std::string& window, const std::string& emodChoice);
+// Adds --nn-window and --emod-choice (help, defaults and the choice's names) to a command.
+void addOptimumOptions(CLI::App& cmd, std::string& window, std::string& emodChoice);
 
 // The Plummer model's options, shared by every command that needs one.
 struct ModelOptions {

@@ -47,8 +47,8 @@ struct Study::Stages {
   Stage<std::tuple<std::uint64_t, std::size_t>, SweepGeometry> geometry;
   Stage<std::uint64_t, DensityTable> densities;
   Stage<std::tuple<std::uint64_t, double, double>, PressureTable> pressure;
-  Stage<std::tuple<std::uint64_t, double, double>, std::vector<ProbeCurves>> curves;
-  Stage<std::uint64_t, std::vector<ProbeOptima>> optima;
+  Stage<std::tuple<std::uint64_t, double, double, NeighbourWindow>, std::vector<ProbeCurves>> curves;
+  Stage<std::tuple<std::uint64_t, OptimumOptions>, std::vector<ProbeOptima>> optima;
   Stage<std::tuple<std::uint64_t, double, ModulusRule>, std::vector<DoubleKernelEstimate>> doubleKernel;
 };
 
@@ -63,6 +63,8 @@ void Study::setParams(const StudyParams& p) {
   requirePositive(p.ratio, "the kernel ratio k");
   if (p.n < 3) throw std::invalid_argument("a study needs N >= 3");
   if (p.hValues < 2) throw std::invalid_argument("a study needs at least 2 values of h");
+  if (!(p.optimum.window.lo >= 0.0 && p.optimum.window.lo < p.optimum.window.hi && p.optimum.window.hi <= 100.0))
+    throw std::invalid_argument("the neighbour window must satisfy 0 <= LO < HI <= 100 (% of N)");
   if (const auto* c = std::get_if<ModulusFromCount>(&p.modulus); c != nullptr && c->neighbours == 0)
     throw std::invalid_argument("the modulus neighbour count must be >= 1");
   m_params = p;
@@ -124,14 +126,16 @@ Vec3 Study::fieldAt(std::size_t p, double h) { return sweepFieldAt(context(), p,
 
 const std::vector<ProbeCurves>& Study::curves() {
   const SweepContext c = context();
-  return m_stages->curves.get(std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass),
-                              m_counts.curves, [&] { return computeCurves(c, m_stages->model, m_cancel); });
+  return m_stages->curves.get(
+      std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window),
+      m_counts.curves, [&] { return computeCurves(c, m_stages->model, m_params.optimum.window, m_cancel); });
 }
 
 const std::vector<ProbeOptima>& Study::optima() {
   const std::vector<ProbeCurves>& cv = curves();
   const SweepContext c = context();
-  return m_stages->optima.get(m_stages->curves.generation, m_counts.optima, [&] { return findOptima(c, cv, m_cancel); });
+  return m_stages->optima.get(std::make_tuple(m_stages->curves.generation, m_params.optimum), m_counts.optima,
+                              [&] { return findOptima(c, cv, m_params.optimum, m_cancel); });
 }
 
 const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {

@@ -124,7 +124,8 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
 
   DensityTable t;
   t.layout = SweepTableLayout{n, kCount};
-  // Every entry is written below (a cancelled table is thrown away), so the tables are not zeroed first.
+  // Every entry is written below, the lanes past the last grid value with 0 (a cancelled table is thrown
+  // away), so the tables are not zeroed first.
   t.lnRho.resize(t.layout.size());
   t.slope.resize(t.layout.size());
 #pragma omp parallel
@@ -180,6 +181,8 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
       }
       detail::logOf(rho.data(), lnRho.data(), kCount);
       for (std::size_t k = 0; k < kCount; ++k) t.lnRho[t.layout.index(k, j)] = lnRho[k];
+      for (std::size_t k = kCount; k < t.layout.blocks() * kSweepBlock; ++k)  // the lanes past the grid hold 0
+        t.lnRho[t.layout.index(k, j)] = t.slope[t.layout.index(k, j)] = 0.0;
     }
   }
   poll.finish();

@@ -1,29 +1,28 @@
-// The γ-dependent stages of the sweep: P/ρ², the field on and between grid values, curves and optima.
+// The γ-dependent stages of the sweep: P/ρ², the field on and between grid values, and the curves with
+// their tail bound. The optimum search is in sweep_optima.cpp.
 #include <algorithm>
-#include <boost/math/tools/minima.hpp>
-#include <boost/math/tools/roots.hpp>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <tuple>
 
 #include "sphx/sweep.hpp"
+#include "sweep_internal.hpp"
 #include "vector_math.hpp"
 
 namespace sphx {
 
 namespace {
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-// Brent's tolerance is 2^(1−bits) relative to h/h_k ≈ 1; converged to about 2.5× that: 6e-4 < 1e-3.
-constexpr int kBrentBits = 13;
-// The extension goes on until both minima lie this many grid values behind the last one evaluated.
-constexpr std::size_t kInteriorMargin = 3;
 }  // namespace
 
 std::string optimumFlagNames(std::uint32_t flags) {
   std::string s;
-  for (const auto& [bit, name] : {std::pair{kOptimumAtLowEdge, "low_edge"}, std::pair{kOptimumAtHighEdge, "high_edge"},
-                                  std::pair{kOptimumUndefined, "undefined"}})
+  for (const auto& [bit, name] :
+       {std::pair{kOptimumAtLowEdge, "low_edge"}, std::pair{kOptimumAtHighEdge, "high_edge"},
+        std::pair{kOptimumUndefined, "undefined"}, std::pair{kOptimumFewNeighbours, "few_neighbours"},
+        std::pair{kOptimumAllInside, "all_inside"}, std::pair{kOptimumOutsideWindow, "outside_window"},
+        std::pair{kOptimumUnproven, "unproven"}})
     if ((flags & bit) != 0U) s.append(s.empty() ? "" : "|").append(name);
   const std::uint32_t errors = flags & 0xffU;
   if (errors != 0U) s.append(s.empty() ? "" : "|").append(errorFlagNames(errors));
@@ -114,88 +113,104 @@ std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
   return static_cast<std::uint32_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), s2) - nb.d2.begin());
 }
 
-namespace {
-
-// A = K ρ^(γ−2) over one grid cell [h_k, h_{k+1}) of a probe, for the probe and its `count` nearest
-// neighbours: the node values and the products value × d ln ρ/d ln h at both ends, four contiguous
-// doubles each, so that many evaluations inside one cell (Brent's) stream them instead of gathering.
-struct CellTerms {
-  std::size_t k = HGrid::npos;
-  double self[4] = {};
-  std::vector<double> terms;  // 4 per neighbour, nearest first
-};
+namespace detail {
 
 void fillCellTerms(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) {
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
   const SweepTableLayout& layout = c.pressure.layout;
   const double* a = c.pressure.a.data();
   const double* s = c.density.slope.data();
-  const auto put = [&](std::size_t j, double* at) {
-    const std::size_t i0 = layout.index(k, j), i1 = layout.index(k + 1, j);
-    at[0] = a[i0];
-    at[1] = a[i0] * s[i0];
-    at[2] = a[i1];
-    at[3] = a[i1] * s[i1];
-  };
   out.k = k;
-  put(nb.id, out.self);
-  out.terms.resize(4 * count);
-  for (std::size_t q = 0; q < count; ++q) put(nb.j[q], &out.terms[4 * q]);
+  {
+    const std::size_t i0 = layout.index(k, nb.id), i1 = layout.index(k + 1, nb.id);
+    out.self[0] = a[i0];
+    out.self[1] = a[i0] * s[i0];
+    out.self[2] = a[i1];
+    out.self[3] = a[i1] * s[i1];
+  }
+  for (auto* v : {&out.a0, &out.as0, &out.a1, &out.as1}) v->resize(count);
+  for (std::size_t q = 0; q < count; ++q) {
+    const std::size_t i0 = layout.index(k, nb.j[q]), i1 = layout.index(k + 1, nb.j[q]);
+    out.a0[q] = a[i0];
+    out.as0[q] = a[i0] * s[i0];
+    out.a1[q] = a[i1];
+    out.as1[q] = a[i1] * s[i1];
+  }
 }
 
-// eq. (3) at h inside the cell of `cell`: A by cubic Hermite in t = ln h over [ln h_k, ln h_{k+1}], of
-// width Δ = ln 2 / m, from its node values and its slopes (γ − 2)·A·d ln ρ/d ln h.
+namespace {
+
+// Σ_q (A_i + A_q) f'(r_q/h) m_q u_q over q < count, A_q = w·(a0, as0, a1, as1)_q: lane l of one 8-lane
+// vector adds the terms q ≡ l (mod 8) in the order of q, and the lanes are added in order at the end, so
+// every ISA gives the same sum. Built for AVX-512, AVX2 and baseline x86-64.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void cellSum(
+    const ProbeNeighbourhood& nb, const CellTerms& cell, std::size_t count, double ai, const double w[4], double ih,
+    double out[3]) {
+  Block sx = {}, sy = {}, sz = {};
+  const Block zero = {};
+  const std::size_t full = count - count % kSweepBlock;
+  Block r, a0, as0, a1, as1, mx, my, mz;
+  for (std::size_t q = 0; q < count; q += kSweepBlock) {
+    if (q < full) {
+      __builtin_memcpy(&r, &nb.r[q], sizeof r);
+      __builtin_memcpy(&a0, &cell.a0[q], sizeof a0);
+      __builtin_memcpy(&as0, &cell.as0[q], sizeof as0);
+      __builtin_memcpy(&a1, &cell.a1[q], sizeof a1);
+      __builtin_memcpy(&as1, &cell.as1[q], sizeof as1);
+      __builtin_memcpy(&mx, &nb.mux[q], sizeof mx);
+      __builtin_memcpy(&my, &nb.muy[q], sizeof my);
+      __builtin_memcpy(&mz, &nb.muz[q], sizeof mz);
+    } else {  // the last terms; the unused lanes lie outside every support (f' = 0)
+      for (std::size_t l = 0; l < kSweepBlock; ++l) {
+        const bool used = q + l < count;
+        r[l] = used ? nb.r[q + l] : 4.0 / ih;
+        a0[l] = used ? cell.a0[q + l] : 0.0;
+        as0[l] = used ? cell.as0[q + l] : 0.0;
+        a1[l] = used ? cell.a1[q + l] : 0.0;
+        as1[l] = used ? cell.as1[q + l] : 0.0;
+        mx[l] = used ? nb.mux[q + l] : 0.0;
+        my[l] = used ? nb.muy[q + l] : 0.0;
+        mz[l] = used ? nb.muz[q + l] : 0.0;
+      }
+    }
+    const Block v = r * ih;
+    const Block t = 2.0 - v;
+    const Block fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : v < 2.0 ? -0.75 * t * t : zero;
+    const Block wt = (ai + (w[0] * a0 + w[1] * as0 + w[2] * a1 + w[3] * as1)) * fp;
+    sx += wt * mx;
+    sy += wt * my;
+    sz += wt * mz;
+  }
+  out[0] = out[1] = out[2] = 0.0;
+  for (std::size_t l = 0; l < kSweepBlock; ++l) {
+    out[0] += sx[l];
+    out[1] += sy[l];
+    out[2] += sz[l];
+  }
+}
+
+}  // namespace
+
 Vec3 fieldInCell(const SweepContext& c, std::size_t p, const CellTerms& cell, double h) {
   const HGrid& grid = c.geometry.grid;
-  const ProbeNeighbourhood& nb = c.geometry.probes[p];
   const double delta = std::numbers::ln2 / grid.perOctave();
   const double t = std::log(h / grid.h(cell.k)) / delta;
   const double t2 = t * t, t3 = t2 * t;
   const double e = c.eos.gamma - 2.0;
-  const double w00 = 2 * t3 - 3 * t2 + 1, w10 = (t3 - 2 * t2 + t) * delta * e, w01 = -2 * t3 + 3 * t2,
-               w11 = (t3 - t2) * delta * e;
-  const auto pOverRho2 = [&](const double* u) { return w00 * u[0] + w10 * u[1] + w01 * u[2] + w11 * u[3]; };
+  const double w[4] = {2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * delta * e, -2 * t3 + 3 * t2, (t3 - t2) * delta * e};
   const double ih = 1.0 / h;
   const double scale = std::numbers::inv_pi * ih * ih * ih * ih;
-  const double ai = pOverRho2(cell.self);
-  const std::uint32_t inside = sweepNeighbours(c.geometry, p, h);
-  const double* u = cell.terms.data();
-  double sx = 0.0, sy = 0.0, sz = 0.0;
-  for (std::uint32_t q = 0; q < inside; ++q) {
-    const double v = nb.r[q] * ih;
-    const double fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : -0.75 * (2.0 - v) * (2.0 - v);
-    const double w = (ai + pOverRho2(u + 4 * static_cast<std::size_t>(q))) * fp;
-    sx += w * nb.mux[q];
-    sy += w * nb.muy[q];
-    sz += w * nb.muz[q];
-  }
-  return scale * Vec3(sx, sy, sz);
+  const double ai = w[0] * cell.self[0] + w[1] * cell.self[1] + w[2] * cell.self[2] + w[3] * cell.self[3];
+  double s[3];
+  cellSum(c.geometry.probes[p], cell, sweepNeighbours(c.geometry, p, h), ai, w, ih, s);
+  return scale * Vec3(s[0], s[1], s[2]);
 }
 
-// sweepFieldAt for many h of one probe: the terms of the last two cells visited are kept.
-class ProbeFieldAt {
- public:
-  ProbeFieldAt(const SweepContext& c, std::size_t p) : m_c(c), m_p(p) {}
-  Vec3 operator()(double h) {
-    const std::size_t k = m_c.geometry.grid.cellOf(h);
-    if (k == HGrid::npos) return Vec3::Constant(kNan);
-    CellTerms* cell = m_cells[0].k == k ? &m_cells[0] : m_cells[1].k == k ? &m_cells[1] : nullptr;
-    if (cell == nullptr) {
-      cell = &m_cells[m_next];
-      m_next ^= 1U;
-      fillCellTerms(m_c, m_p, k, m_c.geometry.probes[m_p].inside[k + 1], *cell);
-    }
-    return fieldInCell(m_c, m_p, *cell, h);
-  }
+}  // namespace detail
 
- private:
-  const SweepContext& m_c;
-  std::size_t m_p;
-  CellTerms m_cells[2];
-  unsigned m_next = 0;
-};
-
-}  // namespace
+using detail::CellTerms;
+using detail::fieldInCell;
+using detail::fillCellTerms;
 
 Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   const std::size_t k = c.geometry.grid.cellOf(h);
@@ -205,24 +220,94 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   return fieldInCell(c, p, cell, h);
 }
 
-std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const CancelCheck& cancelled) {
+namespace {
+
+// |f'(v)| of eq. (2): ∂W/∂r = f'(r/h)/(π h⁴).
+double kernelSlope(double v) noexcept { return v < 1.0 ? v * (3.0 - 2.25 * v) : v < 2.0 ? 0.75 * (2.0 - v) * (2.0 - v) : 0.0; }
+
+// The tail bound (README "The global optimum"). For every h ≥ H:
+//  - h³ ρ_j(h) = Σ_l m_l f(r_jl/h)/π never decreases, since f falls with r/h. So for γ < 2,
+//    A_j(h) = K ρ_j^(γ−2) ≤ A_j(H) (h/H)^(6−3γ); for γ ≥ 2, f ≤ 1 gives ρ_j ≤ M/(πh³) and
+//    A_j(h) ≤ K (M/(πh³))^(γ−2).
+//  - Each term of eq. (3) is then at most c_j h^(2−3γ) φ(r_j/h) = c_j r_j^(2−3γ) ψ(r_j/h), with φ = |f'|,
+//    ψ(v) = v^(3γ−2) φ(v) and c_j = m_j (A_i(H) + A_j(H)) H^(3γ−6)/π (γ < 2) or 2 m_j K (M/π)^(γ−2)/π.
+//  - For γ > 1/3, ψ → 0 at v → 0 and vanishes from v = 2; it rises to one maximum at v* and then falls.
+//    Over h ≥ H, v ≤ r/H, so the term is at most c_j r^(2−3γ) ψ(min(r/H, v*)).
+// So |a(h)| ≤ U(H) for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|.
+struct TailShape {
+  bool usable = false;
+  double vStar = 0.0, psiMax = 0.0;
+};
+
+TailShape tailShape(double gamma) {
+  TailShape t;
+  if (!(gamma > 1.0 / 3.0)) return t;  // ψ does not vanish at v → 0: no bound
+  const double a = 3.0 * gamma - 2.0;
+  // dψ/dv = 0: on the inner piece v = 4(a+1)/(3(a+2)), inside it for a < 2; else on the outer, 2a/(a+2).
+  t.vStar = a < 2.0 ? 4.0 * (a + 1.0) / (3.0 * (a + 2.0)) : 2.0 * a / (a + 2.0);
+  t.psiMax = std::pow(t.vStar, a) * kernelSlope(t.vStar);
+  t.usable = true;
+  return t;
+}
+
+// U(h_k) of probe p; powR[q] = r_q^(2−3γ).
+double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
+                   double totalMass) {
+  const ProbeNeighbourhood& nb = c.geometry.probes[p];
+  const double H = c.geometry.grid.h(k), ih = 1.0 / H;
+  const double gamma = c.eos.gamma;
+  const bool soft = gamma < 2.0;
+  const Eigen::VectorXd& mass = c.particles.masses();
+  const double* slab = c.pressure.a.data() + c.pressure.layout.index(k - k % kSweepBlock, 0) + k % kSweepBlock;
+  const double ai = soft ? c.pressure.at(k, nb.id) : 0.0;
+  const std::size_t split =
+      static_cast<std::size_t>(std::lower_bound(nb.r.begin(), nb.r.end(), t.vStar * H) - nb.r.begin());
+  double nearSum = 0.0, farSum = 0.0;
+  for (std::size_t q = 0; q < split; ++q) {
+    const std::size_t j = nb.j[q];
+    const double w = soft ? mass[static_cast<Eigen::Index>(j)] * (ai + slab[j * kSweepBlock]) : mass[static_cast<Eigen::Index>(j)];
+    nearSum += w * kernelSlope(nb.r[q] * ih);
+  }
+  for (std::size_t q = split; q < nb.j.size(); ++q) {
+    const std::size_t j = nb.j[q];
+    const double w = soft ? mass[static_cast<Eigen::Index>(j)] * (ai + slab[j * kSweepBlock]) : mass[static_cast<Eigen::Index>(j)];
+    farSum += w * powR[q];
+  }
+  const double pre = soft ? std::pow(H, 3.0 * gamma - 6.0) * std::numbers::inv_pi
+                          : 2.0 * c.eos.K * std::pow(totalMass * std::numbers::inv_pi, gamma - 2.0) * std::numbers::inv_pi;
+  return pre * (std::pow(H, 2.0 - 3.0 * gamma) * nearSum + t.psiMax * farSum);
+}
+
+}  // namespace
+
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const NeighbourWindow& window,
+                                       const CancelCheck& cancelled) {
   CancelPoll poll(cancelled);
   const std::size_t probes = c.geometry.probes.size();
   const std::size_t total = c.geometry.grid.size();
+  const std::size_t n = c.particles.size();
+  const TailShape shape = tailShape(c.eos.gamma);
+  const double totalMass = c.particles.masses().sum();
   std::vector<ProbeCurves> out(probes);
-  std::vector<std::size_t> bestR(probes, 0), bestM(probes, 0);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0);
+  std::vector<HInterval> win(probes);
   std::vector<char> done(probes, 0);
 #pragma omp parallel
   {
+    std::vector<double> powR;
+    std::size_t powFor = probes;  // the probe powR holds
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < probes; ++p) {
       out[p].exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
-      for (auto* v : {&out[p].curve.eR, &out[p].curve.eMod, &out[p].curve.eDir, &out[p].curve.cosTheta}) v->reserve(total);
+      win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry.probes[p], n, window);
+      ErrorCurve& cv = out[p].curve;
+      for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
+      cv.field.reserve(total);
     }
     // Block by block, every probe in turn: a block's slab of P/ρ² stays in cache while all probes read it.
-    // A probe stops once past the main grid with both minima kInteriorMargin values behind it. Each
-    // probe stays on one thread (round robin), so no block waits for the others: a probe's state is
-    // its own.
+    // Each probe stays on one thread (round robin), so no block waits for the others: a probe's state is
+    // its own. A probe stops once past the main grid where the tail bound holds.
     for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
       const std::size_t count = std::min(kSweepBlock, total - k0);
 #pragma omp for schedule(static, 1) nowait
@@ -231,12 +316,9 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
         Vec3 fields[kSweepBlock];
         fieldsOnGridBlock(c, p, k0, 0, count, fields);
         ErrorCurve& cv = out[p].curve;
+        const double ne = out[p].exact.norm();
         for (std::size_t l = 0; l < count; ++l) {
           const std::size_t k = k0 + l;
-          if (k >= c.geometry.grid.mainSize() && k >= bestR[p] + kInteriorMargin && k >= bestM[p] + kInteriorMargin) {
-            done[p] = 1;
-            break;
-          }
           const ErrorTerms t = decomposeError(out[p].exact, fields[l]);
           cv.eR.push_back(t.eR);
           cv.eMod.push_back(t.eMod);
@@ -244,88 +326,42 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
           cv.cosTheta.push_back(t.cosTheta);
           cv.nNgb.push_back(c.geometry.probes[p].inside[k]);
           cv.flags.push_back(t.flags);
-          // NaN compares false: an undefined value never becomes the best.
-          if (!(cv.eR[bestR[p]] <= t.eR) && !std::isnan(t.eR)) bestR[p] = k;
-          if (!(cv.eMod[bestM[p]] <= t.eMod) && !std::isnan(t.eMod)) bestM[p] = k;
+          cv.field.push_back(fields[l]);
           cv.computed = k + 1;
+          const double h = c.geometry.grid.h(k);
+          if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
+          if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
+        }
+        const std::size_t k = cv.computed - 1;
+        const double h = c.geometry.grid.h(k);
+        if (cv.computed < c.geometry.grid.mainSize()) continue;
+        if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
+          done[p] = 1;
+          continue;
+        }
+        if (!shape.usable || h < nextCheck[p]) continue;
+        // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
+        // window that ends later, above the window's lowest value too.
+        double target = (1.0 - bestR[p]) * ne;
+        if (h < win[p].to) target = std::min(target, (1.0 - bestWindow[p]) * ne);
+        if (!(target > 0.0)) continue;
+        if (powFor != p) {
+          const ProbeNeighbourhood& nb = c.geometry.probes[p];
+          powR.resize(nb.lnR.size());
+          detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * c.eos.gamma, 1.0);
+          powFor = p;
+        }
+        const double u = tailBoundAt(c, p, k, shape, powR.data(), totalMass);
+        if (u <= target * (1.0 - 1e-12)) {
+          done[p] = 1;
+          cv.proven = true;
+          cv.tailBound = u;
+        } else {
+          // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
+          nextCheck[p] = h * std::pow(u / target, 0.5 / (3.0 * c.eos.gamma - 1.0));
         }
       }
     }
-  }
-  poll.finish();
-  return out;
-}
-
-namespace {
-
-// `fieldAt` evaluates probe p between grid values; both optima of a probe share it, and with it the
-// cell terms when their grid minima lie in the same cells.
-Optimum refine(const SweepContext& c, std::size_t p, ProbeFieldAt& fieldAt, const ProbeCurves& pc,
-               const std::vector<double>& values, double ErrorTerms::*objective) {
-  Optimum o;
-  const std::size_t n = pc.curve.computed;
-  std::size_t best = n;
-  for (std::size_t k = 0; k < n; ++k)
-    if (!std::isnan(values[k]) && (best == n || values[k] < values[best])) best = k;
-  if (best == n) {  // nothing defined anywhere: the errors and h stay NaN, and the flags say why
-    o.errors = ErrorTerms{kNan, kNan, kNan, kNan, pc.exact.norm() == 0.0 ? kExactZero : kNonFinite};
-    o.flags = kOptimumUndefined | o.errors.flags;
-    return o;
-  }
-  const HGrid& grid = c.geometry.grid;
-  double h = grid.h(best);
-  if (best == 0) o.flags |= kOptimumAtLowEdge;
-  if (best + 1 == n && n == grid.size()) o.flags |= kOptimumAtHighEdge;
-  if (best > 0 && best + 1 < grid.size()) {
-    const double h0 = grid.h(best);
-    const double lo = grid.h(best - 1) / h0;
-    // The upper end stays a hair inside the last grid cell, where interpolation is defined.
-    const double hi = std::min(grid.h(best + 1), std::nextafter(grid.h(grid.size() - 1), 0.0)) / h0;
-    bool found = false;
-    if (objective == &ErrorTerms::eMod && pc.exact.norm() > 0.0) {
-      // E_mod = |σ| with σ(h) = (|e| − |a(h)|)/|e|: where σ changes sign the minimum is its root, a kink
-      // that Brent's parabolas approach slowly; a bracketing root finder gets it in a few steps.
-      const double ne = pc.exact.norm();
-      const auto sigma = [&](double s) { return (ne - fieldAt(s * h0).norm()) / ne; };
-      const double sLo = sigma(lo), sMid = (ne - sweepFieldOnGrid(c, p, best).norm()) / ne, sHi = sigma(hi);
-      for (const auto& [a, b, fa, fb] : {std::tuple{lo, 1.0, sLo, sMid}, std::tuple{1.0, hi, sMid, sHi}}) {
-        if (found || !(fa * fb < 0.0)) continue;
-        std::uintmax_t iterations = 50;
-        const auto [r0, r1] = boost::math::tools::toms748_solve(
-            sigma, a, b, fa, fb, boost::math::tools::eps_tolerance<double>(kBrentBits + 4), iterations);
-        const double root = std::fabs(sigma(r0)) <= std::fabs(sigma(r1)) ? r0 : r1;
-        if (std::fabs(sigma(root)) < values[best]) h = root * h0;
-        found = true;
-      }
-    }
-    if (!found) {
-      const auto f = [&](double s) {
-        const double v = decomposeError(pc.exact, fieldAt(s * h0)).*objective;
-        return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
-      };
-      const auto [s, value] = boost::math::tools::brent_find_minima(f, lo, hi, kBrentBits);
-      if (value < values[best]) h = s * h0;
-    }
-  }
-  o.h = h;
-  o.errors = decomposeError(pc.exact, h == grid.h(best) ? sweepFieldOnGrid(c, p, best) : fieldAt(h));
-  o.nNgb = sweepNeighbours(c.geometry, p, h);
-  o.flags |= o.errors.flags;
-  return o;
-}
-
-}  // namespace
-
-std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
-                                    const CancelCheck& cancelled) {
-  CancelPoll poll(cancelled);
-  std::vector<ProbeOptima> out(curves.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::size_t p = 0; p < curves.size(); ++p) {
-    if (poll.stop()) continue;
-    ProbeFieldAt fieldAt(c, p);  // many evaluations in the cells around the grid minima
-    out[p].byEr = refine(c, p, fieldAt, curves[p], curves[p].curve.eR, &ErrorTerms::eR);
-    out[p].byEmod = refine(c, p, fieldAt, curves[p], curves[p].curve.eMod, &ErrorTerms::eMod);
   }
   poll.finish();
   return out;

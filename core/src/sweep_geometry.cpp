@@ -10,6 +10,7 @@
 
 #include "radix_sort.hpp"
 #include "sphx/sweep.hpp"
+#include "vector_math.hpp"
 
 namespace sphx {
 
@@ -90,10 +91,10 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
       nb.d2[q] = std::bit_cast<double>(key[q]);
       nb.r[q] = std::sqrt(nb.d2[q]);
     }
-    hLow[p] = hForCount(nb.r, 1);
-    for (std::size_t q = 0; q < nb.r.size() && !(hLow[p] > 0.0); ++q) hLow[p] = 0.5 * nb.r[q];  // coincident
+    // Just below the first (non-coincident) neighbour's entry: no neighbour there, E_r = 1.
+    for (std::size_t q = 0; q < nb.r.size() && !(hLow[p] > 0.0); ++q) hLow[p] = 0.99 * 0.5 * nb.r[q];
     hHalf[p] = hForCount(nb.r, n / 2);
-    hAll[p] = hForCount(nb.r, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n - 1))));
+    hAll[p] = 1.001 * 0.5 * nb.r.back();  // every other particle inside 2h
   }
   poll.finish();
   const double h0 = *std::min_element(hLow.begin(), hLow.end());
@@ -115,6 +116,8 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     nb.mux.resize(keep);
     nb.muy.resize(keep);
     nb.muz.resize(keep);
+    nb.lnR.resize(keep);
+    detail::logOf(nb.r.data(), nb.lnR.data(), keep);
     const Vec3 xi = x.col(nb.id);
     for (std::size_t q = 0; q < keep; ++q) {
       const Vec3 mu = nb.r[q] > 0.0 ? Vec3((particles.masses()[nb.j[q]] / nb.r[q]) * (xi - x.col(nb.j[q])))
@@ -134,6 +137,18 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     }
   }
   return g;
+}
+
+HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const NeighbourWindow& w) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  HInterval out{0.0, kInf};
+  const double count = static_cast<double>(n);
+  // N_n ≥ lo % of N from the entry of the ⌈lo·N/100⌉-th neighbour; N_n ≤ hi % until the next one after ⌊hi·N/100⌋.
+  const auto nLo = static_cast<std::size_t>(std::ceil(w.lo * count / 100.0 - 1e-9));
+  const auto nHi = static_cast<std::size_t>(std::floor(w.hi * count / 100.0 + 1e-9));
+  if (nLo > 0) out.from = nLo <= nb.r.size() ? std::nextafter(0.5 * nb.r[nLo - 1], kInf) : kInf;
+  if (nHi < nb.r.size()) out.to = std::nextafter(0.5 * nb.r[nHi], kInf);
+  return out;
 }
 
 }  // namespace sphx

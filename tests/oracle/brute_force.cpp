@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace sphx::oracle {
 
@@ -99,6 +100,85 @@ Positions monteCarlo(const Positions& x, const Eigen::VectorXd& m, double h, dou
     }
   }
   return out;
+}
+
+}  // namespace sphx::oracle
+
+namespace sphx::oracle {
+
+UniformHScan::UniformHScan(const Positions& x, const Eigen::VectorXd& m, std::vector<std::size_t> probes,
+                           double gamma, double K)
+    : m_n(static_cast<std::size_t>(x.cols())), m_x(x), m_m(m), m_probes(std::move(probes)), m_gamma(gamma), m_K(K),
+      m_r(m_n * m_n) {
+  for (std::size_t i = 0; i < m_n; ++i)
+    for (std::size_t j = 0; j < m_n; ++j) {
+      m_r[i * m_n + j] = std::sqrt(dist2(x, static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)));
+      m_largest = std::max(m_largest, m_r[i * m_n + j]);
+    }
+  m_smallest = m_largest;
+  for (const std::size_t p : m_probes)
+    for (std::size_t j = 0; j < m_n; ++j)
+      if (j != p) m_smallest = std::min(m_smallest, m_r[p * m_n + j]);
+}
+
+std::vector<Vec3> UniformHScan::fieldAt(double h) const {
+  std::vector<std::size_t> all(m_probes.size());
+  for (std::size_t p = 0; p < all.size(); ++p) all[p] = p;
+  return fieldAt(h, all);
+}
+
+Vec3 UniformHScan::fieldAtProbe(std::size_t probe, double h) const { return fieldAt(h, {probe})[0]; }
+
+std::vector<Vec3> UniformHScan::fieldAt(double h, const std::vector<std::size_t>& which) const {
+  // Only the particles inside some probe's support need their density.
+  std::vector<char> needed(m_n, 0);
+  for (const std::size_t q : which) {
+    const std::size_t p = m_probes[q];
+    needed[p] = 1;
+    for (std::size_t j = 0; j < m_n; ++j)
+      if (m_r[p * m_n + j] < 2.0 * h) needed[j] = 1;
+  }
+  std::vector<double> a(m_n, 0.0);  // P/ρ² = K ρ^γ / ρ²
+  for (std::size_t j = 0; j < m_n; ++j) {
+    if (needed[j] == 0) continue;
+    double rho = 0.0;
+    for (std::size_t k = 0; k < m_n; ++k)
+      if (m_r[j * m_n + k] < 2.0 * h) rho += m_m[static_cast<Eigen::Index>(k)] * kernelW(m_r[j * m_n + k], h);
+    a[j] = m_K * std::pow(rho, m_gamma) / (rho * rho);
+  }
+  std::vector<Vec3> out;
+  for (const std::size_t q : which) {
+    const std::size_t i = m_probes[q];
+    Vec3 f = Vec3::Zero();
+    for (std::size_t j = 0; j < m_n; ++j) {
+      const double r = m_r[i * m_n + j];
+      if (j == i || !(r < 2.0 * h) || r == 0.0) continue;
+      f += m_m[static_cast<Eigen::Index>(j)] * (a[i] + a[j]) * kernelDwdr(r, h) *
+           (m_x.col(static_cast<Eigen::Index>(i)) - m_x.col(static_cast<Eigen::Index>(j))) / r;
+    }
+    out.push_back(f);
+  }
+  return out;
+}
+
+std::vector<Vec3> UniformHScan::exactPlummer(double rc, double mass) const {
+  const double rho0 = 3.0 * mass / (4.0 * std::numbers::pi * std::pow(rc, 3));
+  std::vector<Vec3> out;
+  for (const std::size_t i : m_probes) {
+    const Vec3 xi = m_x.col(static_cast<Eigen::Index>(i));
+    const double r2 = xi.squaredNorm();
+    const double rho = rho0 * std::pow(1.0 + r2 / (rc * rc), -2.5);
+    out.push_back(m_K * m_gamma * std::pow(rho, m_gamma - 2.0) * (-5.0 * rho / (rc * rc + r2)) * xi);
+  }
+  return out;
+}
+
+std::size_t UniformHScan::neighboursAt(std::size_t probe, double h) const {
+  std::size_t c = 0;
+  const std::size_t i = m_probes[probe];
+  for (std::size_t j = 0; j < m_n; ++j)
+    if (j != i && m_r[i * m_n + j] < 2.0 * h) ++c;
+  return c;
 }
 
 }  // namespace sphx::oracle

@@ -2,7 +2,7 @@
 // A study is a small cache of stages (ARCHITECTURE.md, "Data flow"): each keeps its result with the
 // parameters it depends on, and a change recomputes only what lies downstream of it.
 //   particles(N, r_c, seed, M) → probes(r_c, spec) → geometry(h-values) → densities → pressure(γ)
-//   → curves(r_c, γ) → optima → double kernel(k, modulus rule)
+//   → curves(r_c, γ, window) → optima(window, E_mod choice) → double kernel(k, modulus rule)
 // Moving γ re-samples nothing, searches no neighbours and recomputes no density; moving k redoes no
 // optimum search. The stage counters say what ran, for tests and for the GUI's status bar.
 #include <memory>
@@ -36,6 +36,7 @@ struct StudyParams {
   std::size_t hValues = 200;
   double ratio = 2.0;  // k = h_dir / h_mod
   ModulusRule modulus = ModulusFromEmod{};
+  OptimumOptions optimum;  // the window of neighbour counts and which crossing is the E_mod optimum
 };
 
 struct StageCounts {

@@ -6,8 +6,9 @@
 //   geometry  — the h grid and each probe's neighbours sorted by distance (particles, probes, grid size)
 //   densities — ln ρ_j(h_k) and d ln ρ_j/d ln h at every grid value for every particle (no γ)
 //   pressure  — P_j/ρ_j² = K ρ_j^(γ−2) at every grid value for every particle (γ)
-//   curves    — E_r, E_mod, E_dir, cos Θ and N_n on the grid (γ, the exact field)
-//   optima    — the grid minimum refined by Brent inside its grid cells
+//   curves    — E_r, E_mod, E_dir, cos Θ and N_n on the grid (γ, the exact field), from below the first
+//               neighbour until E_r provably cannot fall lower (the tail bound, README "The global optimum")
+//   optima    — the global minimum of E_r and every crossing |a| = |e|, each refined between grid values
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -60,6 +61,7 @@ struct ProbeNeighbourhood {
   std::vector<double> mux, muy, muz;
   std::vector<std::uint32_t> inside;  // inside[k]: neighbours with r < 2h_k (N_n at h_k)
   std::vector<std::uint32_t> core;    // core[k]: neighbours with r < h_k (the inner piece of eq. (2))
+  std::vector<double> lnR;            // ln r, for the tail bound's powers of r
 };
 
 struct SweepGeometry {
@@ -67,9 +69,11 @@ struct SweepGeometry {
   std::vector<ProbeNeighbourhood> probes;
 };
 
-// The grid runs log-spaced from the smallest h that gives a probe one neighbour to the largest h that
-// gives a probe 50 % of N, in `hValues` values, then on at the same spacing until every probe has 99 %
-// of N (the extension where optima at very large h are found). Throws for N < 3 or hValues < 2.
+// The grid runs log-spaced from just below the first neighbour of any probe (no neighbour: E_r = 1) to the
+// largest h that gives a probe 50 % of N, in `hValues` values, then on at the same spacing until every
+// particle lies inside the support of every probe (the extension where optima at very large h are found;
+// the curves stop earlier, where the tail bound proves that E_r cannot fall lower). Every probe keeps all
+// the other particles. Throws for N < 3 or hValues < 2.
 // `cancelled` (here and below) is polled per iteration; when it says yes the function throws Cancelled.
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
                                  const CancelCheck& cancelled = {});
@@ -111,16 +115,60 @@ PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos);
 
 // Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
-inline constexpr std::uint32_t kOptimumAtHighEdge = 1U << 9U;  // the largest, even after the extension
+inline constexpr std::uint32_t kOptimumAtHighEdge = 1U << 9U;  // the largest h evaluated
 inline constexpr std::uint32_t kOptimumUndefined = 1U << 10U;  // undefined everywhere (a probe at the centre)
+inline constexpr std::uint32_t kOptimumFewNeighbours = 1U << 11U;   // at most 2 neighbours at the optimum
+inline constexpr std::uint32_t kOptimumAllInside = 1U << 12U;       // every other particle inside the support
+inline constexpr std::uint32_t kOptimumOutsideWindow = 1U << 13U;   // the global optimum lies outside the window
+inline constexpr std::uint32_t kOptimumUnproven = 1U << 14U;  // the grid ended before the tail bound held (γ ≤ 1/3)
 
-// "ok", or the optimum's flags and its error flags joined by '|' (low_edge, high_edge, undefined, …).
+// "ok", or the optimum's flags and its error flags joined by '|' (low_edge, high_edge, undefined,
+// few_neighbours, all_inside, outside_window, unproven, …).
 std::string optimumFlagNames(std::uint32_t flags);
 
+// A window of neighbour counts, in % of N: the optima are taken over the h whose N_n lies in [lo, hi] % of
+// N. The default is the whole range.
+struct NeighbourWindow {
+  double lo = 0.0;
+  double hi = 100.0;
+  bool whole() const noexcept { return lo <= 0.0 && hi >= 100.0; }
+  bool operator==(const NeighbourWindow&) const = default;
+};
+// The h interval [from, to) of a probe whose N_n lies in the window (to = ∞ for hi = 100 %): N_n(h) steps
+// up by one where 2h passes each neighbour's distance.
+struct HInterval {
+  double from = 0.0, to = 0.0;
+  bool contains(double h) const noexcept { return h >= from && h < to; }
+};
+HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const NeighbourWindow& w);
+// "LO:HI" in % of N (decimals), 0 ≤ LO < HI ≤ 100; throws std::invalid_argument saying what is wrong.
+NeighbourWindow parseNeighbourWindow(const std::string& text);
+std::string windowText(const NeighbourWindow& w);  // "0:100"
+
+// Which crossing |a| = |e| (E_mod = 0) is "the E_mod-optimal h" (README "The global optimum").
+enum class ModulusChoice {
+  LowestEr,   // the crossing with the lowest E_r (there E_r = E_dir): the default
+  SmallestH,  // the first crossing
+  NearestEr,  // the crossing nearest in ln h to the E_r optimum
+};
+
+std::string modulusChoiceName(ModulusChoice c);  // "lowest-er", "smallest-h", "nearest-er"
+// Throws std::invalid_argument listing the names.
+ModulusChoice parseModulusChoice(const std::string& name);
+
+struct OptimumOptions {
+  NeighbourWindow window;
+  ModulusChoice modulus = ModulusChoice::LowestEr;
+  bool operator==(const OptimumOptions&) const = default;
+};
+
 struct ErrorCurve {
-  std::size_t computed = 0;  // grid values evaluated: the main grid, plus the extension while needed
+  std::size_t computed = 0;  // grid values evaluated: from h_0 until the tail bound holds
+  bool proven = false;       // the tail bound holds at the last value: no h beyond has a lower E_r or E_mod
+  double tailBound = 0.0;    // the bound on |a(h)| for every h beyond the last value (0 where unproven)
   std::vector<double> eR, eMod, eDir, cosTheta;
   std::vector<std::uint32_t> nNgb, flags;
+  std::vector<Vec3> field;  // the SPH ∇P/ρ at each value
 };
 
 struct Optimum {
@@ -154,17 +202,30 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h);
 // N_n: other particles within 2h of probe p.
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
 
+// The curves of every probe, at least over the main grid and then on until the tail bound holds for the
+// lowest E_r so far, globally and (if the window ends later) within the window.
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model,
-                                       const CancelCheck& cancelled = {});
+                                       const NeighbourWindow& window = {}, const CancelCheck& cancelled = {});
+
+// A crossing of |a(h)| = |e|: E_mod = 0 there and E_r = E_dir.
+struct Crossing {
+  double h = 0.0;
+  std::uint32_t nNgb = 0;
+  double eR = 0.0, eDir = 0.0;
+};
 
 struct ProbeOptima {
-  Optimum byEr;    // min E_r, eq. (9)
-  Optimum byEmod;  // min E_mod, eq. (11)
+  Optimum byEr;    // min E_r, eq. (9), within the window
+  Optimum byEmod;  // the chosen crossing (E_mod = 0, eq. (11)) within the window, else min E_mod there
+  Optimum globalEr, globalEmod;  // the same over every h > 0 (equal to the above for the whole window)
+  std::vector<Crossing> crossings;  // every crossing, by increasing h
 };
-// Global minimum over the evaluated grid, refined by Brent's method between the grid neighbours of the
-// minimum to better than 1e-3 relative in h.
+// The global minimum of E_r over the evaluated range (which the tail bound extends to every h > 0): every
+// cell whose nodes or whose model between them could hold a lower value is refined by Brent's method, and
+// where a probe has few neighbours every interval between events (a neighbour entering the support or
+// crossing h) is sampled. E_r to better than 1e-6 relative in h. Crossings by bracketing roots.
 std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
-                                    const CancelCheck& cancelled = {});
+                                    const OptimumOptions& options = {}, const CancelCheck& cancelled = {});
 
 // The double-kernel estimate at probe p: the modulus of eq. (3) at hMod, the direction at hDir.
 struct DoubleKernelEstimate {
