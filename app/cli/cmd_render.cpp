@@ -19,7 +19,7 @@ namespace sphx::cli {
 namespace {
 
 struct RenderArgs {
-  std::string scene, preset, method, size = "1200x800", out, data, cost;
+  std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice;
   std::size_t n = 0, perShell = 0, hValues = 0, seed = 0;
   double rc = 0, gamma = 0, ratio = 0, percent = 0;
   int repeat = 0;
@@ -62,6 +62,12 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   if (given("--h-values")) p.hValues = a.hValues;
   if (given("--repeat")) p.repeat = a.repeat;
   if (given("--cost")) p.costInPairs = a.cost == "pairs";
+  if (given("--nn-window") || given("--emod-choice")) {
+    const OptimumOptions o = optimumOptions(given("--nn-window") ? a.window : windowText(p.window),
+                                            given("--emod-choice") ? a.emodChoice : modulusChoiceName(p.emodChoice));
+    p.window = o.window;
+    p.emodChoice = o.modulus;
+  }
   std::unique_ptr<scenes::Scene> scene;
   try {
     if (given("--method")) p.method = scenes::parseMethod(a.method);
@@ -113,6 +119,7 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--cost", args->cost, "error-vs-time: cost axis 'time' (measured) or 'pairs'")
       ->check(CLI::IsMember({"time", "pairs"}));
   cmd->add_option("--repeat", args->repeat, "error-vs-time: timed repetitions per method")->check(CLI::Range(1, 100));
+  addOptimumOptions(*cmd, args->window, args->emodChoice);
   cmd->add_option("--size", args->size, "Image size WxH in pixels")->capture_default_str();
   cmd->add_option("--out", args->out, "Output PNG (written whole or not at all)");
   cmd->add_option("--data", args->data, "Also write the numbers behind the picture as CSV");

@@ -40,6 +40,7 @@ struct ReproduceArgs {
   std::string out;
   bool quick = false;
   std::size_t seeds = 0, n = 0;
+  std::string window = "0:100", emodChoice = "nearest-er";
 };
 
 struct Part {
@@ -103,6 +104,7 @@ void runReproduce(const ReproduceArgs& a) {
   for (std::size_t i = 1; i <= nSeeds; ++i) cfg.seeds.push_back(i);
   cfg.hValues = a.quick ? 100 : 200;
   cfg.repeat = a.quick ? 1 : 3;
+  cfg.optimum = optimumOptions(a.window, a.emodChoice);
 
   // The folder: created if needed, and proven writable before any work.
   const fs::path dir(a.out);
@@ -150,6 +152,8 @@ void runReproduce(const ReproduceArgs& a) {
       }
       p.params.n = cfg.n;
       p.params.hValues = cfg.hValues;
+      p.params.window = cfg.optimum.window;
+      p.params.emodChoice = cfg.optimum.modulus;
       std::fprintf(stderr, "sphx reproduce: [%2d/%d] %s (%s) …", i, totalFigures, file.c_str(), p.scene.c_str());
       const auto r = scenes::runScene(*scenes::makeScene(p.scene), p.params, bench, p.title);
       scenes::writePng(work / file, scenes::renderFigure(r.figure, 1200, 800));
@@ -196,9 +200,10 @@ void runReproduce(const ReproduceArgs& a) {
     }
 
     std::ostringstream csv;
-    csv << "id,claim,measured,verdict\n";
+    csv << "id,claim,measured,verdict,definition\n";
     for (const Claim& c : claims.claims)
-      csv << csvField(c.id) << ',' << csvField(c.claim) << ',' << csvField(c.measured) << ',' << csvField(c.verdict) << '\n';
+      csv << csvField(c.id) << ',' << csvField(c.claim) << ',' << csvField(c.measured) << ',' << csvField(c.verdict) << ','
+          << csvField(c.definition) << '\n';
     writeFile(work / "claims.csv", csv.str());
 
     const double total = since(t0);
@@ -225,8 +230,8 @@ void runReproduce(const ReproduceArgs& a) {
                   "; rendering on " + display + ".");
     rep.heading("Claims");
     std::vector<std::vector<std::string>> claimRows;
-    for (const Claim& c : claims.claims) claimRows.push_back({c.claim, c.measured, c.verdict});
-    rep.table({"claim", "measured", "verdict"}, claimRows);
+    for (const Claim& c : claims.claims) claimRows.push_back({c.claim, c.measured, c.verdict, c.definition});
+    rep.table({"claim", "measured", "verdict", "optimum used"}, claimRows);
     rep.heading("Error against run time (seed 1, r_c = 0.25, errors over the shell probes)");
     std::vector<std::vector<std::string>> costRows;
     for (const MethodCost& m : claims.costs)
@@ -292,6 +297,7 @@ void addReproduceCommand(CLI::App& app) {
   cmd->add_flag("--quick", args->quick, "Fewer seeds and a smaller N (about a minute)");
   cmd->add_option("--seeds", args->seeds, "Number of seeds (default 5, quick 2)")->check(CLI::Range(1, 50));
   cmd->add_option("--N", args->n, "Particles (default 10000, quick 3000)")->check(CLI::Range(1000, 200000));
+  addOptimumOptions(*cmd, args->window, args->emodChoice);
   cmd->callback([args] { runReproduce(*args); });
 }
 

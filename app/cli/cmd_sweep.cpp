@@ -24,7 +24,7 @@ struct SweepArgs {
   std::string optima;
   std::string crossings;
   std::string window = "0:100";
-  std::string emodChoice = "lowest-er";
+  std::string emodChoice = "nearest-er";
 };
 
 void writeOptimum(std::ostream& os, const Optimum& o) {

@@ -91,12 +91,12 @@ void addOptimumOptions(CLI::App& cmd, std::string& window, std::string& emodChoi
   cmd.add_option("--nn-window", window,
                  "take the optima over the h whose neighbour count lies in LO:HI % of N (the global optimum is "
                  "still reported, and flagged outside_window when it lies outside)")
-      ->capture_default_str();
+      ->default_str(window.empty() ? "0:100" : window);
   cmd.add_option("--emod-choice", emodChoice,
-                 "which crossing |a| = |e| is the E_mod-optimal h: lowest-er (lowest E_r among the crossings), "
-                 "smallest-h (the first) or nearest-er (nearest in ln h to the E_r optimum)")
-      ->check(CLI::IsMember({"lowest-er", "smallest-h", "nearest-er"}))
-      ->capture_default_str();
+                 "which crossing |a| = |e| is the E_mod-optimal h: nearest-er (nearest in ln h to the E_r optimum), "
+                 "lowest-er (lowest E_r among the crossings) or smallest-h (the first)")
+      ->check(CLI::IsMember({"nearest-er", "lowest-er", "smallest-h"}))
+      ->default_str(emodChoice.empty() ? "nearest-er" : emodChoice);
 }
 
 void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {

@@ -43,12 +43,35 @@ scenes::SceneParams sceneParams(const ClaimsConfig& cfg, double rc, std::uint64_
   p.gamma = cfg.gamma;
   p.perShell = cfg.perShell;
   p.hValues = cfg.hValues;
+  p.window = cfg.optimum.window;
+  p.emodChoice = cfg.optimum.modulus;
   return p;
+}
+
+constexpr std::array<ModulusChoice, 3> kChoices = {ModulusChoice::NearestEr, ModulusChoice::LowestEr,
+                                                   ModulusChoice::SmallestH};
+
+std::string choiceWords(ModulusChoice c) {
+  switch (c) {
+    case ModulusChoice::LowestEr: return "crossing |a| = |e| with the lowest E_r";
+    case ModulusChoice::SmallestH: return "first crossing |a| = |e| (smallest h)";
+    case ModulusChoice::NearestEr: return "crossing |a| = |e| nearest the E_r optimum";
+  }
+  return "";
+}
+
+// Which optimum a claim rests on: the window of neighbour counts and, where h_opt(E_mod) enters, the crossing.
+std::string definitionText(const NeighbourWindow& w, ModulusChoice c) {
+  const std::string window = w.whole() ? "global optima (every h > 0)"
+                                       : "optima within N_n = " + num(w.lo) + "–" + num(w.hi) + " % of N";
+  return window + "; h_opt(E_mod): " + choiceWords(c);
 }
 
 struct ShellValues {
   // [rc][shell][seed]
   std::vector<std::array<std::vector<double>, 3>> nEmodPct, eRMin, eDirAt2;
+  // [choice][shell][seed] at r_c = rcs[0]: the E_mod-optimal neighbour fraction under each choice of crossing
+  std::array<std::array<std::vector<double>, 3>, 3> nEmodByChoice;
 };
 
 // Sect. 4 at points of the shell r = r_c (Fibonacci directions), one h = r_c/2, averaged over many
@@ -116,7 +139,7 @@ Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const 
   Claim c{"monte_carlo_bias",
           "Sect. 4: the Monte-Carlo estimate eq. (14) averages to the (kernel-smoothed) exact field S, while SPH "
           "carries the bias of eq. (15), which vanishes for P ∝ ρ²",
-          "", ""};
+          "", "", ""};
   c.measured = "radial (estimate − S)·r̂/|S| at 20 points of r = r_c, h = r_c/2, " + std::to_string(samples) +
                " samples of N = " + std::to_string(cfg.n) + ": MC " + pm(rMc) + "; SPH γ = 2 " + pm(rS2) +
                "; SPH γ = " + num(cfg.gamma, 4) + " " + pm(rS) + " against eq. (15)'s " + num(predicted);
@@ -164,6 +187,18 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
         er[s].push_back(optima[q].byEr.errors.eR);
         const double h2 = 2.0 * optima[q].byEmod.h;  // fig. 10 at h/h_opt = 2
         ed[s].push_back(decomposeError(curves[q].exact, study.fieldAt(q, h2)).eDir);
+      }
+      if (c == 0) {  // the same curves under each choice of crossing: only the optima are searched again
+        for (std::size_t k = 0; k < kChoices.size(); ++k) {
+          StudyParams sp = study.params();
+          sp.optimum.modulus = kChoices[k];
+          study.setParams(sp);
+          std::array<std::vector<double>, 3> byChoice;
+          for (std::size_t q = 0; q < study.optima().size(); ++q)
+            byChoice[static_cast<std::size_t>(shell[q])].push_back(100.0 * study.optima()[q].byEmod.nNgb /
+                                                                    static_cast<double>(cfg.n));
+          for (std::size_t s = 0; s < 3; ++s) v.nEmodByChoice[k][s].push_back(median(byChoice[s]));
+        }
       }
       for (std::size_t s = 0; s < 3; ++s) {
         v.nEmodPct[c][s].push_back(median(nn[s]));
@@ -244,7 +279,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     Claim c{"emod_neighbours_10pct",
             "The E_mod-optimal h corresponds to about 10 % of N as neighbours, independent of the position and of r_c "
             "(Sect. 3.1, figs 11-13)",
-            "", ""};
+            "", "", ""};
     std::string off;  // the shells whose median lies outside 5-20 %
     for (std::size_t s = 0; s < 3; ++s) {
       c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.nEmodPct[0][s], 1.0, " %");
@@ -263,9 +298,25 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     c.verdict = ok ? "confirmed (every shell within 5-20 %)" : "deviates: " + off + " of N, against about 10 %";
     out.claims.push_back(c);
   }
+  // C1 under each definition of the E_mod-optimal h (every crossing |a| = |e| has E_mod = 0).
+  for (std::size_t k = 0; k < kChoices.size(); ++k) {
+    Claim c{"emod_neighbours_" + modulusChoiceName(kChoices[k]),
+            "As above, with h_opt(E_mod) the " + choiceWords(kChoices[k]) + " (README, \"The global optimum\")", "", "", ""};
+    std::string off;
+    for (std::size_t s = 0; s < 3; ++s) {
+      c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.nEmodByChoice[k][s], 1.0, " %");
+      const double m = median(v.nEmodByChoice[k][s]);
+      if (!(m >= 5.0 && m <= 20.0)) off += std::string(off.empty() ? "" : ", ") + kShell[s] + " " + num(m) + " %";
+    }
+    c.measured += " of N (r_c = " + num(cfg.rcs.front()) + ")";
+    c.verdict = off.empty() ? "confirmed (every shell within 5-20 %)" : "deviates: " + off + " of N, against about 10 %";
+    c.definition = definitionText(cfg.optimum.window, kChoices[k]) +
+                   (kChoices[k] == cfg.optimum.modulus ? "; the double kernel's h_mod" : "");
+    out.claims.push_back(c);
+  }
   // C2: doubling h_opt gives E_dir within 10 %.
   {
-    Claim c{"edir_at_2hopt", "h = 2 h_opt (h_opt minimising E_mod) gives E_dir within 10 % (fig. 10)", "", ""};
+    Claim c{"edir_at_2hopt", "h = 2 h_opt (h_opt minimising E_mod) gives E_dir within 10 % (fig. 10)", "", "", ""};
     std::string bad;
     for (std::size_t s = 0; s < 3; ++s) {
       c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.eDirAt2[0][s]);
@@ -284,7 +335,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
                 " times the single kernel for k = " + k + " (Sect. 3.1; N_n(h_mod) = 10 % of N)",
             "time ratio " + spread(*cost) + ", pair ratio " + spread(*pairs) + " (" + std::to_string(out.threads) +
                 " threads)",
-            ""};
+            "", ""};
     // The paper's cost is the operation count (CPU time on one DEC Alpha core ∝ kernel pairs); the run
     // time here also holds the h-independent work (the tree walk, the passes), so both are reported and
     // the verdict is on the pairs.
@@ -300,7 +351,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     Claim c{"dk_same_error_under_2x",
             "With a smaller h_mod the double kernel reaches the single kernel's error at less than twice its cost "
             "(Sect. 3.1)",
-            "", ""};
+            "", "", ""};
     std::vector<double> finite;
     for (const double x : cheapestSameError)
       if (std::isfinite(x)) finite.push_back(x);
@@ -317,7 +368,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
   }
   // C5: the best E_r is in the middle shell; the error falls as r_c grows.
   {
-    Claim c{"best_er_middle_shell", "The best E_r lies in the middle shell (Sect. 3.1, figs 1-2 and 6-8)", "", ""};
+    Claim c{"best_er_middle_shell", "The best E_r lies in the middle shell (Sect. 3.1, figs 1-2 and 6-8)", "", "", ""};
     std::array<double, 3> m{};
     for (std::size_t s = 0; s < 3; ++s) {
       m[s] = median(v.eRMin[0][s]);
@@ -331,7 +382,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     out.claims.push_back(c);
   }
   {
-    Claim c{"error_falls_with_rc", "The error falls as r_c grows (Sect. 4, eq. 21)", "", ""};
+    Claim c{"error_falls_with_rc", "The error falls as r_c grows (Sect. 4, eq. 21)", "", "", ""};
     std::vector<double> perRc;
     for (std::size_t r = 0; r < nr; ++r) {
       std::vector<double> all;
@@ -355,7 +406,10 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
                        : "deviates: E_r does not fall steadily as r_c grows";
     out.claims.push_back(c);
   }
+  for (Claim& c : out.claims)
+    if (c.definition.empty()) c.definition = definitionText(cfg.optimum.window, cfg.optimum.modulus);
   out.claims.push_back(measureMonteCarlo(cfg, next));
+  out.claims.back().definition = "no optimum: one h = r_c/2 (Sect. 4)";
   return out;
 }
 

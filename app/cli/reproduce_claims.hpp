@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "sphx/sweep.hpp"
+
 namespace sphx::cli {
 
 struct ClaimsConfig {
@@ -16,6 +18,7 @@ struct ClaimsConfig {
   std::size_t perShell = 30;
   std::size_t hValues = 200;
   int repeat = 3;  // timed repetitions of each whole-field run
+  OptimumOptions optimum;  // the window of the optima and the E_mod choice the figures and claims use
 };
 
 struct Claim {
@@ -23,6 +26,7 @@ struct Claim {
   std::string claim;     // the paper's words, with the section or figure
   std::string measured;  // the value of this run, with its spread over the seeds
   std::string verdict;   // "confirmed" or "deviates: …"
+  std::string definition;  // the optimum it rests on: its window and, for h_opt(E_mod), which crossing
 };
 
 // The error and cost of each whole-field method on one seed's sample (for the report's table).

@@ -74,7 +74,10 @@ ParamPanel::ParamPanel(QWidget* parent)
       m_seed(new QSpinBox),
       m_perShell(new QSpinBox),
       m_method(new QComboBox),
-      m_percent(new QDoubleSpinBox) {
+      m_percent(new QDoubleSpinBox),
+      m_windowLo(new QDoubleSpinBox),
+      m_windowHi(new QDoubleSpinBox),
+      m_emodChoice(new QComboBox) {
   auto* form = new QFormLayout(this);
   form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
   m_rc->setToolTips(tr("Plummer radius r_c: ρ(r) = 3M/(4π r_c³) (1 + r²/r_c²)^(−5/2), eq. (12)"));
@@ -96,6 +99,25 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_percent->setSuffix(" %");
   m_percent->setToolTip(tr("N_n as a percentage of N for the fixed-count method: N_n counts the other particles "
                            "within 2h, the support of the cubic spline, eq. (2)"));
+  for (QDoubleSpinBox* w : {m_windowLo, m_windowHi}) {
+    w->setDecimals(1);
+    w->setSuffix(" %");
+    w->setToolTip(tr("The optima are taken over the h whose N_n lies in this window (% of N); the global optimum "
+                     "over every h > 0 is still shown for the probe, and a figure marks with × a probe whose "
+                     "global optimum lies outside"));
+  }
+  m_windowLo->setRange(0.0, 99.9);
+  m_windowHi->setRange(0.1, 100.0);
+  auto* window = new QWidget;
+  auto* windowRow = new QHBoxLayout(window);
+  windowRow->setContentsMargins(0, 0, 0, 0);
+  windowRow->addWidget(m_windowLo);
+  windowRow->addWidget(m_windowHi);
+  for (const ModulusChoice c : {ModulusChoice::NearestEr, ModulusChoice::LowestEr, ModulusChoice::SmallestH})
+    m_emodChoice->addItem(QString::fromStdString(modulusChoiceName(c)), static_cast<int>(c));
+  m_emodChoice->setToolTip(tr("E_mod = 0 at every crossing |a| = |e|: h_opt(E_mod) is the one nearest the E_r "
+                              "optimum (nearest-er), the one with the lowest E_r (lowest-er) or the first "
+                              "(smallest-h)"));
   m_perShell->setRange(1, 300);
   m_perShell->setToolTip(tr("Probes per shell: the particles nearest to r/r_c = 0, 1 and 2 (the paper: 30)"));
   form->addRow(tr("r_c"), m_rc);
@@ -105,12 +127,24 @@ ParamPanel::ParamPanel(QWidget* parent)
   form->addRow(tr("Seed"), m_seed);
   form->addRow(tr("Method"), m_method);
   form->addRow(tr("N_n (fixed count)"), m_percent);
+  form->addRow(tr("Optima within N_n"), window);
+  form->addRow(tr("h_opt(E_mod)"), m_emodChoice);
   form->addRow(tr("Probes per shell"), m_perShell);
   for (SliderSpin* s : {m_rc, m_gamma, m_n, m_ratio})
     connect(s, &SliderSpin::valueChanged, this, &ParamPanel::parametersChanged);
   connect(m_seed, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
   connect(m_perShell, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
   connect(m_percent, &QDoubleSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
+  // LO < HI always: each end bounds the other.
+  connect(m_windowLo, &QDoubleSpinBox::valueChanged, this, [this](double v) {
+    m_windowHi->setMinimum(v + 0.1);
+    emit parametersChanged();
+  });
+  connect(m_windowHi, &QDoubleSpinBox::valueChanged, this, [this](double v) {
+    m_windowLo->setMaximum(v - 0.1);
+    emit parametersChanged();
+  });
+  connect(m_emodChoice, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
   connect(m_method, &QComboBox::currentIndexChanged, this, [this] {
     m_percent->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::FixedCount));
     emit parametersChanged();
@@ -130,6 +164,12 @@ void ParamPanel::setParams(const scenes::SceneParams& p) {
   m_percent->setValue(p.neighbourPercent);
   m_method->setCurrentIndex(m_method->findData(static_cast<int>(p.method)));
   m_percent->setEnabled(p.method == scenes::Method::FixedCount);
+  const QSignalBlocker b1(m_windowLo), b2(m_windowHi), b3(m_emodChoice);
+  m_windowLo->setRange(0.0, p.window.hi - 0.1);
+  m_windowHi->setRange(p.window.lo + 0.1, 100.0);
+  m_windowLo->setValue(p.window.lo);
+  m_windowHi->setValue(p.window.hi);
+  m_emodChoice->setCurrentIndex(m_emodChoice->findData(static_cast<int>(p.emodChoice)));
 }
 
 namespace {
@@ -151,6 +191,8 @@ scenes::SceneParams ParamPanel::params() const {
   p.perShell = static_cast<std::size_t>(m_perShell->value());
   p.neighbourPercent = m_percent->value();
   p.method = static_cast<scenes::Method>(m_method->currentData().toInt());
+  p.window = NeighbourWindow{m_windowLo->value(), m_windowHi->value()};
+  p.emodChoice = static_cast<ModulusChoice>(m_emodChoice->currentData().toInt());
   return p;
 }
 

@@ -107,7 +107,21 @@ void ProbePanel::showProbe(const scenes::ProbeInfo* p, std::size_t n) {
                          .arg(p->errors.eMod < scenes::kEmodRoundingFloor
                                   ? QString("< %1").arg(100.0 * scenes::kEmodRoundingFloor, 0, 'g', 1)
                                   : QString::number(100.0 * p->errors.eMod, 'g', 3))
-                         .arg(p->errors.eDir, 0, 'g', 3));
+                         .arg(p->errors.eDir, 0, 'g', 3) +
+                     globalText(*p, n));
+}
+
+QString ProbePanel::globalText(const scenes::ProbeInfo& p, std::size_t n) {
+  QString flags;
+  if (p.optimumFlags != 0U) flags = tr("<br>flags: %1").arg(QString::fromStdString(optimumFlagNames(p.optimumFlags)));
+  if (!p.windowed || !std::isfinite(p.global.h)) return flags;
+  return tr("<br>global E_r optimum: h = %1, N_n = %2 (%3 % of N), E_r = %4 %%5")
+             .arg(p.global.h, 0, 'g', 4)
+             .arg(p.global.nNgb)
+             .arg(n > 0 ? 100.0 * p.global.nNgb / static_cast<double>(n) : 0.0, 0, 'g', 3)
+             .arg(100.0 * p.global.errors.eR, 0, 'g', 3)
+             .arg((p.global.h == p.hOptEr) ? QString() : tr(" (outside the window)")) +
+         flags;
 }
 
 QString ProbePanel::numbersText() const { return m_numbers->text(); }

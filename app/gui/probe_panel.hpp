@@ -21,6 +21,8 @@ class ProbePanel : public QWidget {
   QString numbersText() const;
 
  private:
+  // The probe's optimum flags, and with a window its global E_r optimum over every h > 0.
+  static QString globalText(const scenes::ProbeInfo& p, std::size_t n);
   QChart* m_chart;
   QChartView* m_view;
   QLineSeries *m_er, *m_emod, *m_edir, *m_mark;

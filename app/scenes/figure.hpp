@@ -15,6 +15,7 @@ enum class Colour : std::uint8_t { Black, Orange, SkyBlue, Green, Blue, Vermilli
 std::array<unsigned char, 3> rgb(Colour c) noexcept;
 
 enum class Dash : std::uint8_t { Solid, Dashed, DashDot, Dotted };
+enum class Marker : std::uint8_t { Circle, Cross };  // Points: a filled circle, or a cross (a flagged value)
 
 struct Series {
   enum class Kind : std::uint8_t {
@@ -28,6 +29,7 @@ struct Series {
   Colour colour = Colour::Black;
   Dash dash = Dash::Solid;
   float width = 2.0F;      // line width or marker size, in pixels at 1200×800
+  Marker marker = Marker::Circle;
 };
 
 struct Axis {

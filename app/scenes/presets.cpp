@@ -80,6 +80,20 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
     else if (key == "cost") {
       if (v != "time" && v != "pairs") fail(origin, "'cost' must be \"time\" or \"pairs\"");
       p.costInPairs = v == "pairs";
+    } else if (key == "nn_window") {
+      if (!v.is_string()) fail(origin, "'nn_window' must be a string \"LO:HI\" (percent of N)");
+      try {
+        p.window = parseNeighbourWindow(v.get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        fail(origin, e.what());
+      }
+    } else if (key == "emod_choice") {
+      if (!v.is_string()) fail(origin, "'emod_choice' must be a string");
+      try {
+        p.emodChoice = parseModulusChoice(v.get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        fail(origin, e.what());
+      }
     } else if (key == "repeat") p.repeat = static_cast<int>(std::min<std::size_t>(count(v, origin, key), 1000));
     else fail(origin, "unknown parameter '" + key + "'");
   }
@@ -169,7 +183,9 @@ std::string toJson(const Preset& preset) {
                  {"gammas", p.gammas},
                  {"rcs", p.rcs},
                  {"cost", p.costInPairs ? "pairs" : "time"},
-                 {"repeat", p.repeat}};
+                 {"repeat", p.repeat},
+                 {"nn_window", windowText(p.window)},
+                 {"emod_choice", modulusChoiceName(p.emodChoice)}};
   json j = {{"scene", preset.scene}, {"params", params}};
   if (!preset.title.empty()) j["title"] = preset.title;
   if (!preset.name.empty()) j["name"] = preset.name;

@@ -44,6 +44,8 @@ void validate(const SceneParams& p) {
   require(!p.rcs.empty() && p.rcs.size() <= 6, "direction-vs-ratio takes 1 to 6 values of r_c");
   for (const double r : p.rcs) require(positive(r) && r <= 100.0, "every r_c must lie in (0, 100]");
   require(p.repeat >= 1 && p.repeat <= 100, "repeat must lie in [1, 100]");
+  require(p.window.lo >= 0.0 && p.window.lo < p.window.hi && p.window.hi <= 100.0,
+          "the neighbour window must satisfy 0 <= LO < HI <= 100 (% of N)");
 }
 
 std::vector<std::string> sceneNames() {
@@ -106,6 +108,9 @@ ProbeInfo probeInfo(const StudyResult& r, std::size_t q, double rc, const std::s
   if (!r.optima.empty()) {
     info.hOptEr = r.optima[q].byEr.h;
     info.hOptEmod = r.optima[q].byEmod.h;
+    info.optimumFlags = r.optima[q].byEr.flags;
+    info.global = r.optima[q].globalEr;
+    info.windowed = !r.params.optimum.window.whole();
   }
   return info;
 }

@@ -39,6 +39,8 @@ struct SceneParams {
   // the number of kernel-pair evaluations, which the run time follows.
   bool costInPairs = false;
   int repeat = 5;                 // timed repetitions (error-vs-time)
+  NeighbourWindow window;         // the optima are taken over N_n in [lo, hi] % of N (default: every h)
+  ModulusChoice emodChoice = ModulusChoice::NearestEr;  // which crossing |a| = |e| is the E_mod optimum
 };
 
 // Throws std::invalid_argument naming the first value out of range.
@@ -54,7 +56,10 @@ struct ProbeInfo {
   std::uint32_t nNgb = 0;
   ErrorTerms errors{};
   std::vector<double> hGrid, eR, eMod, eDir;  // the sweep's curves (the evaluated grid)
-  double hOptEr = 0.0, hOptEmod = 0.0;
+  double hOptEr = 0.0, hOptEmod = 0.0;  // within the window
+  std::uint32_t optimumFlags = 0;       // of the E_r optimum within the window
+  bool windowed = false;                // the optima are taken over a window of N_n
+  Optimum global;                       // the E_r optimum over every h > 0
 };
 // A point of a panel that stands for a probe: hovering near it selects the probe.
 struct Anchor {

@@ -17,6 +17,7 @@ StudyParams shellStudy(const SceneParams& p) {
   s.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
   s.hValues = p.hValues;
   s.ratio = p.ratio;
+  s.optimum = OptimumOptions{p.window, p.emodChoice};
   if (p.method == Method::FixedCount) {
     const auto count = static_cast<std::size_t>(std::llround(p.neighbourPercent / 100.0 * static_cast<double>(p.n)));
     s.modulus = ModulusFromCount{std::max<std::size_t>(count, 1)};
@@ -46,12 +47,14 @@ ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::si
     e.errors = o.errors;
     e.h = o.h;
     e.nNgb = o.nNgb;
+    e.optimumFlags = o.flags;
   } else {
     const DoubleKernelEstimate& d = r.doubleKernel[q];
     e.field = d.field;
     e.errors = d.errors;
     e.h = d.hMod;
     e.nNgb = d.nNgbMod;
+    if (p.method == Method::DoubleKernel) e.optimumFlags = r.optima[q].byEmod.flags;
   }
   return e;
 }
@@ -59,12 +62,28 @@ ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::si
 std::string methodLabel(const SceneParams& p) {
   switch (p.method) {
     case Method::ErOptimal: return "SPH at the E_r-optimal h";
-    case Method::DoubleKernel: return "double kernel: h_mod from min E_mod, h_dir = " + fixed(p.ratio, 3) + " h_mod";
+    case Method::DoubleKernel:
+      return "double kernel: h_mod at |a| = |e| (" + modulusChoiceName(p.emodChoice) + "), h_dir = " + fixed(p.ratio, 3) +
+             " h_mod";
     case Method::FixedCount:
       return "N_n = " + fixed(p.neighbourPercent, 2) + " % of N" +
              (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
   }
   return "";
+}
+
+void markFlagged(Panel& panel, const Series& line, const std::vector<std::uint32_t>& flags) {
+  // One legend entry per panel.
+  const bool named = std::any_of(panel.series.begin(), panel.series.end(),
+                                 [](const Series& s) { return s.marker == Marker::Cross && !s.name.empty(); });
+  Series marks{named ? "" : "× flagged optimum", Series::Kind::Points, {}, {}, line.colour, Dash::Solid, 13.0F,
+               Marker::Cross};
+  for (std::size_t i = 0; i < flags.size() && i < line.x.size(); ++i)
+    if ((flags[i] & kMarkedOptimum) != 0U && std::isfinite(line.y[i])) {
+      marks.x.push_back(line.x[i]);
+      marks.y.push_back(line.y[i]);
+    }
+  if (!marks.x.empty()) panel.series.push_back(std::move(marks));
 }
 
 std::vector<std::size_t> byRadius(const StudyResult& r) {
@@ -121,6 +140,7 @@ std::string footnote(const SceneParams& p, bool withMethod) {
   std::string s = "Plummer sphere, N = " + std::to_string(p.n) + ", r_c = " + fixed(p.rc, 4) + ", γ = " +
                   gammaText(p.gamma) + ", seed " + std::to_string(p.seed) + ", cubic-spline kernel";
   if (withMethod) s += "; " + methodLabel(p);
+  if (!p.window.whole()) s += "; optima within N_n = " + fixed(p.window.lo, 4) + "–" + fixed(p.window.hi, 4) + " % of N";
   return s;
 }
 

@@ -17,11 +17,20 @@ struct ProbeEstimate {
   ErrorTerms errors{};
   double h = 0.0;          // the h of the modulus (h_mod for the double kernel)
   std::uint32_t nNgb = 0;  // N_n at that h
+  std::uint32_t optimumFlags = 0;  // the flags of the optimum behind h (none for a fixed count)
 };
 // The estimate of `p.method` at probe q of a study made by methodNeed(p).
 ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::size_t q);
 // "E_r-optimal h", "double kernel, k = 2", "N_n = 10 % of N, k = 1" …
 std::string methodLabel(const SceneParams& p);
+
+// The optimum flags a figure marks with a cross: the optimum sits at an edge of what was searched, has at
+// most two neighbours or every particle inside, lies in the window while the global one does not, or
+// the tail bound did not hold.
+inline constexpr std::uint32_t kMarkedOptimum = kOptimumAtLowEdge | kOptimumAtHighEdge | kOptimumFewNeighbours |
+                                               kOptimumAllInside | kOptimumOutsideWindow | kOptimumUnproven;
+// A cross over each point of `line` whose flags carry any of kMarkedOptimum; nothing if none does.
+void markFlagged(Panel& panel, const Series& line, const std::vector<std::uint32_t>& flags);
 
 // The probes in order of increasing radius: all of them, or those of shell s (an index into
 // ShellProbes::shells).

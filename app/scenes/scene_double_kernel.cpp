@@ -68,10 +68,13 @@ class DoubleKernel final : public Scene {
       Series dkN{dkName, Series::Kind::Line, {}, {}, Colour::Blue, Dash::Solid, 2.0F};
       Series erN{"min E_r", Series::Kind::Line, {}, {}, Colour::Vermillion, Dash::Dashed, 2.0F};
       Series dkE = dkN, erE = erN;
+      std::vector<std::uint32_t> dkFlags, erFlags;
       for (std::size_t i = 0; i < qs.size(); ++i) {
         const std::size_t q = qs[i];
         const DoubleKernelEstimate& d = r.doubleKernel[q];
         const Optimum& o = r.optima[q].byEr;
+        erFlags.push_back(o.flags);
+        dkFlags.push_back(p.method == Method::DoubleKernel ? r.optima[q].byEmod.flags : 0U);
         const auto x = static_cast<double>(i + 1);
         for (Series* se : {&dkN, &erN, &dkE, &erE}) se->x.push_back(x);
         out.probes.push_back(probeInfo(r, q, p.rc, shellLabel(shells[s]), d.hMod, d.nNgbMod, d.errors));
@@ -89,8 +92,14 @@ class DoubleKernel final : public Scene {
         const double m = finiteMean(of.y);
         return Series{"", Series::Kind::Line, {x0, x1}, {m, m}, of.colour, Dash::Dotted, 1.5F};
       };
-      nn.series = {meanLine(dkN), meanLine(erN), std::move(dkN), std::move(erN)};
-      er.series = {meanLine(dkE), meanLine(erE), std::move(dkE), std::move(erE)};
+      nn.series = {meanLine(dkN), meanLine(erN)};
+      er.series = {meanLine(dkE), meanLine(erE)};
+      markFlagged(nn, dkN, dkFlags);
+      markFlagged(nn, erN, erFlags);
+      markFlagged(er, dkE, dkFlags);
+      markFlagged(er, erE, erFlags);
+      for (Series* se : {&dkN, &erN}) nn.series.push_back(std::move(*se));
+      for (Series* se : {&dkE, &erE}) er.series.push_back(std::move(*se));
       fig.panels.push_back(std::move(nn));
       fig.panels.push_back(std::move(er));
     }

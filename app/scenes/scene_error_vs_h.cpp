@@ -70,6 +70,15 @@ class ErrorVsH final : public Scene {
       Series mr{"", Series::Kind::Points, {oR.h / p.rc}, {oR.errors.eR}, Colour::Black, Dash::Solid, 9.0F};
       Series mm{"", Series::Kind::Points, {oM.h / p.rc}, {std::max(oM.errors.eMod, 1e-3)}, Colour::Blue,
                 Dash::Solid, 9.0F};
+      // A flagged optimum (README, "The global optimum") is a cross instead of a dot.
+      if ((oR.flags & kMarkedOptimum) != 0U) {
+        mr.marker = Marker::Cross;
+        mr.width = 13.0F;
+      }
+      if ((oM.flags & kMarkedOptimum) != 0U) {
+        mm.marker = Marker::Cross;
+        mm.width = 13.0F;
+      }
       panel.series = {std::move(er), std::move(em), std::move(ed), std::move(mr), std::move(mm)};
       fig.panels.push_back(std::move(panel));
     }

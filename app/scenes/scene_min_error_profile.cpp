@@ -63,8 +63,10 @@ class MinErrorProfile final : public Scene {
       const std::string label = "γ = " + gammaText(r.params.gamma);
       Series se{label, Series::Kind::Line, {}, {}, colours[g], dashes[g], 2.0F};
       Series sn = se;
+      std::vector<std::uint32_t> flags;
       for (const std::size_t q : order) {
         const Optimum& o = r.optima[q].byEr;
+        flags.push_back(o.flags);
         const double x = r.radius[q] / p.rc;
         out.probes.push_back(probeInfo(r, q, p.rc, "γ = " + gammaText(r.params.gamma), o.h, o.nNgb, o.errors));
         for (const int panel : {0, 1}) out.anchors.push_back(Anchor{panel, x, out.probes.size() - 1});
@@ -76,6 +78,8 @@ class MinErrorProfile final : public Scene {
                                                 static_cast<double>(o.nNgb), percentOf(o.nNgb, p.n),
                                                 static_cast<double>(o.flags)});
       }
+      markFlagged(err, se, flags);
+      markFlagged(ngb, sn, flags);
       err.series.push_back(std::move(se));
       ngb.series.push_back(std::move(sn));
     }

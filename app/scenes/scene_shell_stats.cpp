@@ -51,6 +51,7 @@ class ShellStats final : public Scene {
     for (std::size_t s = 0; s < shells.size(); ++s) {
       const std::vector<std::size_t> qs = shellByRadius(r, s);
       std::array<Series, 4> ser;
+      std::vector<std::uint32_t> flags;
       for (Series& x : ser) {
         x.name = shellLabel(shells[s]);
         x.colour = shellColour(s);
@@ -58,6 +59,7 @@ class ShellStats final : public Scene {
       }
       for (std::size_t i = 0; i < qs.size(); ++i) {
         const ProbeEstimate e = methodEstimate(p, r, qs[i]);
+        flags.push_back(e.optimumFlags);
         const auto x = static_cast<double>(i + 1);
         const std::array<double, 4> y = {100.0 * e.errors.eR, 100.0 * e.errors.eMod, e.errors.cosTheta,
                                          percentOf(e.nNgb, p.n)};
@@ -70,7 +72,10 @@ class ShellStats final : public Scene {
         table.add({}, {shells[s], x, static_cast<double>(r.probes.ids[qs[i]]), r.radius[qs[i]] / p.rc, e.h,
                        e.errors.eR, e.errors.eMod, e.errors.eDir, e.errors.cosTheta, y[3]});
       }
-      for (std::size_t k = 0; k < 4; ++k) panels[k].series.push_back(std::move(ser[k]));
+      for (std::size_t k = 0; k < 4; ++k) {
+        markFlagged(panels[k], ser[k], flags);
+        panels[k].series.push_back(std::move(ser[k]));
+      }
     }
     fig.panels.assign(panels.begin(), panels.end());
   }

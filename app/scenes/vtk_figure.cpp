@@ -220,7 +220,7 @@ struct FigureView::Impl {
     plot->SetWidth(s.width);
     plot->GetPen()->SetLineType(penType(s.dash));
     if (auto* pts = vtkPlotPoints::SafeDownCast(plot); pts != nullptr && s.kind == Series::Kind::Points) {
-      pts->SetMarkerStyle(vtkPlotPoints::CIRCLE);
+      pts->SetMarkerStyle(s.marker == Marker::Cross ? vtkPlotPoints::CROSS : vtkPlotPoints::CIRCLE);
       pts->SetMarkerSize(s.width);
     }
     if (auto* line = vtkPlotLine::SafeDownCast(plot)) {

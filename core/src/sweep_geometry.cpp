@@ -94,7 +94,9 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     // Just below the first (non-coincident) neighbour's entry: no neighbour there, E_r = 1.
     for (std::size_t q = 0; q < nb.r.size() && !(hLow[p] > 0.0); ++q) hLow[p] = 0.99 * 0.5 * nb.r[q];
     hHalf[p] = hForCount(nb.r, n / 2);
-    hAll[p] = 1.001 * 0.5 * nb.r.back();  // every other particle inside 2h
+    // Every other particle inside 2h, and two doublings more: where |e| is small (far out) the tail bound
+    // holds only once |a| has fallen well below it.
+    hAll[p] = 4.0 * 0.5 * nb.r.back();
   }
   poll.finish();
   const double h0 = *std::min_element(hLow.begin(), hLow.end());
@@ -146,8 +148,10 @@ HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const Neig
   // N_n ≥ lo % of N from the entry of the ⌈lo·N/100⌉-th neighbour; N_n ≤ hi % until the next one after ⌊hi·N/100⌋.
   const auto nLo = static_cast<std::size_t>(std::ceil(w.lo * count / 100.0 - 1e-9));
   const auto nHi = static_cast<std::size_t>(std::floor(w.hi * count / 100.0 + 1e-9));
-  if (nLo > 0) out.from = nLo <= nb.r.size() ? std::nextafter(0.5 * nb.r[nLo - 1], kInf) : kInf;
-  if (nHi < nb.r.size()) out.to = std::nextafter(0.5 * nb.r[nHi], kInf);
+  // A margin of 1e-12 relative keeps the test d² < (2h)² on the window's side of each end despite the
+  // rounding of r = √d².
+  if (nLo > 0) out.from = nLo <= nb.r.size() ? 0.5 * nb.r[nLo - 1] * (1.0 + 1e-12) : kInf;
+  if (nHi < nb.r.size()) out.to = 0.5 * nb.r[nHi] * (1.0 - 1e-12);
   return out;
 }
 

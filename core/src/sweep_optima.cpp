@@ -21,7 +21,6 @@
 #include <cstdint>
 #include <limits>
 #include <vector>
-#include <atomic>
 
 #include "sphx/sweep.hpp"
 #include "sweep_internal.hpp"
@@ -43,9 +42,6 @@ constexpr int kRootBits = 40;     // the crossings' tolerance
 constexpr double kCandidateFactor = 1.5;
 
 enum class Objective { Er, Emod };
-}
-std::atomic<long> g_evals{0}, g_brent{0};
-namespace {
 
 struct Sample {
   double h;
@@ -111,7 +107,6 @@ class ProbeSearch {
         const double e = value(obj, eval(u * k.a));
         return std::isnan(e) ? kInf : e;
       };
-      ++g_brent;
       const auto [u, e] = boost::math::tools::brent_find_minima(f, 1.0, k.b / k.a, kBrentBits);
       if (e < bestV) {
         bestV = e;
@@ -156,7 +151,6 @@ class ProbeSearch {
 
   // The field at h: the stored node on a grid value, the interpolated field between.
   Vec3 eval(double h) {
-    ++g_evals;
     if (h >= m_grid.h(m_n - 1)) return m_pc.curve.field[m_n - 1];
     const std::size_t k = m_grid.cellOf(h);
     if (k != HGrid::npos && k < m_n && m_grid.h(k) == h) return m_pc.curve.field[k];
@@ -314,9 +308,9 @@ std::string modulusChoiceName(ModulusChoice c) {
 }
 
 ModulusChoice parseModulusChoice(const std::string& name) {
-  for (const ModulusChoice c : {ModulusChoice::LowestEr, ModulusChoice::SmallestH, ModulusChoice::NearestEr})
+  for (const ModulusChoice c : {ModulusChoice::NearestEr, ModulusChoice::LowestEr, ModulusChoice::SmallestH})
     if (name == modulusChoiceName(c)) return c;
-  throw std::invalid_argument("unknown E_mod choice '" + name + "' (lowest-er, smallest-h, nearest-er)");
+  throw std::invalid_argument("unknown E_mod choice '" + name + "' (nearest-er, lowest-er, smallest-h)");
 }
 
 std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
@@ -354,7 +348,7 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
       continue;
     }
     const HInterval w = windowInterval(c.geometry.probes[p], c.particles.size(), options.window);
-    const double lo = std::max(search.low(), w.from), hi = std::min(search.high(), std::nextafter(w.to, 0.0));
+    const double lo = std::max(search.low(), w.from), hi = std::min(search.high(), w.to);
     if (!(lo <= hi)) {  // the window lies beyond every h evaluated (the grid ended first)
       o.byEr = o.byEmod = undefinedOptimum(pc);
       o.byEr.flags |= kOptimumOutsideWindow;

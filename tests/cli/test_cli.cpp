@@ -190,13 +190,64 @@ TEST_F(Cli, SweepWritesCurvesAndOptimaOfTheStudy) {
   EXPECT_EQ(std::stod(o[6]), study.optima()[0].byEr.errors.eR);
 }
 
+// The window and the crossings end to end: the optima CSV records the window and the choice, the windowed
+// optimum has its neighbours inside the window (and is flagged when the global one is not), and the
+// crossings file lists the study's crossings.
+TEST_F(Cli, SweepTakesAWindowAndWritesEveryCrossing) {
+  ASSERT_EQ(sphx("sample --N 800 --rc 0.25 --seed 5 --out " + file("p.csv").string()).code, 0);
+  const CliRun r = sphx("sweep --particles " + file("p.csv").string() +
+                        " --rc 0.25 --gamma 5/3 --probes-per-shell 3 --nn-window 2:8 --emod-choice smallest-h --out " +
+                        file("c.csv").string() + " --optima " + file("o.csv").string() + " --crossings " +
+                        file("x.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  StudyParams p;
+  p.rc = 0.25;
+  p.gamma = 5.0 / 3.0;
+  p.probes = ShellProbes{3};
+  p.optimum.window = NeighbourWindow{2.0, 8.0};
+  p.optimum.modulus = ModulusChoice::SmallestH;
+  Study study(p);
+  study.setParticles(readParticlesCsv(file("p.csv")));
+  const auto optima = split(slurp(file("o.csv")), '\n');
+  const auto head = split(optima[0], ',');
+  ASSERT_EQ(head.size(), 26U);
+  EXPECT_EQ(head[18], "nn_window");
+  int outside = 0;
+  for (std::size_t q = 0; q < study.optima().size(); ++q) {
+    const auto o = split(optima[q + 1], ',');
+    const ProbeOptima& po = study.optima()[q];
+    EXPECT_EQ(o[18], "2:8");
+    EXPECT_EQ(o[19], "smallest-h");
+    EXPECT_EQ(std::stod(o[4]), po.byEr.h);
+    EXPECT_EQ(std::stod(o[20]), po.globalEr.h);
+    EXPECT_GE(100.0 * po.byEr.nNgb / 800.0, 2.0 - 1e-9);
+    EXPECT_LE(100.0 * po.byEr.nNgb / 800.0, 8.0 + 1e-9);
+    const bool flagged = o[10].find("outside_window") != std::string::npos;
+    const double pct = 100.0 * po.globalEr.nNgb / 800.0;
+    EXPECT_EQ(flagged, pct < 2.0 || pct > 8.0) << o[10] << " global at " << pct << " %";
+    outside += flagged;
+    EXPECT_LE(po.globalEr.errors.eR, po.byEr.errors.eR);
+    EXPECT_EQ(std::stoul(o[25]), po.crossings.size());
+  }
+  EXPECT_GT(outside, 0) << "some global optima lie outside 2-8 % of N";
+  const auto crossings = split(slurp(file("x.csv")), '\n');
+  EXPECT_EQ(crossings[0], "id,h,n_ngb,E_r,E_dir");
+  std::size_t total = 0;
+  for (const ProbeOptima& po : study.optima()) total += po.crossings.size();
+  EXPECT_EQ(crossings.size(), total + 1);
+  const auto c1 = split(crossings[1], ',');
+  EXPECT_EQ(std::stod(c1[1]), study.optima()[0].crossings.at(0).h);
+}
+
 TEST_F(Cli, SweepRefusesBadInput) {
   write("p.csv", "x,y,z\n0,0,0.1\n0.1,0,0\n0,0.2,0\n0.3,0.1,0\n");
   write("out.csv", "sentinel\n");
   const std::string base = "sweep --particles " + file("p.csv").string() + " --rc 0.25 --gamma 2 --out " + file("out.csv").string();
   for (const auto& [extra, says] : std::vector<std::pair<std::string, std::string>>{
            {" --probes 9", "out of range"}, {" --probes-per-shell 5", "more than"}, {" --h-values 1", "--h-values"},
-           {" --probes 1 --probes-per-shell 2", "excludes"}}) {
+           {" --probes 1 --probes-per-shell 2", "excludes"}, {" --nn-window 20:10", "0 <= LO < HI <= 100"},
+           {" --nn-window 5", "LO:HI"}, {" --nn-window 0:101", "0 <= LO < HI <= 100"},
+           {" --emod-choice biggest", "--emod-choice"}}) {
     const CliRun r = sphx(base + extra);
     EXPECT_TRUE(r.code == 1 || r.code == 2) << extra;
     EXPECT_NE(r.err.find(says), std::string::npos) << extra << ": " << r.err;

@@ -33,10 +33,14 @@ TEST_F(Cli, ReproduceQuickWritesEveryFigureTheClaimsAndTheReport) {
   EXPECT_LT(seconds, 60.0);  // the quick mode is for CI
   EXPECT_EQ(namesIn(file("out")), kFiles);
   const std::string csv = slurp(file("out") / "claims.csv");
-  EXPECT_EQ(csv.rfind("id,claim,measured,verdict\n", 0), 0U);
+  EXPECT_EQ(csv.rfind("id,claim,measured,verdict,definition\n", 0), 0U);
   for (const char* id : {"emod_neighbours_10pct", "edir_at_2hopt", "dk_cost_k2", "dk_cost_cbrt2", "dk_same_error_under_2x",
-                         "best_er_middle_shell", "error_falls_with_rc", "monte_carlo_bias"})
+                         "best_er_middle_shell", "error_falls_with_rc", "monte_carlo_bias", "emod_neighbours_lowest-er",
+                         "emod_neighbours_smallest-h", "emod_neighbours_nearest-er"})
     EXPECT_NE(csv.find(std::string("\n") + id + ","), std::string::npos) << id;
+  // Every claim says which optimum it rests on.
+  EXPECT_NE(csv.find("global optima (every h > 0); h_opt(E_mod): crossing |a| = |e| nearest the E_r optimum"),
+            std::string::npos);
   // With one seed per sample, r_c only scales it: E_r cannot depend on r_c, and the report says so.
   EXPECT_NE(csv.find("no change with r_c"), std::string::npos);
   const std::string html = slurp(file("out") / "report.html");

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "oracle/brute_force.hpp"
@@ -23,6 +24,7 @@ struct BruteMinimum {
   double h = 0.0;
   double eR = HUGE_VAL;
   std::size_t neighbours = 0;
+  std::vector<std::pair<double, double>> signChanges;  // scan intervals where |e| − |a| changes sign
 };
 
 // The dense scan's minimum of E_r for every probe, each refined by golden-section search around its three
@@ -34,10 +36,14 @@ std::vector<BruteMinimum> bruteMinima(const oracle::UniformHScan& scan, const st
   for (std::size_t k = 0; k < values; ++k)
     h[k] = lo * std::pow(hi / lo, static_cast<double>(k) / static_cast<double>(values - 1));
   std::vector<std::vector<double>> e(exact.size(), std::vector<double>(values));
+  std::vector<std::vector<double>> sigma(exact.size(), std::vector<double>(values));
 #pragma omp parallel for schedule(dynamic, 4)
   for (std::size_t k = 0; k < values; ++k) {
     const std::vector<Vec3> f = scan.fieldAt(h[k]);
-    for (std::size_t p = 0; p < exact.size(); ++p) e[p][k] = relativeError(exact[p], f[p]);
+    for (std::size_t p = 0; p < exact.size(); ++p) {
+      e[p][k] = relativeError(exact[p], f[p]);
+      sigma[p][k] = exact[p].norm() - f[p].norm();
+    }
   }
   std::vector<BruteMinimum> out(exact.size());
 #pragma omp parallel for schedule(dynamic, 1)
@@ -49,7 +55,7 @@ std::vector<BruteMinimum> bruteMinima(const oracle::UniformHScan& scan, const st
     minima.resize(std::min<std::size_t>(minima.size(), 3));
     BruteMinimum& best = out[p];
     for (std::size_t k = 0; k < values; ++k)
-      if (e[p][k] < best.eR) best = {h[k], e[p][k], 0};
+      if (e[p][k] < best.eR) best = {h[k], e[p][k], 0, {}};
     const auto at = [&](double hh) { return relativeError(exact[p], scan.fieldAtProbe(p, hh)); };
     for (const std::size_t k : minima) {
       double a = std::log(h[k - 1]), b = std::log(h[k + 1]);
@@ -71,9 +77,11 @@ std::vector<BruteMinimum> bruteMinima(const oracle::UniformHScan& scan, const st
         }
       }
       for (const auto& [x, f] : {std::pair{c, fc}, std::pair{d, fd}})
-        if (f < best.eR) best = {std::exp(x), f, 0};
+        if (f < best.eR) best = {std::exp(x), f, 0, {}};
     }
     best.neighbours = scan.neighboursAt(p, best.h);
+    for (std::size_t k = 0; k + 1 < values; ++k)
+      if (sigma[p][k] * sigma[p][k + 1] < 0.0) best.signChanges.emplace_back(h[k], h[k + 1]);
   }
   return out;
 }
@@ -121,6 +129,38 @@ Checked checkAgainstBruteForce(const Positions& x, double rc, double gamma, cons
                         << o.h << " (" << o.nNgb << " neighbours, E_r " << atReported << " by brute force), but E_r = "
                         << brute[p].eR << " at h = " << brute[p].h << " (" << brute[p].neighbours << " neighbours)";
     EXPECT_TRUE(consistent) << "probe " << ids[p] << ": reported E_r " << o.errors.eR << ", brute force " << atReported;
+    // Every sign change of |e| − |a| on the scan holds a reported crossing, where E_mod is within the
+    // interpolation's error (README: at about 26 grid values per doubling of h; coarser grids are looser).
+    if (hValues < 200) continue;
+    const std::vector<Crossing>& cross = optima[p].crossings;
+    for (const auto& [a, b] : brute[p].signChanges) {
+      const bool found = std::any_of(cross.begin(), cross.end(),
+                                     [&](const Crossing& y) { return y.h >= a * (1 - 1e-9) && y.h <= b * (1 + 1e-9); });
+      EXPECT_TRUE(found) << "probe " << ids[p] << ": |a| crosses |e| between h = " << a << " and " << b
+                         << ", but no crossing is reported there";
+    }
+    for (const Crossing& y : cross) {
+      const Vec3 f = scan.fieldAtProbe(p, y.h);
+      EXPECT_LT(std::fabs(f.norm() - exact[p].norm()), 1e-4 * exact[p].norm())
+          << "probe " << ids[p] << " at h " << y.h << ": E_mod " << std::fabs(f.norm() - exact[p].norm()) / exact[p].norm();
+    }
+    EXPECT_GE(cross.size(), brute[p].signChanges.size()) << "probe " << ids[p];
+    // The tail bound: beyond the last h evaluated, |a(h)| never exceeds it (eq. (3) by brute force).
+    const ErrorCurve& cv = study.curves()[p].curve;
+    // The grid ends two doublings past every particle inside the support; only the outermost particles of a
+    // sample (|e| tiny, r/r_c beyond 20) may need more, and then say so.
+    if (!cv.proven) {
+      EXPECT_GT(x.col(ids[p]).norm() / rc, 20.0) << "probe " << ids[p] << ": the tail bound must hold at the end";
+      EXPECT_NE(o.flags & kOptimumUnproven, 0U) << "probe " << ids[p];
+      continue;
+    }
+    const double hEnd = study.geometry().grid.h(cv.computed - 1);
+    for (int i = 0; i <= 8; ++i) {
+      const double h = hEnd * std::pow(4.0 * scan.largestDistance() / hEnd, i / 8.0);
+      const Vec3 f = scan.fieldAtProbe(p, h);
+      EXPECT_LE(f.norm(), cv.tailBound) << "probe " << ids[p] << " at h " << h;
+      EXPECT_GE(relativeError(exact[p], f), o.errors.eR) << "probe " << ids[p] << " at h " << h;
+    }
   }
   return c;
 }

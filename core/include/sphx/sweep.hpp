@@ -134,11 +134,11 @@ struct NeighbourWindow {
   bool whole() const noexcept { return lo <= 0.0 && hi >= 100.0; }
   bool operator==(const NeighbourWindow&) const = default;
 };
-// The h interval [from, to) of a probe whose N_n lies in the window (to = ∞ for hi = 100 %): N_n(h) steps
+// The h interval [from, to] of a probe whose N_n lies in the window (to = ∞ for hi = 100 %): N_n(h) steps
 // up by one where 2h passes each neighbour's distance.
 struct HInterval {
   double from = 0.0, to = 0.0;
-  bool contains(double h) const noexcept { return h >= from && h < to; }
+  bool contains(double h) const noexcept { return h >= from && h <= to; }
 };
 HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const NeighbourWindow& w);
 // "LO:HI" in % of N (decimals), 0 ≤ LO < HI ≤ 100; throws std::invalid_argument saying what is wrong.
@@ -147,18 +147,18 @@ std::string windowText(const NeighbourWindow& w);  // "0:100"
 
 // Which crossing |a| = |e| (E_mod = 0) is "the E_mod-optimal h" (README "The global optimum").
 enum class ModulusChoice {
-  LowestEr,   // the crossing with the lowest E_r (there E_r = E_dir): the default
+  NearestEr,  // the crossing nearest in ln h to the E_r optimum: the default
+  LowestEr,   // the crossing with the lowest E_r (there E_r = E_dir)
   SmallestH,  // the first crossing
-  NearestEr,  // the crossing nearest in ln h to the E_r optimum
 };
 
-std::string modulusChoiceName(ModulusChoice c);  // "lowest-er", "smallest-h", "nearest-er"
+std::string modulusChoiceName(ModulusChoice c);  // "nearest-er", "lowest-er", "smallest-h"
 // Throws std::invalid_argument listing the names.
 ModulusChoice parseModulusChoice(const std::string& name);
 
 struct OptimumOptions {
   NeighbourWindow window;
-  ModulusChoice modulus = ModulusChoice::LowestEr;
+  ModulusChoice modulus = ModulusChoice::NearestEr;
   bool operator==(const OptimumOptions&) const = default;
 };
 
