@@ -94,8 +94,7 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void(
   if (need.fieldAtErOptimum) {
     r.erField.resize(np);
     for (std::size_t p = 0; p < np; ++p) {
-      const double h = r.optima[p].byEr.h;
-      r.erField[p] = std::isfinite(h) ? s.fieldAt(p, h) : Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+      r.erField[p] = r.optima[p].byEr.field;  // NaN where the optimum is undefined
     }
   }
   for (const double t : need.modRatios) {

@@ -244,7 +244,8 @@ Optimum undefinedOptimum(const ProbeCurves& pc) {
 Optimum optimumAt(ProbeSearch& search, const SweepContext& c, std::size_t p, const ProbeCurves& pc, double h) {
   Optimum o;
   o.h = h;
-  o.errors = decomposeError(pc.exact, search.eval(h));
+  o.field = search.eval(h);
+  o.errors = decomposeError(pc.exact, o.field);
   o.nNgb = sweepNeighbours(c.geometry, p, h);
   o.flags = o.errors.flags;
   if (h == search.low()) o.flags |= kOptimumAtLowEdge;

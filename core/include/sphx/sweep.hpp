@@ -173,6 +173,7 @@ struct ErrorCurve {
 
 struct Optimum {
   double h = std::numeric_limits<double>::quiet_NaN();
+  Vec3 field = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());  // the SPH ∇P/ρ at h
   ErrorTerms errors{};
   std::uint32_t nNgb = 0;
   std::uint32_t flags = 0;  // kOptimum… | the error flags at the optimum
