@@ -46,6 +46,9 @@ class ParamPanel : public QWidget {
   SliderSpin* gamma() const { return m_gamma; }
   SliderSpin* n() const { return m_n; }
   SliderSpin* ratio() const { return m_ratio; }
+  QDoubleSpinBox* windowLo() const { return m_windowLo; }
+  QDoubleSpinBox* windowHi() const { return m_windowHi; }
+  QComboBox* emodChoice() const { return m_emodChoice; }
 
  signals:
   void parametersChanged();

@@ -2,6 +2,7 @@
 // shown in the expected direction, cancelling works, a saved session reopens to the same view, bad
 // sessions are refused in the window, and the view's framebuffer matches `sphx render`.
 #include <QApplication>
+#include <QDoubleSpinBox>
 #include <QSignalSpy>
 #include <QStandardPaths>
 #include <QTemporaryDir>
@@ -116,6 +117,28 @@ class GuiTest : public QObject {
     QCOMPARE(w.shown()->counts.stages.optima, optima);
     QVERIFY(column(w, "h") == h0);
     QVERIFY(column(w, "e_dir") != d0);
+  }
+
+  // The window of neighbour counts beside the method: the optima move into it, the curves are kept when the
+  // window ends before they do, and the probe's readout gives its global optimum too.
+  void neighbourWindowTakesTheOptimaInsideIt() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    w.params()->windowHi()->setValue(2.0);
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.shown()->preset.params.window.hi, 2.0);
+    const auto& r = w.shown()->rendered;
+    QVERIFY(!r.probes.empty());
+    int outside = 0;
+    for (const auto& probe : r.probes) {
+      QVERIFY2(100.0 * probe.nNgb / 3000.0 <= 2.0 + 1e-9, "an optimum outside the window");
+      QVERIFY(probe.global.errors.eR <= probe.errors.eR);
+      outside += (probe.optimumFlags & kOptimumOutsideWindow) != 0U;
+    }
+    QVERIFY2(outside > 0, "with N_n ≤ 2 % of N some global optima lie outside");
+    w.selectProbe(0);
+    QVERIFY(w.probePanel()->numbersText().contains("global E_r optimum"));
   }
 
   // N resamples: more particles, and each probe's N_n at h_opt is a count out of the new N.
