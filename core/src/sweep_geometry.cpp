@@ -94,9 +94,9 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     // Just below the first (non-coincident) neighbour's entry: no neighbour there, E_r = 1.
     for (std::size_t q = 0; q < nb.r.size() && !(hLow[p] > 0.0); ++q) hLow[p] = 0.99 * 0.5 * nb.r[q];
     hHalf[p] = hForCount(nb.r, n / 2);
-    // Every other particle inside 2h, and two doublings more: where |e| is small (far out) the tail bound
+    // Every other particle inside 2h, and four doublings more: where |e| is small (far out) the tail bound
     // holds only once |a| has fallen well below it.
-    hAll[p] = 4.0 * 0.5 * nb.r.back();
+    hAll[p] = 16.0 * 0.5 * nb.r.back();
   }
   poll.finish();
   const double h0 = *std::min_element(hLow.begin(), hLow.end());

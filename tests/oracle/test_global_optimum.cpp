@@ -147,8 +147,8 @@ Checked checkAgainstBruteForce(const Positions& x, double rc, double gamma, cons
     EXPECT_GE(cross.size(), brute[p].signChanges.size()) << "probe " << ids[p];
     // The tail bound: beyond the last h evaluated, |a(h)| never exceeds it (eq. (3) by brute force).
     const ErrorCurve& cv = study.curves()[p].curve;
-    // The grid ends two doublings past every particle inside the support; only the outermost particles of a
-    // sample (|e| tiny, r/r_c beyond 20) may need more, and then say so.
+    // The grid ends four doublings past every particle inside the support; only the outermost particles of a
+    // sample (|e| tiny, r/r_c beyond 20) could need more, and then must say so.
     if (!cv.proven) {
       EXPECT_GT(x.col(ids[p]).norm() / rc, 20.0) << "probe " << ids[p] << ": the tail bound must hold at the end";
       EXPECT_NE(o.flags & kOptimumUnproven, 0U) << "probe " << ids[p];
