@@ -1,7 +1,7 @@
 // The reported E_r-optimal h is the global minimiser of E_r over all h > 0, held to a dense brute-force
 // scan of eq. (3) that shares no code with the sweep (oracle::UniformHScan: every pair summed at every h).
-// The scan runs over 2500 log-spaced h from below every probe's first neighbour to twice the largest pair
-// distance (every particle inside every support), and its lowest points are refined by golden-section
+// The scan runs over 2500 log-spaced h from below every probe's first neighbour to eight times the largest
+// pair distance (every particle inside every support, and far beyond), and its lowest points are refined by golden-section
 // search, so its minimum is within a small fraction of a percent of the true one.
 #include <gtest/gtest.h>
 
@@ -31,7 +31,7 @@ struct BruteMinimum {
 // lowest local minima on the scan.
 std::vector<BruteMinimum> bruteMinima(const oracle::UniformHScan& scan, const std::vector<Vec3>& exact,
                                       std::size_t values) {
-  const double lo = 0.45 * scan.smallestProbeDistance(), hi = 2.0 * scan.largestDistance();
+  const double lo = 0.45 * scan.smallestProbeDistance(), hi = 8.0 * scan.largestDistance();
   std::vector<double> h(values);
   for (std::size_t k = 0; k < values; ++k)
     h[k] = lo * std::pow(hi / lo, static_cast<double>(k) / static_cast<double>(values - 1));
@@ -156,7 +156,7 @@ Checked checkAgainstBruteForce(const Positions& x, double rc, double gamma, cons
     }
     const double hEnd = study.geometry().grid.h(cv.computed - 1);
     for (int i = 0; i <= 8; ++i) {
-      const double h = hEnd * std::pow(4.0 * scan.largestDistance() / hEnd, i / 8.0);
+      const double h = hEnd * std::pow(16.0 * scan.largestDistance() / hEnd, i / 8.0);
       const Vec3 f = scan.fieldAtProbe(p, h);
       EXPECT_LE(f.norm(), cv.tailBound) << "probe " << ids[p] << " at h " << h;
       EXPECT_GE(relativeError(exact[p], f), o.errors.eR) << "probe " << ids[p] << " at h " << h;
