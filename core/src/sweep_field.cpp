@@ -290,7 +290,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
   const double totalMass = c.particles.masses().sum();
   std::vector<ProbeCurves> out(probes);
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0), ratio(probes, 1.0);
+  std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0);
   std::vector<HInterval> win(probes);
   std::vector<char> done(probes, 0);
 #pragma omp parallel
@@ -339,14 +339,15 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
           done[p] = 1;
           continue;
         }
-        if (!shape.usable || h < nextCheck[p]) continue;
+        // The last grid value is always checked; before it, a check waits for nextCheck.
+        const bool last = cv.computed == total;
+        if (!shape.usable || (h < nextCheck[p] && !last)) continue;
         // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
-        // window that ends later, above the window's lowest value too.
+        // window that ends later (and that some h reaches), above the window's lowest value too.
         double target = (1.0 - bestR[p]) * ne;
-        if (h < win[p].to) target = std::min(target, (1.0 - bestWindow[p]) * ne);
-        // U(h) ≥ |a(h)|, and U/|a| changes slowly: no bound is summed while |a| times the last ratio
-        // (at least 1) is above the target.
-        if (!(target > 0.0) || ratio[p] * cv.field.back().norm() > target) continue;
+        if (h < win[p].to && win[p].from < kInf) target = std::min(target, (1.0 - bestWindow[p]) * ne);
+        // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
+        if (!(target > 0.0) || cv.field.back().norm() > target) continue;
         if (powFor != p) {
           const ProbeNeighbourhood& nb = c.geometry.probes[p];
           powR.resize(nb.lnR.size());
@@ -361,7 +362,6 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
         } else {
           // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
           nextCheck[p] = h * std::pow(u / target, 0.5 / (3.0 * c.eos.gamma - 1.0));
-          ratio[p] = std::max(1.0, u / cv.field.back().norm());
         }
       }
     }

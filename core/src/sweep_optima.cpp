@@ -74,11 +74,12 @@ class ProbeSearch {
       if (x.h >= lo && x.h <= hi && !(s.size() > 0 && s.back().h == x.h)) s.push_back(x);
     if (s.back().h < hi) add(hi);
     std::vector<double> v(s.size());
-    std::size_t best = 0;
+    std::size_t best = s.size();  // the lowest finite value (NaN compares false)
     for (std::size_t i = 0; i < s.size(); ++i) {
       v[i] = value(obj, s[i].a);
-      if (v[i] < v[best]) best = i;
+      if (!std::isnan(v[i]) && (best == s.size() || v[i] < v[best])) best = i;
     }
+    if (best == s.size()) return kNan;
     double bestH = s[best].h, bestV = v[best];
     struct Candidate {
       double a, b, prio;
@@ -242,6 +243,7 @@ Optimum undefinedOptimum(const ProbeCurves& pc) {
 
 // The optimum at h with its errors, neighbours and flags.
 Optimum optimumAt(ProbeSearch& search, const SweepContext& c, std::size_t p, const ProbeCurves& pc, double h) {
+  if (!std::isfinite(h)) return undefinedOptimum(pc);  // nothing defined in the range
   Optimum o;
   o.h = h;
   o.field = search.eval(h);
@@ -350,15 +352,17 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
     }
     const HInterval w = windowInterval(c.geometry.probes[p], c.particles.size(), options.window);
     const double lo = std::max(search.low(), w.from), hi = std::min(search.high(), w.to);
-    if (!(lo <= hi)) {  // the window lies beyond every h evaluated (the grid ended first)
+    if (!(lo <= hi)) {  // no h evaluated has N_n in the window (it needs more neighbours than exist, or none)
       o.byEr = o.byEmod = undefinedOptimum(pc);
       o.byEr.flags |= kOptimumOutsideWindow;
       o.byEmod.flags |= kOptimumOutsideWindow;
       continue;
     }
     const RangeOptima inside = optimaIn(search, c, p, pc, o.crossings, options.modulus, lo, hi);
-    o.byEr = inside.er;
-    o.byEmod = inside.emod;
+    // A global optimum inside the window is the window's too (a search clipped to the window could settle
+    // in another local minimum).
+    o.byEr = w.contains(o.globalEr.h) ? o.globalEr : inside.er;
+    o.byEmod = w.contains(o.globalEmod.h) ? o.globalEmod : inside.emod;
     if (!w.contains(o.globalEr.h)) o.byEr.flags |= kOptimumOutsideWindow;
     if (!w.contains(o.globalEmod.h)) o.byEmod.flags |= kOptimumOutsideWindow;
   }

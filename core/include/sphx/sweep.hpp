@@ -120,7 +120,8 @@ inline constexpr std::uint32_t kOptimumUndefined = 1U << 10U;  // undefined ever
 inline constexpr std::uint32_t kOptimumFewNeighbours = 1U << 11U;   // at most 2 neighbours at the optimum
 inline constexpr std::uint32_t kOptimumAllInside = 1U << 12U;       // every other particle inside the support
 inline constexpr std::uint32_t kOptimumOutsideWindow = 1U << 13U;   // the global optimum lies outside the window
-inline constexpr std::uint32_t kOptimumUnproven = 1U << 14U;  // the grid ended before the tail bound held (γ ≤ 1/3)
+inline constexpr std::uint32_t kOptimumUnproven = 1U << 14U;  // the grid ended before the tail bound held
+                                                              // (always for γ ≤ 1/3; else the farthest particles)
 
 // "ok", or the optimum's flags and its error flags joined by '|' (low_edge, high_edge, undefined,
 // few_neighbours, all_inside, outside_window, unproven, …).
