@@ -83,3 +83,11 @@ set_tests_properties(gui.explorer PROPERTIES LABELS "gui" TIMEOUT 600 ENVIRONMEN
 add_test(NAME gui.explorer.hidpi COMMAND sphx_gui_tests viewFramebufferMatchesTheOffscreenRender)
 set_tests_properties(gui.explorer.hidpi PROPERTIES LABELS "gui" TIMEOUT 300
                      ENVIRONMENT "QT_QPA_PLATFORM=xcb;QT_SCALE_FACTOR=2")
+
+# sphx-gui reads --session itself: Qt's session management would otherwise take "--session ID" out of
+# argv before the parser sees it, and the explorer would silently open fig. 3.
+add_test(NAME gui.session-option
+         COMMAND sphx-gui --session ${CMAKE_CURRENT_BINARY_DIR}/no-such-session.json
+                 --screenshot ${CMAKE_CURRENT_BINARY_DIR}/no-such-session.png)
+set_tests_properties(gui.session-option PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=xcb"
+                     PASS_REGULAR_EXPRESSION "no-such-session.json cannot be read")

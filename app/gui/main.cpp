@@ -6,6 +6,8 @@
 #include <QTextStream>
 #include <QTimer>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "latency.hpp"
 #include "main_window.hpp"
@@ -14,7 +16,23 @@
 
 int main(int argc, char** argv) {
   sphx::gui::prepareQtForVtk();
-  QApplication app(argc, argv);
+  // QApplication's constructor takes "-session ID" and "--session ID" out of argv for X11 session
+  // management, so --session FILE would never reach the parser: it is read here first.
+  QString sessionFile;
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--session" || a == "-session") && i + 1 < argc) {
+      sessionFile = QString::fromLocal8Bit(argv[++i]);
+    } else if (a.rfind("--session=", 0) == 0) {
+      sessionFile = QString::fromLocal8Bit(argv[i] + std::string("--session=").size());
+    } else {
+      args.push_back(argv[i]);
+    }
+  }
+  int qtArgc = static_cast<int>(args.size());
+  args.push_back(nullptr);
+  QApplication app(qtArgc, args.data());
   QApplication::setOrganizationName("sphx");
   QApplication::setApplicationName("sphx-gui");
   QApplication::setApplicationVersion("0.1.0");
@@ -32,8 +50,9 @@ int main(int argc, char** argv) {
 
   sphx::scenes::Preset start;
   try {
-    start = sphx::scenes::loadPreset((cli.isSet(session) ? cli.value(session) : cli.value(preset)).toStdString());
-    if (cli.isSet(session)) start.name.clear();
+    const bool fromSession = !sessionFile.isEmpty();
+    start = sphx::scenes::loadPreset((fromSession ? sessionFile : cli.value(preset)).toStdString());
+    if (fromSession) start.name.clear();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sphx-gui: error: %s\n", e.what());
     return 2;

@@ -101,7 +101,6 @@ ParamPanel::ParamPanel(QWidget* parent)
                            "within 2h, the support of the cubic spline, eq. (2)"));
   for (QDoubleSpinBox* w : {m_windowLo, m_windowHi}) {
     w->setDecimals(1);
-    w->setSuffix(" %");
     w->setToolTip(tr("The optima are taken over the h whose N_n lies in this window (% of N); the global optimum "
                      "over every h > 0 is still shown for the probe, and a figure marks with × a probe whose "
                      "global optimum lies outside"));
@@ -127,7 +126,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   form->addRow(tr("Seed"), m_seed);
   form->addRow(tr("Method"), m_method);
   form->addRow(tr("N_n (fixed count)"), m_percent);
-  form->addRow(tr("Optima within N_n"), window);
+  form->addRow(tr("N_n window (%)"), window);
   form->addRow(tr("h_opt(E_mod)"), m_emodChoice);
   form->addRow(tr("Probes per shell"), m_perShell);
   for (SliderSpin* s : {m_rc, m_gamma, m_n, m_ratio})
