@@ -48,23 +48,23 @@ scenes::SceneParams sceneParams(const ClaimsConfig& cfg, double rc, std::uint64_
   return p;
 }
 
-constexpr std::array<ModulusChoice, 3> kChoices = {ModulusChoice::NearestEr, ModulusChoice::LowestEr,
-                                                   ModulusChoice::SmallestH};
-
-std::string choiceWords(ModulusChoice c) {
-  switch (c) {
-    case ModulusChoice::LowestEr: return "crossing |a| = |e| with the lowest E_r";
-    case ModulusChoice::SmallestH: return "first crossing |a| = |e| (smallest h)";
-    case ModulusChoice::NearestEr: return "crossing |a| = |e| nearest the E_r optimum";
-  }
-  return "";
-}
-
 // Which optimum a claim rests on: the window of neighbour counts and, where h_opt(E_mod) enters, the crossing.
 std::string definitionText(const NeighbourWindow& w, ModulusChoice c) {
   const std::string window = w.whole() ? "global optima (every h > 0)"
                                        : "optima within N_n = " + num(w.lo) + "–" + num(w.hi) + " % of N";
-  return window + "; h_opt(E_mod): " + choiceWords(c);
+  return window + "; h_opt(E_mod): " + modulusChoiceWords(c);
+}
+
+// "inner m (lo–hi %); middle …" for per-shell, per-seed neighbour fractions (% of N); the shells whose
+// median lies outside 5-20 % are added to `off`.
+std::string neighbourFractions(const std::array<std::vector<double>, 3>& perShell, std::string& off) {
+  std::string measured;
+  for (std::size_t s = 0; s < 3; ++s) {
+    measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(perShell[s], 1.0, " %");
+    const double m = median(perShell[s]);
+    if (!(m >= 5.0 && m <= 20.0)) off += std::string(off.empty() ? "" : ", ") + kShell[s] + " " + num(m) + " %";
+  }
+  return measured;
 }
 
 struct ShellValues {
@@ -189,9 +189,9 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
         ed[s].push_back(decomposeError(curves[q].exact, study.fieldAt(q, h2)).eDir);
       }
       if (c == 0) {  // the same curves under each choice of crossing: only the optima are searched again
-        for (std::size_t k = 0; k < kChoices.size(); ++k) {
+        for (std::size_t k = 0; k < kModulusChoices.size(); ++k) {
           StudyParams sp = study.params();
-          sp.optimum.modulus = kChoices[k];
+          sp.optimum.modulus = kModulusChoices[k];
           study.setParams(sp);
           std::array<std::vector<double>, 3> byChoice;
           for (std::size_t q = 0; q < study.optima().size(); ++q)
@@ -281,11 +281,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
             "(Sect. 3.1, figs 11-13)",
             "", "", ""};
     std::string off;  // the shells whose median lies outside 5-20 %
-    for (std::size_t s = 0; s < 3; ++s) {
-      c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.nEmodPct[0][s], 1.0, " %");
-      const double m = median(v.nEmodPct[0][s]);
-      if (!(m >= 5.0 && m <= 20.0)) off += std::string(off.empty() ? "" : ", ") + kShell[s] + " " + num(m) + " %";
-    }
+    c.measured = neighbourFractions(v.nEmodPct[0], off);
     const bool ok = off.empty();
     double worst = 0.0;  // how far the other r_c are from the first, seed by seed
     for (std::size_t r = 1; r < nr; ++r)
@@ -299,19 +295,14 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     out.claims.push_back(c);
   }
   // C1 under each definition of the E_mod-optimal h (every crossing |a| = |e| has E_mod = 0).
-  for (std::size_t k = 0; k < kChoices.size(); ++k) {
-    Claim c{"emod_neighbours_" + modulusChoiceName(kChoices[k]),
-            "As above, with h_opt(E_mod) the " + choiceWords(kChoices[k]) + " (README, \"The global optimum\")", "", "", ""};
+  for (std::size_t k = 0; k < kModulusChoices.size(); ++k) {
+    Claim c{"emod_neighbours_" + modulusChoiceName(kModulusChoices[k]),
+            "As above, with h_opt(E_mod) the " + modulusChoiceWords(kModulusChoices[k]) + " (README, \"The global optimum\")", "", "", ""};
     std::string off;
-    for (std::size_t s = 0; s < 3; ++s) {
-      c.measured += std::string(s ? "; " : "") + kShell[s] + " " + spread(v.nEmodByChoice[k][s], 1.0, " %");
-      const double m = median(v.nEmodByChoice[k][s]);
-      if (!(m >= 5.0 && m <= 20.0)) off += std::string(off.empty() ? "" : ", ") + kShell[s] + " " + num(m) + " %";
-    }
-    c.measured += " of N (r_c = " + num(cfg.rcs.front()) + ")";
+    c.measured = neighbourFractions(v.nEmodByChoice[k], off) + " of N (r_c = " + num(cfg.rcs.front()) + ")";
     c.verdict = off.empty() ? "confirmed (every shell within 5-20 %)" : "deviates: " + off + " of N, against about 10 %";
-    c.definition = definitionText(cfg.optimum.window, kChoices[k]) +
-                   (kChoices[k] == cfg.optimum.modulus ? "; the double kernel's h_mod" : "");
+    c.definition = definitionText(cfg.optimum.window, kModulusChoices[k]) +
+                   (kModulusChoices[k] == cfg.optimum.modulus ? "; the double kernel's h_mod" : "");
     out.claims.push_back(c);
   }
   // C2: doubling h_opt gives E_dir within 10 %.

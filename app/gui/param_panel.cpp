@@ -112,7 +112,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   windowRow->setContentsMargins(0, 0, 0, 0);
   windowRow->addWidget(m_windowLo);
   windowRow->addWidget(m_windowHi);
-  for (const ModulusChoice c : {ModulusChoice::NearestEr, ModulusChoice::LowestEr, ModulusChoice::SmallestH})
+  for (const ModulusChoice c : kModulusChoices)
     m_emodChoice->addItem(QString::fromStdString(modulusChoiceName(c)), static_cast<int>(c));
   m_emodChoice->setToolTip(tr("E_mod = 0 at every crossing |a| = |e|: h_opt(E_mod) is the one nearest the E_r "
                               "optimum (nearest-er), the one with the lowest E_r (lowest-er) or the first "

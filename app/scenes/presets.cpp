@@ -54,6 +54,17 @@ std::vector<double> numbers(const json& v, const std::string& origin, const std:
   return out;
 }
 
+// A string value read by `parse` (which throws std::invalid_argument saying what is wrong).
+template <class Parse>
+auto parsedString(const json& v, const std::string& origin, const std::string& key, Parse&& parse) {
+  if (!v.is_string()) fail(origin, "'" + key + "' must be a string");
+  try {
+    return parse(v.get<std::string>());
+  } catch (const std::invalid_argument& e) {
+    fail(origin, e.what());
+  }
+}
+
 SceneParams paramsFrom(const json& j, const std::string& origin) {
   if (!j.is_object()) fail(origin, "'params' must be an object");
   SceneParams p;
@@ -62,14 +73,8 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
     else if (key == "rc") p.rc = number(v, origin, key);
     else if (key == "gamma") p.gamma = number(v, origin, key);
     else if (key == "seed") p.seed = count(v, origin, key);
-    else if (key == "method") {
-      if (!v.is_string()) fail(origin, "'method' must be a string");
-      try {
-        p.method = parseMethod(v.get<std::string>());
-      } catch (const std::invalid_argument& e) {
-        fail(origin, e.what());
-      }
-    } else if (key == "ratio") p.ratio = number(v, origin, key);
+    else if (key == "method") p.method = parsedString(v, origin, key, parseMethod);
+    else if (key == "ratio") p.ratio = number(v, origin, key);
     else if (key == "neighbour_percent") p.neighbourPercent = number(v, origin, key);
     else if (key == "per_shell") p.perShell = count(v, origin, key);
     else if (key == "spread") p.spread = count(v, origin, key);
@@ -80,21 +85,9 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
     else if (key == "cost") {
       if (v != "time" && v != "pairs") fail(origin, "'cost' must be \"time\" or \"pairs\"");
       p.costInPairs = v == "pairs";
-    } else if (key == "nn_window") {
-      if (!v.is_string()) fail(origin, "'nn_window' must be a string \"LO:HI\" (percent of N)");
-      try {
-        p.window = parseNeighbourWindow(v.get<std::string>());
-      } catch (const std::invalid_argument& e) {
-        fail(origin, e.what());
-      }
-    } else if (key == "emod_choice") {
-      if (!v.is_string()) fail(origin, "'emod_choice' must be a string");
-      try {
-        p.emodChoice = parseModulusChoice(v.get<std::string>());
-      } catch (const std::invalid_argument& e) {
-        fail(origin, e.what());
-      }
-    } else if (key == "repeat") p.repeat = static_cast<int>(std::min<std::size_t>(count(v, origin, key), 1000));
+    } else if (key == "nn_window") p.window = parsedString(v, origin, key, parseNeighbourWindow);
+    else if (key == "emod_choice") p.emodChoice = parsedString(v, origin, key, parseModulusChoice);
+    else if (key == "repeat") p.repeat = static_cast<int>(std::min<std::size_t>(count(v, origin, key), 1000));
     else fail(origin, "unknown parameter '" + key + "'");
   }
   try {

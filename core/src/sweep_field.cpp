@@ -6,6 +6,7 @@
 #include <numbers>
 #include <tuple>
 
+#include "sphx/kernel.hpp"
 #include "sphx/sweep.hpp"
 #include "sweep_internal.hpp"
 #include "vector_math.hpp"
@@ -222,8 +223,8 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
 
 namespace {
 
-// |f'(v)| of eq. (2): ∂W/∂r = f'(r/h)/(π h⁴).
-double kernelSlope(double v) noexcept { return v < 1.0 ? v * (3.0 - 2.25 * v) : v < 2.0 ? 0.75 * (2.0 - v) * (2.0 - v) : 0.0; }
+// |f'(v)| of eq. (2), from the kernel itself: ∂W/∂r = f'(r/h)/(π h⁴), so at h = 1 it is −π ∂W/∂r.
+double kernelSlope(double v) noexcept { return -CubicSpline::evaluate(v, 1.0).dwdr / CubicSpline::kNorm; }
 
 // The tail bound (README "The global optimum"). For every h ≥ H:
 //  - h³ ρ_j(h) = Σ_l m_l f(r_jl/h)/π never decreases, since f falls with r/h. So for γ < 2,
@@ -262,17 +263,15 @@ double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const Ta
   const double ai = soft ? c.pressure.at(k, nb.id) : 0.0;
   const std::size_t split =
       static_cast<std::size_t>(std::lower_bound(nb.r.begin(), nb.r.end(), t.vStar * H) - nb.r.begin());
+  // m_j (A_i + A_j) for γ < 2, m_j for γ ≥ 2 (the A bound is then the same for every particle)
+  const auto weight = [&](std::size_t q) {
+    const std::size_t j = nb.j[q];
+    const double m = mass[static_cast<Eigen::Index>(j)];
+    return soft ? m * (ai + slab[j * kSweepBlock]) : m;
+  };
   double nearSum = 0.0, farSum = 0.0;
-  for (std::size_t q = 0; q < split; ++q) {
-    const std::size_t j = nb.j[q];
-    const double w = soft ? mass[static_cast<Eigen::Index>(j)] * (ai + slab[j * kSweepBlock]) : mass[static_cast<Eigen::Index>(j)];
-    nearSum += w * kernelSlope(nb.r[q] * ih);
-  }
-  for (std::size_t q = split; q < nb.j.size(); ++q) {
-    const std::size_t j = nb.j[q];
-    const double w = soft ? mass[static_cast<Eigen::Index>(j)] * (ai + slab[j * kSweepBlock]) : mass[static_cast<Eigen::Index>(j)];
-    farSum += w * powR[q];
-  }
+  for (std::size_t q = 0; q < split; ++q) nearSum += weight(q) * kernelSlope(nb.r[q] * ih);
+  for (std::size_t q = split; q < nb.j.size(); ++q) farSum += weight(q) * powR[q];
   const double pre = soft ? std::pow(H, 3.0 * gamma - 6.0) * std::numbers::inv_pi
                           : 2.0 * c.eos.K * std::pow(totalMass * std::numbers::inv_pi, gamma - 2.0) * std::numbers::inv_pi;
   return pre * (std::pow(H, 2.0 - 3.0 * gamma) * nearSum + t.psiMax * farSum);

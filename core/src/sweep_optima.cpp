@@ -119,30 +119,33 @@ class ProbeSearch {
 
   // Every h where |a| = |e| over the evaluated range, by increasing h.
   std::vector<double> crossings() {
-    std::vector<std::pair<double, double>> brackets;
+    struct Bracket {
+      double a, b, fa, fb;
+    };
+    std::vector<Bracket> brackets;
     std::vector<double> roots;
     const auto sigma = [&](const Vec3& a) { return (m_ne - a.norm()) / m_ne; };
     for (std::size_t i = 0; i + 1 < m_samples.size(); ++i) {
       const double s0 = sigma(m_samples[i].a), s1 = sigma(m_samples[i + 1].a);
       if (s0 == 0.0) roots.push_back(m_samples[i].h);
-      if (s0 * s1 < 0.0) brackets.emplace_back(m_samples[i].h, m_samples[i + 1].h);
+      if (s0 * s1 < 0.0) brackets.push_back({m_samples[i].h, m_samples[i + 1].h, s0, s1});
     }
     // A dense cell whose model dips through |e| and back between two nodes of one sign: split it there.
     for (std::size_t k = 0; k + 1 < m_n; ++k) {
       const CellModel& m = m_models[k];
       if (!m.dense || m.crossT < 0.0) continue;
       const double hm = m_grid.h(k) * std::exp2(m.crossT / m_grid.perOctave());
-      const double sk = sigma(m_pc.curve.field[k]), sm = sigma(eval(hm));
+      const double sk = sigma(m_pc.curve.field[k]), sm = sigma(eval(hm)), sk1 = sigma(m_pc.curve.field[k + 1]);
       if (sk * sm < 0.0) {
-        brackets.emplace_back(m_grid.h(k), hm);
-        brackets.emplace_back(hm, m_grid.h(k + 1));
+        brackets.push_back({m_grid.h(k), hm, sk, sm});
+        brackets.push_back({hm, m_grid.h(k + 1), sm, sk1});
       }
     }
-    for (const auto& [a, b] : brackets) {
+    for (const Bracket& br : brackets) {
       const auto f = [&](double h) { return sigma(eval(h)); };
       std::uintmax_t iterations = 80;
       const auto [r0, r1] = boost::math::tools::toms748_solve(
-          f, a, b, f(a), f(b), boost::math::tools::eps_tolerance<double>(kRootBits), iterations);
+          f, br.a, br.b, br.fa, br.fb, boost::math::tools::eps_tolerance<double>(kRootBits), iterations);
       roots.push_back(std::fabs(f(r0)) <= std::fabs(f(r1)) ? r0 : r1);
     }
     std::sort(roots.begin(), roots.end());
@@ -191,7 +194,7 @@ class ProbeSearch {
         }
       }
     }
-    std::stable_sort(m_samples.begin(), m_samples.end(), [](const Sample& x, const Sample& y) { return x.h < y.h; });
+    // In h order already: node k, then its cell's events and samples (all in (h_k, h_{k+1})), then node k+1.
   }
 
   // Cubic Hermite model of a(t) over each dense cell, t in cell units, slopes by central differences.
@@ -257,25 +260,21 @@ Optimum optimumAt(ProbeSearch& search, const SweepContext& c, std::size_t p, con
   return o;
 }
 
-struct RangeOptima {
-  Optimum er, emod;
-};
-
-RangeOptima optimaIn(ProbeSearch& search, const SweepContext& c, std::size_t p, const ProbeCurves& pc,
-                     const std::vector<Crossing>& crossings, ModulusChoice choice, double lo, double hi) {
-  RangeOptima r;
-  r.er = optimumAt(search, c, p, pc, search.minimise(Objective::Er, lo, hi));
+// The E_mod optimum over [lo, hi]: the crossing there that `choice` picks (relative to the E_r optimum `er`
+// of the same range), or the minimum of E_mod where no crossing lies in the range.
+Optimum modulusOptimum(ProbeSearch& search, const SweepContext& c, std::size_t p, const ProbeCurves& pc,
+                       const std::vector<Crossing>& crossings, ModulusChoice choice, double lo, double hi,
+                       const Optimum& er) {
   const Crossing* pick = nullptr;
   for (const Crossing& x : crossings) {
     if (x.h < lo || x.h > hi) continue;
     const bool better = pick == nullptr ||
                         (choice == ModulusChoice::LowestEr && x.eR < pick->eR) ||
                         (choice == ModulusChoice::NearestEr &&
-                         std::fabs(std::log(x.h / r.er.h)) < std::fabs(std::log(pick->h / r.er.h)));
+                         std::fabs(std::log(x.h / er.h)) < std::fabs(std::log(pick->h / er.h)));
     if (better) pick = &x;
   }
-  r.emod = optimumAt(search, c, p, pc, pick != nullptr ? pick->h : search.minimise(Objective::Emod, lo, hi));
-  return r;
+  return optimumAt(search, c, p, pc, pick != nullptr ? pick->h : search.minimise(Objective::Emod, lo, hi));
 }
 
 }  // namespace
@@ -301,17 +300,22 @@ std::string windowText(const NeighbourWindow& w) {
   return buf;
 }
 
-std::string modulusChoiceName(ModulusChoice c) {
-  switch (c) {
-    case ModulusChoice::LowestEr: return "lowest-er";
-    case ModulusChoice::SmallestH: return "smallest-h";
-    case ModulusChoice::NearestEr: return "nearest-er";
-  }
-  return "";
-}
+namespace {
+struct ChoiceText {
+  const char* name;
+  const char* words;
+};
+// In the order of the enum.
+constexpr std::array<ChoiceText, 3> kChoiceText = {{{"nearest-er", "crossing |a| = |e| nearest the E_r optimum"},
+                                                    {"lowest-er", "crossing |a| = |e| with the lowest E_r"},
+                                                    {"smallest-h", "first crossing |a| = |e| (smallest h)"}}};
+}  // namespace
+
+std::string modulusChoiceName(ModulusChoice c) { return kChoiceText[static_cast<std::size_t>(c)].name; }
+std::string modulusChoiceWords(ModulusChoice c) { return kChoiceText[static_cast<std::size_t>(c)].words; }
 
 ModulusChoice parseModulusChoice(const std::string& name) {
-  for (const ModulusChoice c : {ModulusChoice::NearestEr, ModulusChoice::LowestEr, ModulusChoice::SmallestH})
+  for (const ModulusChoice c : kModulusChoices)
     if (name == modulusChoiceName(c)) return c;
   throw std::invalid_argument("unknown E_mod choice '" + name + "' (nearest-er, lowest-er, smallest-h)");
 }
@@ -341,10 +345,9 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
       const ErrorTerms t = decomposeError(pc.exact, search.eval(h));
       o.crossings.push_back({h, sweepNeighbours(c.geometry, p, h), t.eR, t.eDir});
     }
-    const RangeOptima global =
-        optimaIn(search, c, p, pc, o.crossings, options.modulus, search.low(), search.high());
-    o.globalEr = global.er;
-    o.globalEmod = global.emod;
+    o.globalEr = optimumAt(search, c, p, pc, search.minimise(Objective::Er, search.low(), search.high()));
+    o.globalEmod =
+        modulusOptimum(search, c, p, pc, o.crossings, options.modulus, search.low(), search.high(), o.globalEr);
     if (options.window.whole()) {
       o.byEr = o.globalEr;
       o.byEmod = o.globalEmod;
@@ -358,11 +361,13 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
       o.byEmod.flags |= kOptimumOutsideWindow;
       continue;
     }
-    const RangeOptima inside = optimaIn(search, c, p, pc, o.crossings, options.modulus, lo, hi);
-    // A global optimum inside the window is the window's too (a search clipped to the window could settle
-    // in another local minimum).
-    o.byEr = w.contains(o.globalEr.h) ? o.globalEr : inside.er;
-    o.byEmod = w.contains(o.globalEmod.h) ? o.globalEmod : inside.emod;
+    // A global optimum inside the window is the window's: no second search (one clipped to the window could
+    // settle in another local minimum). The E_mod choice is then relative to the same E_r optimum.
+    const bool erInside = w.contains(o.globalEr.h);
+    o.byEr = erInside ? o.globalEr : optimumAt(search, c, p, pc, search.minimise(Objective::Er, lo, hi));
+    o.byEmod = erInside && w.contains(o.globalEmod.h)
+                   ? o.globalEmod
+                   : modulusOptimum(search, c, p, pc, o.crossings, options.modulus, lo, hi, o.byEr);
     if (!w.contains(o.globalEr.h)) o.byEr.flags |= kOptimumOutsideWindow;
     if (!w.contains(o.globalEmod.h)) o.byEmod.flags |= kOptimumOutsideWindow;
   }

@@ -9,6 +9,7 @@
 //   curves    — E_r, E_mod, E_dir, cos Θ and N_n on the grid (γ, the exact field), from below the first
 //               neighbour until E_r provably cannot fall lower (the tail bound, README "The global optimum")
 //   optima    — the global minimum of E_r and every crossing |a| = |e|, each refined between grid values
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -153,7 +154,10 @@ enum class ModulusChoice {
   SmallestH,  // the first crossing
 };
 
-std::string modulusChoiceName(ModulusChoice c);  // "nearest-er", "lowest-er", "smallest-h"
+inline constexpr std::array<ModulusChoice, 3> kModulusChoices = {ModulusChoice::NearestEr, ModulusChoice::LowestEr,
+                                                                ModulusChoice::SmallestH};
+std::string modulusChoiceName(ModulusChoice c);   // "nearest-er", "lowest-er", "smallest-h"
+std::string modulusChoiceWords(ModulusChoice c);  // "crossing |a| = |e| nearest the E_r optimum", …
 // Throws std::invalid_argument listing the names.
 ModulusChoice parseModulusChoice(const std::string& name);
 
