@@ -16,8 +16,10 @@ add_library(sphx_core
   src/stability.cpp
   src/bias.cpp
   src/field_engine.cpp
-  src/field_fixed_count.cpp
+  src/field_smoothing.cpp
   src/huge_pages.cpp
+  src/cluster_dispatch.cpp
+  src/cluster_kernels_sse2.cpp
 )
 add_library(sphx::core ALIAS sphx_core)
 target_include_directories(sphx_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -31,4 +33,16 @@ target_compile_options(sphx_core PRIVATE -fno-math-errno)
 set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The density pass has AVX clones; without contraction every clone computes the same d² bits as the
 # scalar neighbour lists and the oracle.
-set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp src/field_fixed_count.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp src/field_smoothing.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# The cluster-pair kernels: one unit per instruction set, each with its own target flags, chosen at run
+# time (cluster_dispatch.cpp; SPHX_ISA=avx512|avx2|sse2 forces one). SPHX_ISA_DISPATCH=OFF builds the
+# baseline (SSE2) kernels alone. No contraction: d² must have the oracle's bits; the kernels fuse
+# explicitly where they mean to.
+option(SPHX_ISA_DISPATCH "build AVX-512 and AVX2 cluster kernels besides the baseline ones" ON)
+set_source_files_properties(src/cluster_kernels_sse2.cpp src/cluster_dispatch.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+if(SPHX_ISA_DISPATCH)
+  target_sources(sphx_core PRIVATE src/cluster_kernels_avx512.cpp src/cluster_kernels_avx2.cpp)
+  set_source_files_properties(src/cluster_kernels_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-mavx2;-ffp-contract=off")
+  set_source_files_properties(src/cluster_kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
+  set_source_files_properties(src/cluster_dispatch.cpp PROPERTIES COMPILE_DEFINITIONS "SPHX_HAVE_AVX512;SPHX_HAVE_AVX2")
+endif()

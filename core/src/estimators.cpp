@@ -39,6 +39,7 @@ std::uint64_t neighbourSum(const std::vector<std::uint32_t>& nn) {
 // neighbour lists its h search finds.
 WholeField engineField(const BucketTree& tree, const Polytrope& eos, const SmoothingRule& rule) {
   if (const auto* fixed = std::get_if<FixedNeighbours>(&rule)) return wholeFieldFixedCount(tree, eos, fixed->count);
+  if (const auto* e = std::get_if<EtaRule>(&rule)) return wholeFieldEta(tree, eos, e->eta);
   return wholeField(tree, eos, std::vector<double>(tree.size(), std::get<UniformH>(rule).h));
 }
 
@@ -121,12 +122,12 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
     out.pairs = neighbourSum(out.neighbours);
     return out;
   }
-  out.h = smoothingLengths(index, rule, probes);
+  out.h = smoothingLengths(index, rule, probes, &m);
 
   // Densities of the probes and their neighbours only (all N when every particle is a probe).
   const IdList needed =
       probes.size() == n ? allParticles(n) : probesAndNeighbours(index, probes, out.h, K::kSupport);
-  const std::vector<double> hNeeded = smoothingLengths(index, rule, needed);
+  const std::vector<double> hNeeded = smoothingLengths(index, rule, needed, &m);
   const std::vector<double> rhoNeeded = sphDensity<K>(particles, needed, hNeeded);
   std::vector<double> pOverRho2(n, 0.0);  // P_j/ρ_j², filled where known
   std::vector<double> rhoOf(n, 0.0);

@@ -1,35 +1,95 @@
 #pragma once
-// Private to the whole-field engine's two files (field_engine.cpp: the tree and one h for all;
-// field_fixed_count.cpp: h for a neighbour count): the cubic spline's vector-friendly pieces and the
-// way back from curve order.
+// Private to the whole-field engine's two files (field_engine.cpp: the tree, the pair lists and the
+// passes; field_smoothing.cpp: h for a neighbour count and for the η rule): the pair lists and the way
+// back from curve order.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
+#include "cluster_kernels.hpp"
 #include "sphx/field_engine.hpp"
 
 namespace sphx::engine {
 
-// The two pieces of eq. (2) without branches, for the vector loops: f(v) for W = f/(π h³), and
-// g(v) = f'(v)/v for ∂W/∂r / r = g/(π h⁵). Outside the support the callers mask the value to 0.
-inline double splineF(double v) {
-  const double t = 2.0 - v;
-  const double inner = 1.0 - v * v * (1.5 - 0.75 * v);
-  const double outer = 0.25 * t * t * t;
-  return v < 1.0 ? inner : outer;
-}
-inline double splineGOverV(double v) {
-  const double t = 2.0 - v;
-  const double inner = -3.0 + 2.25 * v;
-  const double outer = -0.75 * t * t / (v > 1.0 ? v : 1.0);
-  return v < 1.0 ? inner : outer;
+// Per i-cluster, the j-clusters its particles interact with. Work goes in chunks of kChunk consecutive
+// i-clusters (neighbours along the curve, so they share most of their j-clusters in cache); each
+// chunk's lists are one array.
+struct PairLists {
+  static constexpr std::size_t kChunk = 16;
+  std::vector<std::vector<std::uint32_t>> js;  // per chunk: j-cluster indices
+  std::vector<std::uint32_t> begin, count;      // per i-cluster: its first entry in its chunk's array, entries
+
+  std::size_t chunks() const { return js.size(); }
+  const std::uint32_t* of(std::size_t c) const { return js[c / kChunk].data() + begin[c]; }
+};
+
+// The lists for particles with support² s2 (in arrays.s2), each i-cluster reaching radius(c) ≥ the
+// largest 2h of its particles. One tree walk per chunk (around the union of its boxes, to the largest
+// reach) gives the candidates; each i-cluster keeps those whose box lies within its reach and that hold
+// at least one pair inside a support (the kernels' prune).
+// half: only j-clusters at or after each i-cluster's own (the symmetric forms' lists).
+template <class Radius>
+PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, Radius&& radius, bool half = false) {
+  PairLists out;
+  const cluster::Kernels& k = cluster::kernels();
+  const std::size_t nc = tree.iClusters();
+  const std::size_t chunks = (nc + PairLists::kChunk - 1) / PairLists::kChunk;
+  const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
+                                 {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
+  out.js.resize(chunks);
+  out.begin.resize(nc);
+  out.count.resize(nc);
+  const auto nChunks = static_cast<std::ptrdiff_t>(chunks);
+#pragma omp parallel
+  {
+    std::vector<std::uint32_t> ranges, near, clipped;
+#pragma omp for schedule(dynamic, 2)
+    for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
+      auto& dst = out.js[static_cast<std::size_t>(q)];
+      const std::size_t c0 = static_cast<std::size_t>(q) * PairLists::kChunk, c1 = std::min(nc, c0 + PairLists::kChunk);
+      BucketTree::Box box = tree.iBox(c0);
+      double reach = 0.0;
+      for (std::size_t c = c0; c < c1; ++c) {
+        box = BucketTree::merged(box, tree.iBox(c));
+        reach = std::max(reach, radius(c));
+      }
+      ranges.clear();
+      tree.jRangesNear(box, reach, ranges);
+      std::size_t lanes = 0;
+      for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
+      near.resize(lanes + cluster::kJ);
+      for (std::size_t c = c0; c < c1; ++c) {
+        const double r = radius(c);
+        const std::vector<std::uint32_t>* use = &ranges;
+        if (half) {
+          const auto own = static_cast<std::uint32_t>(c * cluster::kI / cluster::kJ);
+          clipped.clear();
+          for (std::size_t q = 0; q < ranges.size(); q += 2)
+            if (ranges[q + 1] > own) {
+              clipped.push_back(std::max(ranges[q], own));
+              clipped.push_back(ranges[q + 1]);
+            }
+          use = &clipped;
+        }
+        const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, r * r, use->data(),
+                                          use->size() / 2, near.data());
+        out.begin[c] = static_cast<std::uint32_t>(dst.size());
+        dst.resize(dst.size() + m);
+        const std::size_t kept = k.prune(arrays, c, near.data(), m, dst.data() + out.begin[c]);
+        dst.resize(out.begin[c] + kept);
+        out.count[c] = static_cast<std::uint32_t>(kept);
+      }
+    }
+  }
+  return out;
 }
 
 // Back from curve order to the original order. The writes scatter over the whole array (a cache miss
 // each at large N), so the threads share them.
 template <class T>
 std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sorted) {
-  std::vector<T> out(sorted.size());
-  const auto n = static_cast<std::ptrdiff_t>(sorted.size());
+  std::vector<T> out(tree.size());
+  const auto n = static_cast<std::ptrdiff_t>(tree.size());
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t s = 0; s < n; ++s) {
     const auto k = static_cast<std::size_t>(s);
@@ -38,22 +98,7 @@ std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sor
   return out;
 }
 
-// The engine's results, computed in curve order, in the original order (h already is).
-inline WholeField inOriginalOrder(const BucketTree& tree, std::vector<double> h, const std::vector<double>& rho,
-                                  const std::vector<std::uint32_t>& count, const std::vector<double>& gx,
-                                  const std::vector<double>& gy, const std::vector<double>& gz) {
-  WholeField out;
-  out.h = std::move(h);
-  out.rho = toOriginalOrder(tree, rho);
-  out.neighbours = toOriginalOrder(tree, count);
-  out.field.resize(3, static_cast<Eigen::Index>(tree.size()));
-  const auto n = static_cast<std::ptrdiff_t>(tree.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t s = 0; s < n; ++s) {
-    const auto k = static_cast<std::size_t>(s);
-    out.field.col(tree.order()[k]) = Vec3(gx[k], gy[k], gz[k]);
-  }
-  return out;
-}
+// The engine's field from h in curve order (padded); the result in original order.
+WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted);
 
 }  // namespace sphx::engine

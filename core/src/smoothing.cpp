@@ -1,8 +1,11 @@
 #include "sphx/smoothing.hpp"
 
+#include "sphx/kernel.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -13,7 +16,22 @@ namespace {
 constexpr std::size_t kDirectNearest = 128;
 }  // namespace
 
+void checkEtaRule(double eta, std::size_t n) {
+  if (!std::isfinite(eta) || !(std::numbers::pi * eta * eta * eta > 1.0))
+    throw std::invalid_argument("eta must be a finite number above pi^(-1/3) = 0.683, got " + std::to_string(eta));
+  if (n < 3) throw std::invalid_argument("the eta rule needs at least 3 particles");
+}
+
+std::size_t etaNeighbourCount(double eta, std::size_t n) {
+  const double c = 4.0 * std::numbers::pi / 3.0 * 8.0 * eta * eta * eta;
+  return static_cast<std::size_t>(std::clamp(std::round(c), 1.0, static_cast<double>(n - 2)));
+}
+
 void checkSmoothingRule(const SmoothingRule& rule, std::size_t n) {
+  if (const auto* e = std::get_if<EtaRule>(&rule)) {
+    checkEtaRule(e->eta, n);
+    return;
+  }
   if (const auto* u = std::get_if<UniformH>(&rule)) {
     if (!(u->h > 0.0) || !std::isfinite(u->h))
       throw std::invalid_argument("h must be a finite number > 0, got " + std::to_string(u->h));
@@ -26,13 +44,69 @@ void checkSmoothingRule(const SmoothingRule& rule, std::size_t n) {
                                 ") must be less than N - 1 = " + std::to_string(n < 1 ? 0 : n - 1));
 }
 
+namespace {
+
+// The η rule at the listed particles through the k-d tree: from the h of etaNeighbourCount neighbours,
+// solveEtaRule over the particles within a reach of 2.5 h, grown while the root lies beyond it.
+std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Eigen::VectorXd& m,
+                               const IdList& which) {
+  std::vector<double> h = smoothingLengths(index, FixedNeighbours{etaNeighbourCount(eta, index.size())}, which);
+  const double total = m.sum();
+  const Positions& pts = index.points();
+  std::atomic<long long> impossible{-1};
+#pragma omp parallel
+  {
+    std::vector<Neighbour> nb;
+#pragma omp for schedule(dynamic, 16)
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      const double target = std::numbers::pi * m[which[k]] * eta * eta * eta;
+      if (!(target < total)) {  // S(h → ∞) = M
+        impossible.store(static_cast<long long>(which[k]));
+        continue;
+      }
+      const Vec3 centre = pts.col(which[k]);
+      for (double reach = 2.5 * h[k];; reach *= 1.6) {
+        index.withinRadius(centre, reach, nb);
+        const bool everything = nb.size() == index.size();
+        const double root = solveEtaRule(target, h[k], [&](double hh, double& S, double& D) {
+          if (!everything && !(2.0 * hh < reach)) return false;
+          S = D = 0.0;
+          const double pih3 = std::numbers::pi * hh * hh * hh;
+          for (const Neighbour& n : nb) {
+            if (!(n.dist2 < (2.0 * hh) * (2.0 * hh))) continue;
+            const double r = std::sqrt(n.dist2);
+            const KernelValue kv = CubicSpline::evaluate(r, hh);
+            S += m[n.index] * kv.w * pih3;            // m f(v), W = f/(π h³)
+            D += m[n.index] * r * kv.dwdr * pih3;     // m v f'(v), ∂W/∂r = f'/(π h⁴)
+          }
+          return true;
+        });
+        if (root > 0.0) {
+          h[k] = root;
+          break;
+        }
+      }
+    }
+  }
+  if (impossible.load() >= 0)
+    throw std::invalid_argument("the eta rule has no h for particle " + std::to_string(impossible.load()) +
+                                ": pi m eta^3 is not below the total mass");
+  return h;
+}
+
+}  // namespace
+
 std::vector<double> smoothingLengths(const NeighbourIndex& index, const SmoothingRule& rule,
-                                     const IdList& which) {
+                                     const IdList& which, const Eigen::VectorXd* masses) {
   checkSmoothingRule(rule, index.size());
   std::vector<double> h(which.size());
   if (const auto* u = std::get_if<UniformH>(&rule)) {
     std::fill(h.begin(), h.end(), u->h);
     return h;
+  }
+  if (const auto* e = std::get_if<EtaRule>(&rule)) {
+    if (masses == nullptr) throw std::invalid_argument("the eta rule needs the particles' masses");
+    return etaLengths(index, e->eta, *masses, which);
   }
   const std::size_t count = std::get<FixedNeighbours>(rule).count;
   const Positions& pts = index.points();

@@ -1,8 +1,12 @@
 #pragma once
-// The whole-field engine: every particle's SPH density, eq. (4), and pressure field, eq. (3), at once.
-// Particles are reordered along a Morton curve and cut into compact buckets under a binary tree; each
-// bucket collects the buckets within reach once, and its particles stream those contiguous ranges
-// through branch-free SIMD loops (AVX-512, AVX2 or baseline, chosen at run time).
+// The whole-field engine: every particle's SPH density, eq. (4), and pressure field, eq. (3), at once,
+// for any h per particle. Its design follows the clustered pair lists of molecular dynamics (GROMACS's
+// NxM scheme): particles sorted along a Morton curve are cut into i-clusters of 4 and j-clusters of 8;
+// each i-cluster keeps a list of the ranges of j-clusters within reach of its bounding box, found once
+// through a bounding-volume tree over the j-clusters; one SIMD kernel computes a whole cluster pair
+// from registers, with masks for the pairs out of range, and the same lists serve every pass. Each
+// particle sums its own terms (the gather form) in list order, so the results do not depend on the
+// thread count. Kernels for AVX-512, AVX2 and baseline x86-64 are chosen at run time.
 #include <cstdint>
 #include <vector>
 
@@ -15,56 +19,48 @@ namespace sphx {
 class BucketTree {
  public:
   // Throws std::invalid_argument for no particles or non-finite positions.
-  BucketTree(const Positions& x, const Eigen::VectorXd& m, std::size_t bucketSize = 8);
+  BucketTree(const Positions& x, const Eigen::VectorXd& m);
 
   std::size_t size() const noexcept { return m_order.size(); }
+  // Padded to whole j-clusters (8): lanes past size() sit at 10³⁰⁰ with zero mass.
+  std::size_t padded() const noexcept { return m_x.size(); }
   // Curve order: sorted index s holds original particle m_order[s].
   const std::vector<ParticleId>& order() const noexcept { return m_order; }
   const std::vector<double>& x() const noexcept { return m_x; }
   const std::vector<double>& y() const noexcept { return m_y; }
   const std::vector<double>& z() const noexcept { return m_z; }
   const std::vector<double>& m() const noexcept { return m_m; }
+  double totalMass() const noexcept { return m_totalMass; }
 
-  struct Node {
-    std::uint32_t lo, hi;  // sorted-index range
-    std::int32_t left, right;  // children, −1 for a bucket
-    double min[3], max[3];
+  struct Box {
+    double lo[3], hi[3];
   };
-  const std::vector<Node>& nodes() const noexcept { return m_nodes; }
-  const std::vector<std::int32_t>& buckets() const noexcept { return m_buckets; }
-  // The sorted-index ranges of every particle with index ≥ from within `radius` of the node's box, in
-  // curve order, merged where adjacent.
-  void rangesNear(std::int32_t node, double radius, std::vector<std::uint32_t>& ranges,
-                  std::uint32_t from = 0) const;
-  // The largest nodes whose box diagonal is at most maxDiagonal(node id) (or buckets, where even those
-  // are larger), in curve order: they cover every particle once.
-  template <class F>
-  std::vector<std::int32_t> cover(F&& maxDiagonal) const {
-    std::vector<std::int32_t> out;
-    for (std::vector<std::int32_t> stack = {0}; !stack.empty();) {
-      const std::int32_t id = stack.back();
-      stack.pop_back();
-      const Node& nd = m_nodes[static_cast<std::size_t>(id)];
-      double diag2 = 0.0;
-      for (int k = 0; k < 3; ++k) diag2 += (nd.max[k] - nd.min[k]) * (nd.max[k] - nd.min[k]);
-      const double limit = maxDiagonal(id);
-      if (nd.left < 0 || diag2 <= limit * limit) {
-        out.push_back(id);
-      } else {
-        stack.push_back(nd.right);
-        stack.push_back(nd.left);
-      }
-    }
-    return out;
-  }
+  std::size_t iClusters() const noexcept { return m_iBox.size(); }
+  const Box& iBox(std::size_t c) const { return m_iBox[c]; }
+  const Box& jBox(std::size_t c) const { return m_jBox[c]; }
+  static Box merged(const Box& a, const Box& b);
+  // The j-clusters' boxes as arrays, padded by 8 entries: lo x, y, z then hi x, y, z.
+  const std::vector<double>& jBoxArray(int k) const { return m_jBoxSoA[static_cast<std::size_t>(k)]; }
+  // The smallest distance² between the boxes.
+  static double boxDistance2(const Box& a, const Box& b);
+  // The ranges [lo, hi) of j-cluster indices (pairs of entries appended to `out`, in curve order,
+  // adjacent ranges merged) that hold every particle within `radius` of box b: a superset, at the
+  // granularity of whole j-clusters and of whole tree nodes that lie within reach.
+  void jRangesNear(const Box& b, double radius, std::vector<std::uint32_t>& out) const;
 
  private:
-  std::int32_t build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& keys,
-                     std::size_t bucketSize);
+  struct Node {
+    Box box;
+    std::uint32_t lo, hi;  // j-cluster range
+    std::int32_t left, right;  // −1 for a leaf (one j-cluster)
+  };
+  std::int32_t build(std::uint32_t lo, std::uint32_t hi);
   std::vector<ParticleId> m_order;
   std::vector<double> m_x, m_y, m_z, m_m;
+  std::vector<Box> m_iBox, m_jBox;
+  std::vector<double> m_jBoxSoA[6];
   std::vector<Node> m_nodes;
-  std::vector<std::int32_t> m_buckets;
+  double m_totalMass = 0.0;
 };
 
 struct WholeField {
@@ -78,11 +74,22 @@ struct WholeField {
 // particle), in original order. Throws std::invalid_argument if count ≥ N − 1 or h would be 0.
 std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count);
 
+// Per-particle h of the η rule, h_i = η (m_i/ρ_i)^{1/3} with ρ_i from eq. (4) at h_i itself: the root of
+// Σ_j m_j f(r_ij/h)/π = m_i η³, whose left side never decreases in h (so the root is unique). Solved
+// per particle by Newton's method inside a bracket, to a few ulps. In original order. Throws
+// std::invalid_argument where no root exists (η ≤ π^(−1/3), or a mass so large that π m_i η³ ≥ M).
+std::vector<double> etaRuleH(const BucketTree& tree, double eta);
+
 // eq. (4) then eq. (3), gather form, with h per particle in original order.
 WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h);
 
-// Usual SPH: h from fixedNeighbourH, then eq. (4) and eq. (3) in the gather form, each particle summing
-// over the neighbour list its h search found (the same result as wholeField with those h).
+// Usual SPH: h from fixedNeighbourH, then wholeField with those h.
 WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count);
+
+// The η rule: h from etaRuleH, then wholeField with those h.
+WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta);
+
+// The instruction set of the whole-field kernels in use ("avx512", "avx2" or "sse2").
+const char* wholeFieldIsa();
 
 }  // namespace sphx

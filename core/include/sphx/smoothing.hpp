@@ -1,6 +1,8 @@
 #pragma once
 // How each particle's kernel size h is chosen.
+#include <cmath>
 #include <cstddef>
+#include <limits>
 #include <variant>
 #include <vector>
 
@@ -17,7 +19,40 @@ struct UniformH {
 struct FixedNeighbours {
   std::size_t count;
 };
-using SmoothingRule = std::variant<UniformH, FixedNeighbours>;
+// The η rule of GADGET, SWIFT and Phantom: h_i = η (m_i/ρ_i)^{1/3}, with ρ_i from eq. (4) at h_i itself.
+struct EtaRule {
+  double eta = 1.2;
+};
+using SmoothingRule = std::variant<UniformH, FixedNeighbours, EtaRule>;
+
+// η must exceed π^(−1/3) ≈ 0.683 (below it the particle alone, W(0) m_i, outweighs m_i η³/h³ at every h)
+// and be finite; N must be at least 3. Throws std::invalid_argument otherwise.
+void checkEtaRule(double eta, std::size_t n);
+
+// The neighbour count of the η rule in a uniform distribution, (4π/3)(2η)³ (57.9 at η = 1.2), clamped
+// to [1, N − 2]: the start of the search for h.
+std::size_t etaNeighbourCount(double eta, std::size_t n);
+
+// The root h of S(h) = target, where S(h) = Σ_j m_j f(r_j/h) never decreases (f of eq. (2)), by Newton's
+// method kept inside a bracket (bisection where a step would leave it), to within a few ulps. sums(h,
+// S, D) gives S and D = Σ_j m_j v f'(v) (so dS/dh = −D/h), or returns false when h lies beyond what
+// its candidates cover; solveEtaRule then returns −1. The η rule is target = π m_i η³.
+template <class Sums>
+double solveEtaRule(double target, double h, Sums&& sums) {
+  double lo = 0.0, hi = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < 400; ++it) {
+    double S = 0.0, D = 0.0;
+    if (!sums(h, S, D)) return -1.0;
+    const double G = S - target;
+    if (G == 0.0) return h;
+    (G < 0.0 ? lo : hi) = h;
+    double next = D < 0.0 ? h + G * h / D : std::numeric_limits<double>::quiet_NaN();  // h − G/(dS/dh)
+    if (!(next > lo && next < hi)) next = std::isfinite(hi) ? 0.5 * (lo + hi) : 2.0 * h;
+    if (std::abs(next - h) <= 4e-16 * h || (std::isfinite(hi) && hi - lo <= 4e-16 * hi)) return next;
+    h = next;
+  }
+  return h;
+}
 
 // The fixed-count rule: given the distances of the count-th and (count+1)-th nearest other particle,
 // 2h lies midway between them, so exactly `count` others are within 2h (unless the two tie).
@@ -27,8 +62,9 @@ constexpr double hForNeighbourCount(double countth, double next) noexcept { retu
 // (count+1)-th nearest other particle, so exactly `count` others lie within 2h unless those two
 // distances tie. Throws std::invalid_argument for h ≤ 0, count == 0, count ≥ N − 1, or where more than
 // count + 1 particles coincide (h would be 0).
+// For EtaRule the masses are needed (std::invalid_argument without them).
 std::vector<double> smoothingLengths(const NeighbourIndex& index, const SmoothingRule& rule,
-                                     const IdList& which);
+                                     const IdList& which, const Eigen::VectorXd* masses = nullptr);
 
 // Validates the rule against N without computing anything; throws as smoothingLengths does.
 void checkSmoothingRule(const SmoothingRule& rule, std::size_t n);

@@ -1,0 +1,82 @@
+#pragma once
+// Private to the whole-field engine: the cluster-pair kernels, one set per instruction set, chosen at
+// run time. They are built in their own translation units (cluster_kernels_{avx512,avx2,sse2}.cpp),
+// each with its own target flags, from one body (cluster_kernels_body.inc); this header is all those
+// units share with the rest of the core, so nothing compiled for a wider ISA leaks into it.
+//
+// Layout (BucketTree): particles sorted along a Morton curve and padded to a multiple of kJ with
+// lanes at 10³⁰⁰ (d² to them overflows, failing every d² < s² test) and zero mass. An i-cluster is kI consecutive
+// particles, a j-cluster kJ; a pair list holds, per i-cluster, ranges [lo, hi) of j-cluster indices.
+#include <cstddef>
+#include <cstdint>
+
+namespace sphx::cluster {
+
+inline constexpr std::size_t kI = 4;  // particles per i-cluster: their sums live in registers
+inline constexpr std::size_t kJ = 8;  // particles per j-cluster: one AVX-512 vector of doubles
+
+// Padded, sorted arrays. ih = 1/h and s2 = (2h)² per particle (0 on padding lanes); a = P/ρ².
+struct Arrays {
+  const double* x;
+  const double* y;
+  const double* z;
+  const double* m;
+  const double* a;
+  const double* ih;
+  const double* s2;
+};
+
+// The j-clusters' bounding boxes as arrays (lo x, lo y, lo z, hi x, hi y, hi z), padded by kJ entries.
+struct BoxArrays {
+  const double* lo[3];
+  const double* hi[3];
+};
+
+struct Kernels {
+  const char* name;
+  // The j-clusters in the ranges whose box lies nearer than √r2 to the box [lo, hi], appended to out in
+  // order; returns how many. out needs room for every j-cluster of the ranges plus kJ.
+  std::size_t (*boxFilter)(const BoxArrays& b, const double lo[3], const double hi[3], double r2,
+                           const std::uint32_t* ranges, std::size_t nRanges, std::uint32_t* out);
+  // Σ_j m_j f(r_ij/h_i) (self included) and the count of j with r_ij < 2h_i (self included), for the kI
+  // particles of i-cluster c over the j-clusters js[0 … nj), f of eq. (2).
+  void (*density)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double sum[kI],
+                  double count[kI]);
+  // Σ_j m_j (A_i + A_j) g(r_ij/h_i) (x_i − x_j), g(v) = f'(v)/v, for the kI particles of i-cluster c.
+  void (*force)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double out[kI][3]);
+  // The symmetric forms for one h shared by all (ih and s2 the same on every real lane): each pair i < j
+  // (in curve order) counted once, from i's list, which holds only j-clusters at or after i's own. The
+  // i-side sums are returned as above (without the self term); j's share is added into jRho and jCount
+  // (density) or jx, jy, jz (force: −m_i (A_i + A_j) g (x_i − x_j)).
+  void (*densitySym)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double* jRho,
+                     double* jCount, double sum[kI], double count[kI]);
+  void (*forceSym)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double* jx, double* jy,
+                   double* jz, double out[kI][3]);
+  // The j-clusters among cand[0 … n) with at least one pair d² < s²_i for a particle i of i-cluster c,
+  // written to out in order; returns how many.
+  std::size_t (*prune)(const Arrays& p, std::size_t c, const std::uint32_t* cand, std::size_t n, std::uint32_t* out);
+  // Appends to out every d² < cut from (xi, yi, zi) to the lanes of the ranges; returns how many. out
+  // needs room for every lane of the ranges plus kJ.
+  std::size_t (*keepBelow)(const Arrays& p, double xi, double yi, double zi, const std::uint32_t* ranges,
+                           std::size_t nRanges, double cut, double* out);
+  // For one particle at (xi, yi, zi) with 1/h = ih and (2h)² = s2: S = Σ_j m_j f(v), D = Σ_j m_j v f'(v)
+  // (so dS/dh = −D/h) over the j with r_ij < 2h.
+  void (*kernelSums)(const Arrays& p, double xi, double yi, double zi, double ih, double s2,
+                     const std::uint32_t* ranges, std::size_t nRanges, double& S, double& D);
+};
+
+// The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one. Throws
+// std::runtime_error for an unknown SPHX_ISA or one the CPU (or the build) lacks.
+const Kernels& kernels();
+
+namespace avx512 {
+const Kernels* table();  // null when the build has no AVX-512 unit
+}
+namespace avx2 {
+const Kernels* table();
+}
+namespace sse2 {
+const Kernels* table();
+}
+
+}  // namespace sphx::cluster

@@ -1,0 +1,207 @@
+// h per particle for the whole-field engine: for a neighbour count (usual SPH) and for the η rule
+// (h = η (m/ρ)^{1/3}, the rule of GADGET, SWIFT and Phantom). Both work i-cluster by i-cluster over
+// the j-clusters within a reach of the cluster's box, grown until it provably holds what is needed.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "field_engine_internal.hpp"
+#include "sphx/field_engine.hpp"
+
+namespace sphx {
+
+using cluster::kI;
+using cluster::kJ;
+
+namespace {
+
+std::size_t lanesOf(const std::vector<std::uint32_t>& ranges) {
+  std::size_t lanes = 0;
+  for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += (ranges[r + 1] - ranges[r]) * kJ;
+  return lanes;
+}
+
+double diagonal(const BucketTree::Box& b) {
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) d2 += (b.hi[k] - b.lo[k]) * (b.hi[k] - b.lo[k]);
+  return std::sqrt(d2);
+}
+
+// The diagonal of the sample's box.
+double sampleSize(const BucketTree& tree) {
+  BucketTree::Box all = tree.iBox(0);
+  for (std::size_t c = 1; c < tree.iClusters(); ++c)
+    for (int k = 0; k < 3; ++k) {
+      all.lo[k] = std::min(all.lo[k], tree.iBox(c).lo[k]);
+      all.hi[k] = std::max(all.hi[k], tree.iBox(c).hi[k]);
+    }
+  return std::max(diagonal(all), 1e-300);
+}
+
+// h for `count` neighbours of every particle, in curve order. For each i-cluster: every particle
+// within reach R of its box is a candidate; each particle keeps the candidates' d² below a cut (a
+// little above the previous particle's (count+1)-th d²; widened until count + 2 values, itself
+// included, lie below it) and selects its (count+1)-th. That is the true (count+1)-th nearest when it
+// lies inside R: nothing outside the candidates is nearer than R. Otherwise R grows.
+std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
+  const std::size_t n = tree.size();
+  if (count == 0 || n < 2 || count >= n - 1)
+    throw std::invalid_argument("the neighbour count (" + std::to_string(count) + ") must be between 1 and N - 2");
+  const cluster::Kernels& k = cluster::kernels();
+  const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
+                               nullptr,         nullptr,         nullptr};
+  const std::size_t nc = tree.iClusters(), want = count + 2, allLanes = tree.padded();
+  const double size = sampleSize(tree);
+  const double minReach = 1e-6 * size;  // coincident particles need no more
+  const double firstReach = size * std::cbrt(static_cast<double>(want) / static_cast<double>(n));
+  std::vector<double> hSorted(n);
+  std::atomic<long long> degenerate{-1};
+  const auto chunks = static_cast<std::ptrdiff_t>((nc + engine::PairLists::kChunk - 1) / engine::PairLists::kChunk);
+#pragma omp parallel
+  {
+    std::vector<std::uint32_t> ranges;
+    std::vector<double> kept;
+    std::vector<std::size_t> pending, again;
+    double guess2 = 0.0, lastMax2 = 0.0;
+#pragma omp for schedule(dynamic, 4)
+    for (std::ptrdiff_t q = 0; q < chunks; ++q) {
+      const std::size_t c0 = static_cast<std::size_t>(q) * engine::PairLists::kChunk;
+      for (std::size_t c = c0; c < std::min(nc, c0 + engine::PairLists::kChunk); ++c) {
+        const BucketTree::Box& box = tree.iBox(c);
+        const std::size_t lo = c * kI, hi = std::min(n, lo + kI);
+        // The first reach: a little more than the largest (count+1)-th distance of the previous cluster
+        // along the curve, or for a thread's first cluster a guess that the growth below corrects.
+        double reach = lastMax2 > 0.0 ? 1.1 * std::sqrt(lastMax2) : firstReach;
+        reach = std::max(reach, minReach);
+        double clusterMax2 = 0.0;
+        pending.clear();
+        for (std::size_t s = lo; s < hi; ++s) pending.push_back(s);
+        bool grown = false;
+        while (!pending.empty()) {
+          ranges.clear();
+          tree.jRangesNear(box, reach, ranges);
+          const std::size_t lanes = lanesOf(ranges);
+          // A reach carried over from a much sparser part of the curve brings in far more candidates than
+          // needed (each costs every particle a distance): shrink it before any is visited.
+          const std::size_t plenty = 16 * want + 4 * kJ;
+          if (!grown && lanes > plenty && reach > minReach) {
+            const double excess = 0.5 * static_cast<double>(plenty) / static_cast<double>(lanes);
+            reach = std::max(minReach, reach * std::clamp(std::cbrt(excess), 0.3, 0.9));
+            continue;
+          }
+          const bool everything = lanes == allLanes;
+          const double reach2 = everything ? std::numeric_limits<double>::infinity() : reach * reach;
+          kept.resize(lanes + kJ);
+          again.clear();
+          for (const std::size_t i : pending) {
+            const double xi = tree.x()[i], yi = tree.y()[i], zi = tree.z()[i];
+            double cut = guess2 > 0.0 ? std::min(1.21 * guess2, reach2) : reach2;
+            std::size_t got = k.keepBelow(arrays, xi, yi, zi, ranges.data(), ranges.size() / 2, cut, kept.data());
+            while (got < want && cut < reach2) {
+              const double short3 = static_cast<double>(want) / static_cast<double>(std::max<std::size_t>(got, 1));
+              cut = std::min(reach2, cut * std::max(1.21, 1.1 * std::cbrt(short3 * short3)));
+              got = k.keepBelow(arrays, xi, yi, zi, ranges.data(), ranges.size() / 2, cut, kept.data());
+            }
+            if (got >= want) {
+              const auto mid = kept.begin() + static_cast<std::ptrdiff_t>(count + 1);
+              std::nth_element(kept.begin(), mid, kept.begin() + static_cast<std::ptrdiff_t>(got));
+              const double outer2 = *mid;
+              if (outer2 < reach2) {
+                // Below position count+1 all values are smaller: the count-th other is their largest.
+                const double inner2 = *std::max_element(kept.begin(), mid);
+                const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
+                hSorted[i] = h;
+                guess2 = outer2;
+                clusterMax2 = std::max(clusterMax2, outer2);
+                if (!(h > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
+                continue;
+              }
+            }
+            again.push_back(i);
+          }
+          pending.swap(again);
+          reach *= 1.6;
+          grown = true;
+        }
+        lastMax2 = clusterMax2;
+      }
+    }
+  }
+  if (degenerate.load() >= 0)
+    throw std::invalid_argument("cannot choose h for " + std::to_string(count) + " neighbours: more than " +
+                                std::to_string(count + 1) + " particles coincide at particle " +
+                                std::to_string(degenerate.load()));
+  return hSorted;
+}
+
+// h of the η rule for every particle, in curve order: Newton's method inside a bracket (solveEtaRule)
+// from the h that holds the neighbour count of a uniform distribution, over the candidates within a
+// reach of each i-cluster's box that is grown whenever a particle's 2h reaches it.
+std::vector<double> etaH(const BucketTree& tree, double eta) {
+  const std::size_t n = tree.size();
+  checkEtaRule(eta, n);
+  for (std::size_t s = 0; s < n; ++s)
+    if (!(std::numbers::pi * tree.m()[s] * eta * eta * eta < tree.totalMass()))
+      throw std::invalid_argument("the eta rule has no h for particle " + std::to_string(tree.order()[s]) +
+                                  ": pi m eta^3 is not below the total mass");
+  const std::vector<double> start = knnH(tree, etaNeighbourCount(eta, n));
+  const cluster::Kernels& k = cluster::kernels();
+  const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
+                               nullptr,         nullptr,         nullptr};
+  const std::size_t nc = tree.iClusters(), allLanes = tree.padded();
+  std::vector<double> hSorted(n);
+  const auto nChunks = static_cast<std::ptrdiff_t>(nc);
+#pragma omp parallel
+  {
+    std::vector<std::uint32_t> ranges;
+#pragma omp for schedule(dynamic, 16)
+    for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
+      const auto c = static_cast<std::size_t>(q);
+      const std::size_t lo = c * kI, hi = std::min(n, lo + kI);
+      double reach = 0.0;
+      for (std::size_t s = lo; s < hi; ++s) reach = std::max(reach, 2.5 * start[s]);
+      for (std::size_t s = lo; s < hi;) {
+        ranges.clear();
+        tree.jRangesNear(tree.iBox(c), reach, ranges);
+        const bool everything = lanesOf(ranges) == allLanes;
+        const double limit = everything ? std::numeric_limits<double>::infinity() : reach;
+        const double target = std::numbers::pi * tree.m()[s] * eta * eta * eta;
+        const double h = solveEtaRule(target, start[s], [&](double hh, double& S, double& D) {
+          if (!(2.0 * hh < limit)) return false;
+          k.kernelSums(arrays, tree.x()[s], tree.y()[s], tree.z()[s], 1.0 / hh, (2.0 * hh) * (2.0 * hh), ranges.data(),
+                       ranges.size() / 2, S, D);
+          return true;
+        });
+        if (h > 0.0) {
+          hSorted[s] = h;
+          ++s;
+        } else {
+          reach *= 1.6;  // the root lies beyond the reach: more candidates, then this particle again
+        }
+      }
+    }
+  }
+  return hSorted;
+}
+
+}  // namespace
+
+std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count) {
+  return engine::toOriginalOrder(tree, knnH(tree, count));
+}
+
+std::vector<double> etaRuleH(const BucketTree& tree, double eta) { return engine::toOriginalOrder(tree, etaH(tree, eta)); }
+
+WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count) {
+  return engine::fieldInCurveOrder(tree, eos, knnH(tree, count));
+}
+
+WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta) {
+  return engine::fieldInCurveOrder(tree, eos, etaH(tree, eta));
+}
+
+}  // namespace sphx
