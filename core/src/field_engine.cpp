@@ -116,17 +116,34 @@ BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m) {
       m_jBoxSoA[3 + k][c] = m_jBox[c].hi[k];
     }
   m_nodes.reserve(2 * nj);
-  build(0, static_cast<std::uint32_t>(nj));
+  std::vector<std::uint64_t> firstKey(nj), lastKey(nj);
+  for (std::size_t c = 0; c < nj; ++c) {
+    firstKey[c] = key[c * kJ];
+    lastKey[c] = key[std::min(n, (c + 1) * kJ) - 1];
+  }
+  build(0, static_cast<std::uint32_t>(nj), 63, firstKey, lastKey);
 }
 
-// A balanced tree over consecutive j-clusters (consecutive along the curve, so each node is compact).
-std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi) {
+// A tree over consecutive j-clusters that splits where the Morton keys do (at the highest bit on which
+// the range's keys differ: an octree cell halved along one axis), so its boxes are compact and hardly
+// overlap even where the density changes by orders of magnitude; halving by count where a split would
+// leave one side empty.
+std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& firstKey,
+                               const std::vector<std::uint64_t>& lastKey) {
   const auto id = static_cast<std::int32_t>(m_nodes.size());
   m_nodes.push_back(Node{m_jBox[lo], lo, hi, -1, -1});
   if (hi - lo == 1) return id;
-  const std::uint32_t mid = lo + (hi - lo) / 2;
-  const std::int32_t left = build(lo, mid);
-  const std::int32_t right = build(mid, hi);
+  while (bit >= 0 && ((firstKey[lo] ^ lastKey[hi - 1]) >> static_cast<unsigned>(bit)) == 0U) --bit;
+  std::uint32_t mid = lo + (hi - lo) / 2;
+  if (bit >= 0) {
+    const std::uint64_t mask = 1ULL << static_cast<unsigned>(bit);
+    const auto at = static_cast<std::uint32_t>(
+        std::partition_point(firstKey.begin() + lo, firstKey.begin() + hi, [mask](std::uint64_t k) { return (k & mask) == 0U; }) -
+        firstKey.begin());
+    if (at > lo && at < hi) mid = at;
+  }
+  const std::int32_t left = build(lo, mid, bit - 1, firstKey, lastKey);
+  const std::int32_t right = build(mid, hi, bit - 1, firstKey, lastKey);
   Node& node = m_nodes[static_cast<std::size_t>(id)];
   node.left = left;
   node.right = right;
@@ -134,21 +151,22 @@ std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi) {
   return id;
 }
 
-void BucketTree::jRangesNear(const Box& a, double radius, std::vector<std::uint32_t>& out) const {
+void BucketTree::jRangesNear(const Box& a, double radius, std::vector<std::uint32_t>& out, std::uint32_t from) const {
   const double r2 = radius * radius;
   std::int32_t stack[128];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
     const Node& node = m_nodes[static_cast<std::size_t>(stack[--top])];
-    if (!(boxDistance2(a, node.box) < r2)) continue;
+    if (node.hi <= from || !(boxDistance2(a, node.box) < r2)) continue;
     // A node wholly within reach gives its whole range at once (its leaves would all pass), which spares
     // the walk through the inside of the reach, where most of the particles are.
     if (node.left < 0 || farthestGap2(a, node.box) < r2) {
-      if (!out.empty() && out.back() == node.lo) {
+      const std::uint32_t lo = std::max(node.lo, from);
+      if (!out.empty() && out.back() == lo) {
         out.back() = node.hi;  // adjacent along the curve: one longer contiguous run
       } else {
-        out.push_back(node.lo);
+        out.push_back(lo);
         out.push_back(node.hi);
       }
       continue;

@@ -15,7 +15,7 @@ namespace sphx::engine {
 // i-clusters (neighbours along the curve, so they share most of their j-clusters in cache); each
 // chunk's lists are one array.
 struct PairLists {
-  static constexpr std::size_t kChunk = 16;
+  static constexpr std::size_t kChunk = 8;
   std::vector<std::vector<std::uint32_t>> js;  // per chunk: j-cluster indices
   std::vector<std::uint32_t> begin, count;      // per i-cluster: its first entry in its chunk's array, entries
 
@@ -54,7 +54,7 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
         reach = std::max(reach, radius(c));
       }
       ranges.clear();
-      tree.jRangesNear(box, reach, ranges);
+      tree.jRangesNear(box, reach, ranges, half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U);
       std::size_t lanes = 0;
       for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
       near.resize(lanes + cluster::kJ);

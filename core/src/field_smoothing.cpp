@@ -75,7 +75,8 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
         const std::size_t lo = c * kI, hi = std::min(n, lo + kI);
         // The first reach: a little more than the largest (count+1)-th distance of the previous cluster
         // along the curve, or for a thread's first cluster a guess that the growth below corrects.
-        double reach = lastMax2 > 0.0 ? 1.1 * std::sqrt(lastMax2) : firstReach;
+        const bool guessed = !(lastMax2 > 0.0);
+        double reach = guessed ? firstReach : 1.15 * std::sqrt(lastMax2);
         reach = std::max(reach, minReach);
         double clusterMax2 = 0.0;
         pending.clear();
@@ -85,10 +86,10 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
           ranges.clear();
           tree.jRangesNear(box, reach, ranges);
           const std::size_t lanes = lanesOf(ranges);
-          // A reach carried over from a much sparser part of the curve brings in far more candidates than
-          // needed (each costs every particle a distance): shrink it before any is visited.
-          const std::size_t plenty = 16 * want + 4 * kJ;
-          if (!grown && lanes > plenty && reach > minReach) {
+          // A first guess far too large brings in far more candidates than needed (each costs every
+          // particle a distance): shrink it before any is visited.
+          const std::size_t plenty = 16 * want + 64 * kJ;
+          if (guessed && !grown && lanes > plenty && reach > minReach) {
             const double excess = 0.5 * static_cast<double>(plenty) / static_cast<double>(lanes);
             reach = std::max(minReach, reach * std::clamp(std::cbrt(excess), 0.3, 0.9));
             continue;
@@ -124,7 +125,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
             again.push_back(i);
           }
           pending.swap(again);
-          reach *= 1.6;
+          reach *= 1.3;
           grown = true;
         }
         lastMax2 = clusterMax2;

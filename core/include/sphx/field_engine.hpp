@@ -45,8 +45,9 @@ class BucketTree {
   static double boxDistance2(const Box& a, const Box& b);
   // The ranges [lo, hi) of j-cluster indices (pairs of entries appended to `out`, in curve order,
   // adjacent ranges merged) that hold every particle within `radius` of box b: a superset, at the
-  // granularity of whole j-clusters and of whole tree nodes that lie within reach.
-  void jRangesNear(const Box& b, double radius, std::vector<std::uint32_t>& out) const;
+  // granularity of whole j-clusters and of whole tree nodes that lie within reach. Only j-clusters
+  // ≥ from.
+  void jRangesNear(const Box& b, double radius, std::vector<std::uint32_t>& out, std::uint32_t from = 0) const;
 
  private:
   struct Node {
@@ -54,7 +55,8 @@ class BucketTree {
     std::uint32_t lo, hi;  // j-cluster range
     std::int32_t left, right;  // −1 for a leaf (one j-cluster)
   };
-  std::int32_t build(std::uint32_t lo, std::uint32_t hi);
+  std::int32_t build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& firstKey,
+                     const std::vector<std::uint64_t>& lastKey);
   std::vector<ParticleId> m_order;
   std::vector<double> m_x, m_y, m_z, m_m;
   std::vector<Box> m_iBox, m_jBox;
