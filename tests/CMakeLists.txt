@@ -22,6 +22,12 @@ target_include_directories(sphx_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sphx_core_tests PRIVATE sphx_core GTest::gtest_main)
 sphx_set_warnings(sphx_core_tests)
 gtest_discover_tests(sphx_core_tests PROPERTIES LABELS "core" DISCOVERY_TIMEOUT 60)
+# The whole-field engine's kernels exist per instruction set and are chosen at run time: the estimator
+# and limit tests again under each narrower set (the default run takes the widest this CPU has).
+foreach(isa avx2 sse2)
+  add_test(NAME core.isa-${isa} COMMAND sphx_core_tests --gtest_filter=Estimators.*:Limits.*:Stability.*)
+  set_tests_properties(core.isa-${isa} PROPERTIES LABELS "core" ENVIRONMENT "SPHX_ISA=${isa}")
+endforeach()
 
 # The command line end to end: it runs the real sphx binary.
 add_executable(sphx_cli_tests

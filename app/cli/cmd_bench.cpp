@@ -65,6 +65,7 @@ struct BenchArgs {
   long long n = 1000000;
   std::size_t neighbours = 64;
   std::uint64_t seed = 1;
+  double eta = 1.2;
 };
 
 void benchField(const BenchArgs& a) {
@@ -75,6 +76,30 @@ void benchField(const BenchArgs& a) {
   r.times = timeRuns(a.repeat, [&](int) { f = sphPressureField(ps, Polytrope{a.gamma}, UniformH{a.h}, all); });
   for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);  // density and force passes
   r.extra.push_back({"mean_neighbours", r.pairs / 2.0 / static_cast<double>(ps.size()) - 1.0});
+  print(r);
+}
+
+// The η rule on a particle file: h_i = η (m_i/ρ_i)^{1/3} with ρ_i of eq. (4) at h_i, which is the
+// summation density with h iterated to convergence (ρ_i = m_i η³/h_i³ at the root), tree included; then
+// the whole field (h, ρ and ∇P/ρ) the same way.
+void benchEta(const BenchArgs& a) {
+  const Positions x = readParticlesCsv(a.particles);
+  const Eigen::VectorXd m = Eigen::VectorXd::Constant(x.cols(), 1.0 / static_cast<double>(x.cols()));
+  Report r{"eta", static_cast<std::size_t>(x.cols()), 0, {}, {{"eta", a.eta}}};
+  std::vector<double> h;
+  const std::vector<double> hTimes = timeRuns(a.repeat, [&](int) {
+    const BucketTree tree(x, m);
+    h = etaRuleH(tree, a.eta);
+  });
+  FieldEstimate f;
+  r.times = timeRuns(a.repeat, [&](int) {
+    const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
+    f = sphPressureField(ps, Polytrope{a.gamma}, EtaRule{a.eta}, allParticles(ps.size()));
+  });
+  for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);
+  r.extra.push_back({"mean_neighbours", r.pairs / 2.0 / static_cast<double>(x.cols()) - 1.0});
+  r.extra.push_back({"h_median_s", median(hTimes)});
+  r.extra.push_back({"h_min_s", *std::min_element(hTimes.begin(), hTimes.end())});
   print(r);
 }
 
@@ -143,6 +168,13 @@ void addBenchCommand(CLI::App& app) {
   field->add_option("--h", args->h, "kernel size")->required()->transform(positiveReal());
   repeat(field);
   field->callback([args] { benchField(*args); });
+
+  CLI::App* eta = bench->add_subcommand("eta", "the eta rule h = eta (m/rho)^(1/3): h (the iterated density), then the whole field");
+  eta->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();
+  eta->add_option("--gamma", args->gamma, "polytropic exponent")->transform(positiveReal())->capture_default_str();
+  eta->add_option("--eta", args->eta, "eta")->transform(positiveReal())->capture_default_str();
+  repeat(eta);
+  eta->callback([args] { benchEta(*args); });
 
   CLI::App* sweep = bench->add_subcommand("sweep", "E(h) curves and both optima for the shell probes");
   sweep->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();

@@ -19,6 +19,7 @@ struct FieldArgs {
   double gamma = 0.0;
   double h = 0.0;
   std::size_t neighbours = 0;
+  double eta = 0.0;
   std::string probes;
   std::string out;
 };
@@ -28,7 +29,9 @@ void runField(const FieldArgs& a) {
   const Polytrope eos{a.gamma};
   const ParticleSet particles = ParticleSet::equalMass(readParticlesCsv(a.particles), a.model.mass);
   const std::size_t n = particles.size();
-  const SmoothingRule rule = a.neighbours > 0 ? SmoothingRule{FixedNeighbours{a.neighbours}} : UniformH{a.h};
+  const SmoothingRule rule = a.eta > 0.0          ? SmoothingRule{EtaRule{a.eta}}
+                             : a.neighbours > 0 ? SmoothingRule{FixedNeighbours{a.neighbours}}
+                                                : SmoothingRule{UniformH{a.h}};
   try {
     checkSmoothingRule(rule, n);
   } catch (const std::invalid_argument& e) {
@@ -70,11 +73,18 @@ void addFieldCommand(CLI::App& app) {
   auto* nn = cmd->add_option("--neighbours", args->neighbours,
                              "instead of --h: per-particle h with this many neighbours within 2h (usual SPH)")
                  ->check(CLI::PositiveNumber);
+  auto* eta = cmd->add_option("--eta", args->eta,
+                              "instead of --h: the eta rule h = eta (m/rho)^(1/3), rho of eq. (4) at h itself "
+                              "(GADGET, SWIFT, Phantom; 1.2 is usual)")
+                  ->transform(positiveReal());
   h->excludes(nn);
+  eta->excludes(h);
+  eta->excludes(nn);
   cmd->add_option("--probes", args->probes, "comma-separated 0-based particle ids (default: every particle)");
   cmd->add_option("--out", args->out, "output CSV, one row per probe")->required();
-  cmd->callback([args, h, nn] {
-    if (h->count() == 0 && nn->count() == 0) throw UsageError("field: give --h H or --neighbours N");
+  cmd->callback([args, h, nn, eta] {
+    if (h->count() == 0 && nn->count() == 0 && eta->count() == 0)
+      throw UsageError("field: give --h H, --neighbours N or --eta ETA");
     runField(*args);
   });
 }

@@ -21,7 +21,7 @@ namespace {
 struct RenderArgs {
   std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice;
   std::size_t n = 0, perShell = 0, hValues = 0, seed = 0;
-  double rc = 0, gamma = 0, ratio = 0, percent = 0;
+  double rc = 0, gamma = 0, ratio = 0, percent = 0, eta = 0;
   int repeat = 0;
   bool list = false;
 };
@@ -58,6 +58,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   if (given("--seed")) p.seed = a.seed;
   if (given("--h-ratio")) p.ratio = a.ratio;
   if (given("--neighbour-percent")) p.neighbourPercent = a.percent;
+  if (given("--eta")) p.eta = a.eta;
   if (given("--per-shell")) p.perShell = a.perShell;
   if (given("--h-values")) p.hValues = a.hValues;
   if (given("--repeat")) p.repeat = a.repeat;
@@ -109,10 +110,12 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--gamma", args->gamma, "Polytropic exponent gamma, P = K rho^gamma (fractions like 5/3)")
       ->transform(positiveReal());
   cmd->add_option("--seed", args->seed, "Sampler seed");
-  cmd->add_option("--method", args->method, "er-optimal, double-kernel or fixed-count");
+  cmd->add_option("--method", args->method, "er-optimal, double-kernel, fixed-count or eta-rule");
   cmd->add_option("--h-ratio", args->ratio, "Kernel ratio k = h_dir/h_mod (the paper's 2 or 2^(1/3))")
       ->transform(positiveReal());
   cmd->add_option("--neighbour-percent", args->percent, "N_n as % of N for --method fixed-count")
+      ->transform(positiveReal());
+  cmd->add_option("--eta", args->eta, "eta of --method eta-rule: h = eta (m/rho)^(1/3) (default 1.2)")
       ->transform(positiveReal());
   cmd->add_option("--per-shell", args->perShell, "Probes per shell r/r_c = 0, 1, 2");
   cmd->add_option("--h-values", args->hValues, "Values of h in the sweep grid");

@@ -75,6 +75,7 @@ ParamPanel::ParamPanel(QWidget* parent)
       m_perShell(new QSpinBox),
       m_method(new QComboBox),
       m_percent(new QDoubleSpinBox),
+      m_eta(new QDoubleSpinBox),
       m_windowLo(new QDoubleSpinBox),
       m_windowHi(new QDoubleSpinBox),
       m_emodChoice(new QComboBox) {
@@ -91,9 +92,16 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_method->addItem(tr("E_r-optimal h"), static_cast<int>(scenes::Method::ErOptimal));
   m_method->addItem(tr("double kernel (E_mod-optimal h_mod)"), static_cast<int>(scenes::Method::DoubleKernel));
   m_method->addItem(tr("fixed neighbour count"), static_cast<int>(scenes::Method::FixedCount));
+  m_method->addItem(tr("η rule h = η (m/ρ)^⅓"), static_cast<int>(scenes::Method::EtaRule));
   m_method->setToolTip(tr("How the SPH vector is obtained: h minimising E_r = |e − a|/|e| (eq. 9); the double "
-                          "kernel with h_mod minimising E_mod (eq. 11) and h_dir = k·h_mod; or h_mod giving a "
-                          "fixed N_n (usual SPH when k = 1)"));
+                          "kernel with h_mod minimising E_mod (eq. 11) and h_dir = k·h_mod; h_mod giving a "
+                          "fixed N_n (usual SPH when k = 1); or h_mod from the η rule of GADGET, SWIFT and "
+                          "Phantom, h = η (m/ρ)^(1/3) with ρ at that h"));
+  m_eta->setRange(0.7, 4.0);
+  m_eta->setDecimals(2);
+  m_eta->setSingleStep(0.05);
+  m_eta->setToolTip(tr("η of the η rule: h_i = η (m_i/ρ_i)^(1/3), solved per particle; N_n ≈ (4π/3)(2η)³ "
+                       "(58 at η = 1.2)"));
   m_percent->setRange(0.1, 90.0);
   m_percent->setDecimals(1);
   m_percent->setSuffix(" %");
@@ -126,6 +134,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   form->addRow(tr("Seed"), m_seed);
   form->addRow(tr("Method"), m_method);
   form->addRow(tr("N_n (fixed count)"), m_percent);
+  form->addRow(tr("η (η rule)"), m_eta);
   form->addRow(tr("N_n window (%)"), window);
   form->addRow(tr("h_opt(E_mod)"), m_emodChoice);
   form->addRow(tr("Probes per shell"), m_perShell);
@@ -134,6 +143,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   connect(m_seed, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
   connect(m_perShell, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
   connect(m_percent, &QDoubleSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
+  connect(m_eta, &QDoubleSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
   // LO < HI always: each end bounds the other.
   connect(m_windowLo, &QDoubleSpinBox::valueChanged, this, [this](double v) {
     m_windowHi->setMinimum(v + 0.1);
@@ -146,6 +156,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   connect(m_emodChoice, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
   connect(m_method, &QComboBox::currentIndexChanged, this, [this] {
     m_percent->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::FixedCount));
+    m_eta->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::EtaRule));
     emit parametersChanged();
   });
   setParams(m_base);
@@ -163,6 +174,8 @@ void ParamPanel::setParams(const scenes::SceneParams& p) {
   m_percent->setValue(p.neighbourPercent);
   m_method->setCurrentIndex(m_method->findData(static_cast<int>(p.method)));
   m_percent->setEnabled(p.method == scenes::Method::FixedCount);
+  m_eta->setValue(p.eta);
+  m_eta->setEnabled(p.method == scenes::Method::EtaRule);
   const QSignalBlocker b1(m_windowLo), b2(m_windowHi), b3(m_emodChoice);
   m_windowLo->setRange(0.0, p.window.hi - 0.1);
   m_windowHi->setRange(p.window.lo + 0.1, 100.0);
@@ -189,6 +202,7 @@ scenes::SceneParams ParamPanel::params() const {
   p.seed = static_cast<std::uint64_t>(m_seed->value());
   p.perShell = static_cast<std::size_t>(m_perShell->value());
   p.neighbourPercent = m_percent->value();
+  p.eta = m_eta->value() == m_eta->valueFromText(m_eta->textFromValue(m_base.eta)) ? m_base.eta : m_eta->value();
   p.method = static_cast<scenes::Method>(m_method->currentData().toInt());
   p.window = NeighbourWindow{m_windowLo->value(), m_windowHi->value()};
   p.emodChoice = static_cast<ModulusChoice>(m_emodChoice->currentData().toInt());

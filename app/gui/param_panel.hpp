@@ -59,6 +59,7 @@ class ParamPanel : public QWidget {
   QSpinBox *m_seed, *m_perShell;
   QComboBox* m_method;
   QDoubleSpinBox* m_percent;
+  QDoubleSpinBox* m_eta;
   QDoubleSpinBox *m_windowLo, *m_windowHi;  // the optima's window of N_n, % of N
   QComboBox* m_emodChoice;                  // which crossing |a| = |e| is h_opt(E_mod)
 };

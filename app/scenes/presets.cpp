@@ -76,6 +76,7 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
     else if (key == "method") p.method = parsedString(v, origin, key, parseMethod);
     else if (key == "ratio") p.ratio = number(v, origin, key);
     else if (key == "neighbour_percent") p.neighbourPercent = number(v, origin, key);
+    else if (key == "eta") p.eta = number(v, origin, key);
     else if (key == "per_shell") p.perShell = count(v, origin, key);
     else if (key == "spread") p.spread = count(v, origin, key);
     else if (key == "curve_probes") p.curveProbes = count(v, origin, key);
@@ -169,6 +170,7 @@ std::string toJson(const Preset& preset) {
                  {"method", methodName(p.method)},
                  {"ratio", p.ratio},
                  {"neighbour_percent", p.neighbourPercent},
+                 {"eta", p.eta},
                  {"per_shell", p.perShell},
                  {"spread", p.spread},
                  {"curve_probes", p.curveProbes},

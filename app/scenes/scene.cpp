@@ -12,14 +12,16 @@ std::string methodName(Method m) {
     case Method::ErOptimal: return "er-optimal";
     case Method::DoubleKernel: return "double-kernel";
     case Method::FixedCount: return "fixed-count";
+    case Method::EtaRule: return "eta-rule";
   }
   return "?";
 }
 
 Method parseMethod(const std::string& name) {
-  for (const Method m : {Method::ErOptimal, Method::DoubleKernel, Method::FixedCount})
+  for (const Method m : {Method::ErOptimal, Method::DoubleKernel, Method::FixedCount, Method::EtaRule})
     if (methodName(m) == name) return m;
-  throw std::invalid_argument("unknown method '" + name + "' (expected er-optimal, double-kernel or fixed-count)");
+  throw std::invalid_argument("unknown method '" + name +
+                              "' (expected er-optimal, double-kernel, fixed-count or eta-rule)");
 }
 
 namespace {
@@ -35,6 +37,7 @@ void validate(const SceneParams& p) {
   require(positive(p.gamma) && p.gamma <= 10.0, "gamma must lie in (0, 10]");
   require(positive(p.ratio) && p.ratio <= 16.0, "the kernel ratio k = h_dir/h_mod must lie in (0, 16]");
   require(positive(p.neighbourPercent) && p.neighbourPercent < 100.0, "the neighbour percentage must lie in (0, 100)");
+  require(std::isfinite(p.eta) && p.eta > 0.69 && p.eta <= 10.0, "eta must lie in (0.69, 10] (the eta rule has no h below pi^(-1/3))");
   require(p.perShell >= 1 && p.perShell * 3 <= p.n, "probes per shell must lie in [1, N/3]");
   require(p.spread >= 2 && p.spread <= p.n, "the radial spread needs 2 to N probes");
   require(p.curveProbes >= 1 && p.curveProbes <= 20, "error-vs-h draws 1 to 20 particles");

@@ -17,6 +17,7 @@ enum class Method : std::uint8_t {
   ErOptimal,     // the E_r-minimising h of each probe (the paper's figs 3–8)
   DoubleKernel,  // modulus at the E_mod-optimal h_mod, direction at h_dir = k·h_mod (figs 11–13)
   FixedCount,    // modulus at the h giving N_n % of N neighbours, direction at k times it (k = 1: usual SPH)
+  EtaRule,       // modulus at the η rule's h = η (m/ρ)^{1/3} (GADGET, SWIFT, Phantom), direction at k times it
 };
 std::string methodName(Method m);
 Method parseMethod(const std::string& name);  // throws std::invalid_argument listing the names
@@ -29,6 +30,7 @@ struct SceneParams {
   Method method = Method::ErOptimal;
   double ratio = 2.0;             // k = h_dir / h_mod (the GUI's h/h_opt)
   double neighbourPercent = 10.0;  // N_n as % of N for Method::FixedCount
+  double eta = 1.2;               // η for Method::EtaRule
   std::size_t perShell = 30;      // probes per shell r/r_c = 0, 1, 2
   std::size_t spread = 100;       // probes spread in radius (min-error-profile)
   std::size_t curveProbes = 10;   // particles whose E(h) curves are drawn (error-vs-h)

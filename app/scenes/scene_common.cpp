@@ -21,6 +21,8 @@ StudyParams shellStudy(const SceneParams& p) {
   if (p.method == Method::FixedCount) {
     const auto count = static_cast<std::size_t>(std::llround(p.neighbourPercent / 100.0 * static_cast<double>(p.n)));
     s.modulus = ModulusFromCount{std::max<std::size_t>(count, 1)};
+  } else if (p.method == Method::EtaRule) {
+    s.modulus = ModulusFromEta{p.eta};
   } else {
     s.modulus = ModulusFromEmod{};
   }
@@ -67,6 +69,9 @@ std::string methodLabel(const SceneParams& p) {
              " h_mod";
     case Method::FixedCount:
       return "N_n = " + fixed(p.neighbourPercent, 2) + " % of N" +
+             (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
+    case Method::EtaRule:
+      return "η rule: h = " + fixed(p.eta, 2) + " (m/ρ)^(1/3)" +
              (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
   }
   return "";

@@ -16,7 +16,7 @@ struct Family {
   std::string name;
   FieldNeed::Kind kind;
   double ratio;
-  std::vector<double> percents;
+  std::vector<double> values;  // N_n as % of N (h_mod for the double kernel), or η for Kind::Eta
   Colour colour;
   Dash dash;
 };
@@ -27,7 +27,19 @@ std::vector<Family> families() {
           {"double kernel, k = 2, N_n(h_mod) = 1 … 10 %", FieldNeed::Kind::Double, 2.0, {1, 2, 5, 10}, Colour::Blue,
            Dash::Dashed},
           {"double kernel, k = ∛2, N_n(h_mod) = 2 … 20 %", FieldNeed::Kind::Double, std::cbrt(2.0), {2, 5, 10, 20},
-           Colour::Vermillion, Dash::DashDot}};
+           Colour::Vermillion, Dash::DashDot},
+          {"η rule h = η (m/ρ)^(1/3), η = 1 … 3", FieldNeed::Kind::Eta, 1.0, {1.0, 1.2, 1.6, 2.2, 3.0}, Colour::Purple,
+           Dash::Dotted}};
+}
+
+// A whole-field run of family f at its i-th value.
+FieldNeed fieldNeed(const Family& f, std::size_t i) {
+  FieldNeed n{f.kind, f.values[i], f.ratio};
+  if (f.kind == FieldNeed::Kind::Eta) {
+    n.neighbourPercent = 0.0;
+    n.eta = f.values[i];
+  }
+  return n;
 }
 
 std::array<double, 3> spread(const std::vector<double>& v) {
@@ -47,7 +59,7 @@ class ErrorVsTime final : public Scene {
     s.depth = Depth::Optima;
     n.studies.push_back(s);
     for (const Family& f : families())
-      for (const double pc : f.percents) n.fields.push_back(FieldNeed{f.kind, pc, f.ratio});
+      for (std::size_t i = 0; i < f.values.size(); ++i) n.fields.push_back(fieldNeed(f, i));
     n.repeat = p.costInPairs ? 1 : p.repeat;
     n.timeOracle = true;
     return n;
@@ -74,12 +86,13 @@ class ErrorVsTime final : public Scene {
     a.legend = true;
     a.legendCorner = Corner::BottomLeft;
     table.textColumns = {"method"};
-    table.columns = {"neighbour_percent", "ratio", "median_s", "min_s", "pairs", "e_r_median", "e_r_p90",
+    table.columns = {"neighbour_percent", "eta", "ratio", "median_s", "min_s", "pairs", "e_r_median", "e_r_p90",
                      "e_dir_median", "e_dir_p90", "e_mod_median", "e_mod_p90"};
     std::size_t next = 0;
+    std::vector<double> perPair;  // run time per kernel pair of every whole-field run
     auto addPoint = [&](Series& line, Series& bars, Series& lineB, Series& barsB, double x,
-                        const std::vector<ErrorTerms>& errs, const std::string& method, double pc, double ratio,
-                        double med, double mn, double pairs) {
+                        const std::vector<ErrorTerms>& errs, const std::string& method, double pc, double eta,
+                        double ratio, double med, double mn, double pairs) {
       std::vector<double> eR, eD, eM;
       for (const ErrorTerms& e : errs) {
         eR.push_back(e.eR);
@@ -95,18 +108,21 @@ class ErrorVsTime final : public Scene {
       lineB.y.push_back(sD[1]);
       barsB.x.insert(barsB.x.end(), {x, x});
       barsB.y.insert(barsB.y.end(), {sD[0], sD[2]});
-      table.add({method}, {pc, ratio, med, mn, pairs, sR[1], sR[2], sD[1], sD[2], sM[1], sM[2]});
+      table.add({method}, {pc, eta, ratio, med, mn, pairs, sR[1], sR[2], sD[1], sD[2], sM[1], sM[2]});
     };
     for (const Family& f : families()) {
       Series line{f.name, Series::Kind::Line, {}, {}, f.colour, f.dash, 2.0F};
       Series bars{"", Series::Kind::Segments, {}, {}, f.colour, Dash::Solid, 1.5F};
       Series dots{"", Series::Kind::Points, {}, {}, f.colour, Dash::Solid, 7.0F};
       Series lineB = line, barsB = bars, dotsB = dots;
-      for (std::size_t i = 0; i < f.percents.size(); ++i, ++next) {
+      for (std::size_t i = 0; i < f.values.size(); ++i, ++next) {
         const FieldResult& fr = res.fields[next];
         const double x = p.costInPairs ? static_cast<double>(fr.pairs) : fr.medianS;
-        addPoint(line, bars, lineB, barsB, x, fr.probeErrors, f.kind == FieldNeed::Kind::Single ? "single" : "double",
-                 f.percents[i], f.ratio, fr.medianS, fr.minS, static_cast<double>(fr.pairs));
+        const bool eta = f.kind == FieldNeed::Kind::Eta;
+        addPoint(line, bars, lineB, barsB, x, fr.probeErrors,
+                 eta ? "eta" : f.kind == FieldNeed::Kind::Single ? "single" : "double", eta ? std::nan("") : f.values[i],
+                 eta ? f.values[i] : std::nan(""), f.ratio, fr.medianS, fr.minS, static_cast<double>(fr.pairs));
+        perPair.push_back(fr.medianS / static_cast<double>(fr.pairs));
       }
       dots.x = line.x;
       dots.y = line.y;
@@ -122,11 +138,21 @@ class ErrorVsTime final : public Scene {
     Series bars{"", Series::Kind::Segments, {}, {}, Colour::Green, Dash::Solid, 1.5F};
     Series lineB = line, barsB = bars;
     const double x = p.costInPairs ? static_cast<double>(res.oraclePairs) : res.oracleMedianS;
-    addPoint(line, bars, lineB, barsB, x, oracle, "oracle", std::nan(""), std::nan(""), res.oracleMedianS,
+    addPoint(line, bars, lineB, barsB, x, oracle, "oracle", std::nan(""), std::nan(""), std::nan(""), res.oracleMedianS,
              res.oracleMedianS, static_cast<double>(res.oraclePairs));
     a.series.insert(a.series.end(), {std::move(line), std::move(bars)});
     b.series.insert(b.series.end(), {std::move(lineB), std::move(barsB)});
     fig.panels = {std::move(a), std::move(b)};
+    // The honest cost axis: run time and pair count rank the methods alike only if the time per pair
+    // is about the same for all of them; say how far apart they are.
+    if (!perPair.empty() && !p.costInPairs) {
+      const auto [lo, hi] = std::minmax_element(perPair.begin(), perPair.end());
+      const double spreadFactor = *hi / *lo;
+      fig.footnote += "; run time per kernel pair " + fixed(*lo * 1e9, 1) + "–" + fixed(*hi * 1e9, 1) + " ns (" +
+                      (spreadFactor > 2.0 ? "time and pairs disagree by " + fixed(spreadFactor, 1) + "×"
+                                          : "time and pairs agree within 2×") +
+                      ")";
+    }
   }
 };
 

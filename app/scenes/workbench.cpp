@@ -135,13 +135,15 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   const IdList& probes = out.studies.front().probes.ids;
   const Polytrope eos{base.gamma, base.K};
   for (const FieldNeed& f : needs.fields) {
-    const SmoothingRule rule = FixedNeighbours{neighboursFor(f.neighbourPercent, particles.size())};
+    const SmoothingRule rule = f.kind == FieldNeed::Kind::Eta
+                                   ? SmoothingRule{EtaRule{f.eta}}
+                                   : SmoothingRule{FixedNeighbours{neighboursFor(f.neighbourPercent, particles.size())}};
     FieldEstimate est;
     std::vector<double> times;
     for (int i = 0; i < repeat; ++i) {
       times.push_back(seconds([&] {
-        est = f.kind == FieldNeed::Kind::Single ? sphPressureField(particles, eos, rule, allParticles(particles.size()))
-                                                : doubleKernelField(particles, eos, rule, f.ratio);
+        est = f.kind == FieldNeed::Kind::Double ? doubleKernelField(particles, eos, rule, f.ratio)
+                                                : sphPressureField(particles, eos, rule, allParticles(particles.size()));
       }));
       ++m_wholeFieldRuns;
       m_wholeFieldPairs += est.pairs;

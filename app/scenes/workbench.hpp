@@ -27,10 +27,11 @@ struct StudyNeed {
 
 // A whole-field evaluation at all N particles of a study's sample, timed, with its errors at the probes.
 struct FieldNeed {
-  enum class Kind : std::uint8_t { Single, Double };
+  enum class Kind : std::uint8_t { Single, Double, Eta };
   Kind kind = Kind::Single;
   double neighbourPercent = 10.0;  // h_i (h_mod for the double kernel) gives this % of N as neighbours
   double ratio = 2.0;              // h_dir / h_mod (double kernel)
+  double eta = 1.2;                // Kind::Eta: h_i = η (m_i/ρ_i)^{1/3}, single kernel
 };
 
 struct Needs {

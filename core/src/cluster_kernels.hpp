@@ -52,6 +52,9 @@ struct Kernels {
                      double* jCount, double sum[kI], double count[kI]);
   void (*forceSym)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double* jx, double* jy,
                    double* jz, double out[kI][3]);
+  // S = Σ_j m_j f(v) and D = Σ_j m_j v f'(v) (dS/dh = −D/h) over the j-clusters js for the kI particles
+  // of i-cluster c, each at its own ih and s2 (the η rule's Newton steps, in lockstep).
+  void (*etaSums)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double S[kI], double D[kI]);
   // The j-clusters among cand[0 … n) with at least one pair d² < s²_i for a particle i of i-cluster c,
   // written to out in order; returns how many.
   std::size_t (*prune)(const Arrays& p, std::size_t c, const std::uint32_t* cand, std::size_t n, std::uint32_t* out);

@@ -232,6 +232,38 @@ void forceSym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size
   }
 }
 
+void etaSums(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double S[kI], double D[kI]) {
+  V xi[kI], yi[kI], zi[kI], ih2[kI], s2[kI], accS[kI], accD[kI];
+  for (std::size_t q = 0; q < kI; ++q) {
+    const std::size_t i = c * kI + q;
+    xi[q] = splat(p.x[i]);
+    yi[q] = splat(p.y[i]);
+    zi[q] = splat(p.z[i]);
+    ih2[q] = splat(p.ih[i] * p.ih[i]);
+    s2[q] = splat(p.s2[i]);
+    accS[q] = accD[q] = V{};
+  }
+  const V zero = V{};
+  for (std::size_t r = 0; r < nj; ++r) {
+    const std::size_t j0 = static_cast<std::size_t>(js[r]) * kJ;
+    for (std::size_t j = j0; j < j0 + kJ; j += L) {
+      const V xj = load(p.x + j), yj = load(p.y + j), zj = load(p.z + j), mj = load(p.m + j);
+      for (std::size_t q = 0; q < kI; ++q) {
+        const V d2 = dist2(xi[q] - xj, yi[q] - yj, zi[q] - zj);
+        const V u = d2 * ih2[q];
+        const Scaled s = scaled(u);
+        const auto in = d2 < s2[q];
+        accS[q] = fmadd(in ? mj : zero, in ? splineF(u, s.v) : zero, accS[q]);
+        accD[q] = fmadd(in ? mj : zero, in ? splineVFPrime(u, s.v, s.inv) : zero, accD[q]);
+      }
+    }
+  }
+  for (std::size_t q = 0; q < kI; ++q) {
+    S[q] = hsum(accS[q]);
+    D[q] = hsum(accD[q]);
+  }
+}
+
 std::size_t boxFilter(const BoxArrays& b, const double lo[3], const double hi[3], double r2,
                       const std::uint32_t* ranges, std::size_t nRanges, std::uint32_t* out) {
   V ilo[3], ihi[3];
@@ -325,7 +357,7 @@ void kernelSums(const Arrays& p, double xi, double yi, double zi, double ih, dou
   D = hsum(accD);
 }
 
-constexpr Kernels kTable{kIsaName, &boxFilter, &density, &force, &densitySym, &forceSym, &prune, &keepBelow, &kernelSums};
+constexpr Kernels kTable{kIsaName, &boxFilter, &density, &force, &densitySym, &forceSym, &etaSums, &prune, &keepBelow, &kernelSums};
 
 }  // namespace
 

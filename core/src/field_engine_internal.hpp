@@ -64,10 +64,10 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
         if (half) {
           const auto own = static_cast<std::uint32_t>(c * cluster::kI / cluster::kJ);
           clipped.clear();
-          for (std::size_t q = 0; q < ranges.size(); q += 2)
-            if (ranges[q + 1] > own) {
-              clipped.push_back(std::max(ranges[q], own));
-              clipped.push_back(ranges[q + 1]);
+          for (std::size_t t = 0; t < ranges.size(); t += 2)
+            if (ranges[t + 1] > own) {
+              clipped.push_back(std::max(ranges[t], own));
+              clipped.push_back(ranges[t + 1]);
             }
           use = &clipped;
         }

@@ -61,51 +61,73 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
   std::vector<double> hSorted(n);
   std::atomic<long long> degenerate{-1};
   const auto chunks = static_cast<std::ptrdiff_t>((nc + engine::PairLists::kChunk - 1) / engine::PairLists::kChunk);
+  const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
+                                 {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges;
+    std::vector<std::uint32_t> ranges, near, mine;
     std::vector<double> kept;
     std::vector<std::size_t> pending, again;
     double guess2 = 0.0, lastMax2 = 0.0;
-#pragma omp for schedule(dynamic, 4)
+#pragma omp for schedule(dynamic, 16)  // runs of consecutive chunks: each reach is carried over from the one before
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
       const std::size_t c0 = static_cast<std::size_t>(q) * engine::PairLists::kChunk;
-      for (std::size_t c = c0; c < std::min(nc, c0 + engine::PairLists::kChunk); ++c) {
-        const BucketTree::Box& box = tree.iBox(c);
-        const std::size_t lo = c * kI, hi = std::min(n, lo + kI);
-        // The first reach: a little more than the largest (count+1)-th distance of the previous cluster
-        // along the curve, or for a thread's first cluster a guess that the growth below corrects.
+      const std::size_t c1 = std::min(nc, c0 + engine::PairLists::kChunk);
+      BucketTree::Box chunkBox = tree.iBox(c0);
+      for (std::size_t c = c0 + 1; c < c1; ++c) chunkBox = BucketTree::merged(chunkBox, tree.iBox(c));
+      // One walk for the chunk, to the largest reach any of its clusters will use so far; each i-cluster
+      // takes from it the j-clusters within its own reach: a little more than the largest (count+1)-th
+      // distance of the cluster before it along the curve, or for a thread's first a guess that the
+      // growth below corrects.
+      double walked = -1.0;
+      std::size_t lanes = 0;
+      for (std::size_t c = c0; c < c1; ++c) {
         const bool guessed = !(lastMax2 > 0.0);
-        double reach = guessed ? firstReach : 1.15 * std::sqrt(lastMax2);
-        reach = std::max(reach, minReach);
+        double reach = std::max(minReach, guessed ? firstReach : 1.15 * std::sqrt(lastMax2));
         double clusterMax2 = 0.0;
         pending.clear();
-        for (std::size_t s = lo; s < hi; ++s) pending.push_back(s);
+        for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) pending.push_back(s);
         bool grown = false;
         while (!pending.empty()) {
-          ranges.clear();
-          tree.jRangesNear(box, reach, ranges);
-          const std::size_t lanes = lanesOf(ranges);
+          if (reach > walked) {
+            walked = std::max(reach, walked * 1.3);
+            ranges.clear();
+            tree.jRangesNear(chunkBox, walked, ranges);
+            lanes = lanesOf(ranges);
+            near.resize(lanes / kJ + kJ);
+          }
+          const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, ranges.data(),
+                                            ranges.size() / 2, near.data());
+          mine.clear();  // back to ranges, adjacent clusters merged
+          for (std::size_t t = 0; t < m; ++t) {
+            if (!mine.empty() && mine.back() == near[t]) {
+              ++mine.back();
+            } else {
+              mine.push_back(near[t]);
+              mine.push_back(near[t] + 1);
+            }
+          }
+          const std::size_t mineLanes = m * kJ;
           // A first guess far too large brings in far more candidates than needed (each costs every
           // particle a distance): shrink it before any is visited.
-          const std::size_t plenty = 16 * want + 64 * kJ;
-          if (guessed && !grown && lanes > plenty && reach > minReach) {
-            const double excess = 0.5 * static_cast<double>(plenty) / static_cast<double>(lanes);
+          const std::size_t plenty = 16 * want + 8 * kJ;
+          if (guessed && !grown && mineLanes > plenty && reach > minReach) {
+            const double excess = 0.5 * static_cast<double>(plenty) / static_cast<double>(mineLanes);
             reach = std::max(minReach, reach * std::clamp(std::cbrt(excess), 0.3, 0.9));
             continue;
           }
-          const bool everything = lanes == allLanes;
+          const bool everything = mineLanes == allLanes;
           const double reach2 = everything ? std::numeric_limits<double>::infinity() : reach * reach;
-          kept.resize(lanes + kJ);
+          kept.resize(mineLanes + kJ);
           again.clear();
           for (const std::size_t i : pending) {
             const double xi = tree.x()[i], yi = tree.y()[i], zi = tree.z()[i];
             double cut = guess2 > 0.0 ? std::min(1.21 * guess2, reach2) : reach2;
-            std::size_t got = k.keepBelow(arrays, xi, yi, zi, ranges.data(), ranges.size() / 2, cut, kept.data());
+            std::size_t got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
             while (got < want && cut < reach2) {
               const double short3 = static_cast<double>(want) / static_cast<double>(std::max<std::size_t>(got, 1));
               cut = std::min(reach2, cut * std::max(1.21, 1.1 * std::cbrt(short3 * short3)));
-              got = k.keepBelow(arrays, xi, yi, zi, ranges.data(), ranges.size() / 2, cut, kept.data());
+              got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
             }
             if (got >= want) {
               const auto mid = kept.begin() + static_cast<std::ptrdiff_t>(count + 1);
@@ -125,7 +147,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
             again.push_back(i);
           }
           pending.swap(again);
-          reach *= 1.3;
+          if (!pending.empty()) reach *= 1.3;
           grown = true;
         }
         lastMax2 = clusterMax2;
@@ -139,11 +161,13 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
   return hSorted;
 }
 
-// h of the η rule for every particle, in curve order: Newton's method inside a bracket (solveEtaRule)
-// from the h that holds the neighbour count of a uniform distribution, over the candidates within a
-// reach of each i-cluster's box that is grown whenever a particle's 2h reaches it.
+// h of the η rule for every particle, in curve order: Newton's method inside a bracket (EtaNewton)
+// from the h that holds the neighbour count of a uniform distribution. The kI particles of an
+// i-cluster step in lockstep over one list of the j-clusters within 1.1 times their largest starting
+// 2h (pruned to those within it of some particle); a particle whose 2h outgrows that list finishes on
+// its own, over every particle within a reach grown until the root lies inside it.
 std::vector<double> etaH(const BucketTree& tree, double eta) {
-  const std::size_t n = tree.size();
+  const std::size_t n = tree.size(), np = tree.padded(), nc = tree.iClusters(), allLanes = tree.padded();
   checkEtaRule(eta, n);
   for (std::size_t s = 0; s < n; ++s)
     if (!(std::numbers::pi * tree.m()[s] * eta * eta * eta < tree.totalMass()))
@@ -151,38 +175,60 @@ std::vector<double> etaH(const BucketTree& tree, double eta) {
                                   ": pi m eta^3 is not below the total mass");
   const std::vector<double> start = knnH(tree, etaNeighbourCount(eta, n));
   const cluster::Kernels& k = cluster::kernels();
+  std::vector<double> ih(np, 0.0), s2(np, 0.0), reachOf(nc, 0.0);
+  for (std::size_t c = 0; c < nc; ++c) {
+    for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) reachOf[c] = std::max(reachOf[c], 2.2 * start[s]);
+    for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) s2[s] = reachOf[c] * reachOf[c];  // for the prune
+  }
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
-                               nullptr,         nullptr,         nullptr};
-  const std::size_t nc = tree.iClusters(), allLanes = tree.padded();
+                               nullptr,         ih.data(),       s2.data()};
+  const engine::PairLists lists = engine::buildPairLists(tree, arrays, [&](std::size_t c) { return reachOf[c]; });
   std::vector<double> hSorted(n);
-  const auto nChunks = static_cast<std::ptrdiff_t>(nc);
+  const auto nClusters = static_cast<std::ptrdiff_t>(nc);
 #pragma omp parallel
   {
     std::vector<std::uint32_t> ranges;
 #pragma omp for schedule(dynamic, 16)
-    for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
+    for (std::ptrdiff_t q = 0; q < nClusters; ++q) {
       const auto c = static_cast<std::size_t>(q);
       const std::size_t lo = c * kI, hi = std::min(n, lo + kI);
-      double reach = 0.0;
-      for (std::size_t s = lo; s < hi; ++s) reach = std::max(reach, 2.5 * start[s]);
-      for (std::size_t s = lo; s < hi;) {
-        ranges.clear();
-        tree.jRangesNear(tree.iBox(c), reach, ranges);
-        const bool everything = lanesOf(ranges) == allLanes;
-        const double limit = everything ? std::numeric_limits<double>::infinity() : reach;
-        const double target = std::numbers::pi * tree.m()[s] * eta * eta * eta;
-        const double h = solveEtaRule(target, start[s], [&](double hh, double& S, double& D) {
-          if (!(2.0 * hh < limit)) return false;
-          k.kernelSums(arrays, tree.x()[s], tree.y()[s], tree.z()[s], 1.0 / hh, (2.0 * hh) * (2.0 * hh), ranges.data(),
-                       ranges.size() / 2, S, D);
-          return true;
-        });
-        if (h > 0.0) {
-          hSorted[s] = h;
-          ++s;
-        } else {
-          reach *= 1.6;  // the root lies beyond the reach: more candidates, then this particle again
+      EtaNewton lane[kI];
+      bool active[kI] = {};
+      for (std::size_t s = lo; s < hi; ++s) {
+        lane[s - lo] = EtaNewton{std::numbers::pi * tree.m()[s] * eta * eta * eta, start[s]};
+        active[s - lo] = true;
+      }
+      for (;;) {
+        bool any = false;
+        for (std::size_t s = lo; s < hi; ++s) {
+          EtaNewton& e = lane[s - lo];
+          // Within the list while 2h stays inside its reach (the list holds every particle that near).
+          active[s - lo] = !e.done && 2.0 * e.h < reachOf[c];
+          any = any || active[s - lo];
+          ih[s] = active[s - lo] ? 1.0 / e.h : 0.0;
+          s2[s] = active[s - lo] ? (2.0 * e.h) * (2.0 * e.h) : 0.0;
         }
+        if (!any) break;
+        double S[kI], D[kI];
+        k.etaSums(arrays, c, lists.of(c), lists.count[c], S, D);
+        for (std::size_t s = lo; s < hi; ++s)
+          if (active[s - lo]) lane[s - lo].step(S[s - lo], D[s - lo]);
+      }
+      for (std::size_t s = lo; s < hi; ++s) {
+        EtaNewton& e = lane[s - lo];
+        for (double reach = 1.5 * reachOf[c]; !e.done; reach *= 1.6) {
+          ranges.clear();
+          tree.jRangesNear(tree.iBox(c), reach, ranges);
+          const bool everything = lanesOf(ranges) == allLanes;
+          const double limit = everything ? std::numeric_limits<double>::infinity() : reach;
+          while (!e.done && 2.0 * e.h < limit) {
+            double S = 0.0, D = 0.0;
+            k.kernelSums(arrays, tree.x()[s], tree.y()[s], tree.z()[s], 1.0 / e.h, (2.0 * e.h) * (2.0 * e.h),
+                         ranges.data(), ranges.size() / 2, S, D);
+            e.step(S, D);
+          }
+        }
+        hSorted[s] = e.h;
       }
     }
   }

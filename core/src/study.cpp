@@ -1,5 +1,9 @@
 #include "sphx/study.hpp"
 
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -67,6 +71,7 @@ void Study::setParams(const StudyParams& p) {
     throw std::invalid_argument("the neighbour window must satisfy 0 <= LO < HI <= 100 (% of N)");
   if (const auto* c = std::get_if<ModulusFromCount>(&p.modulus); c != nullptr && c->neighbours == 0)
     throw std::invalid_argument("the modulus neighbour count must be >= 1");
+  if (const auto* e = std::get_if<ModulusFromEta>(&p.modulus)) checkEtaRule(e->eta, p.n);
   m_params = p;
   m_stages->model = PlummerModel(p.rc, p.mass);
 }
@@ -138,6 +143,37 @@ const std::vector<ProbeOptima>& Study::optima() {
                               [&] { return findOptima(c, cv, m_params.optimum, m_cancel); });
 }
 
+namespace {
+
+// The η rule's h at probe p, from the distances the sweep keeps (every particle up to four doublings
+// past the whole sample's support, so always enough): solveEtaRule over m_j f(r_j/h).
+double etaRuleAtProbe(const SweepContext& c, std::size_t p, double eta) {
+  const auto& nb = c.geometry.probes[p];
+  const Eigen::VectorXd& m = c.particles.masses();
+  const double mi = m[nb.id];
+  const double target = std::numbers::pi * mi * eta * eta * eta;
+  const std::size_t count = etaNeighbourCount(eta, c.particles.size());
+  const std::size_t q = std::min(count, nb.r.size() - 1);
+  const double start = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
+  const double reach = nb.r.back();
+  const double h = solveEtaRule(target, start, [&](double hh, double& S, double& D) {
+    if (!(2.0 * hh < reach) && nb.r.size() + 1 < c.particles.size()) return false;
+    const double pih3 = std::numbers::pi * hh * hh * hh;
+    S = mi;  // the particle itself, f(0) = 1
+    D = 0.0;
+    for (std::size_t k = 0; k < nb.r.size() && nb.r[k] < 2.0 * hh; ++k) {
+      const KernelValue kv = CubicSpline::evaluate(nb.r[k], hh);
+      S += m[nb.j[k]] * kv.w * pih3;
+      D += m[nb.j[k]] * nb.r[k] * kv.dwdr * pih3;
+    }
+    return true;
+  });
+  if (!(h > 0.0)) throw std::runtime_error("the eta rule's h of probe " + std::to_string(nb.id) + " lies beyond its neighbours");
+  return h;
+}
+
+}  // namespace
+
 const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
   const bool fromEmod = std::holds_alternative<ModulusFromEmod>(m_params.modulus);
   // The fixed-count rule needs no optimum: it depends on the curves' generation only. The rule itself is
@@ -154,6 +190,8 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
           double hMod = 0.0;
           if (fromEmod) {
             hMod = (*m_stages->optima.value)[p].byEmod.h;
+          } else if (const auto* e = std::get_if<ModulusFromEta>(&m_params.modulus)) {
+            hMod = etaRuleAtProbe(c, p, e->eta);
           } else {
             const auto& nb = c.geometry.probes[p];
             const std::size_t want = std::get<ModulusFromCount>(m_params.modulus).neighbours;

@@ -92,25 +92,69 @@ TEST(Estimators, OneAndTwoThreadsGiveIdenticalBits) {
   EXPECT_EQ(one.rho, two.rho);
 }
 
-// With one h the engine visits each pair once and sums into per-thread accumulators: the thread count
-// changes the order of the sums, so 1 and 2 threads agree to rounding (stated: 1e-13 of Σ|terms| for
-// the field, 1e-14 relative for ρ), and two runs with the same thread count agree bit for bit.
-TEST(Estimators, UniformHThreadsAgreeToRoundingAndRunsRepeat) {
+// With one h the engine visits each pair once (the symmetric form) and adds j's share into the
+// accumulators of one of four fixed parts of the work, summed in a fixed order: the thread count does
+// not change a bit. 1, 2 and 3 threads (3 takes the parts in another grouping) give identical results.
+TEST(Estimators, UniformHThreadsGiveIdenticalBits) {
   const ParticleSet ps = plummerSet(3000, 29);
   const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const FieldEstimate one = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size()));
-  omp_set_num_threads(2);
-  const FieldEstimate two = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size()));
-  const FieldEstimate again = sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size()));
-  omp_set_num_threads(saved);
-  const oracle::Field o = oracle::pressureField(ps.positions(), ps.masses(), std::vector<double>(ps.size(), 0.08), 5.0 / 3.0);
-  for (Eigen::Index i = 0; i < two.field.cols(); ++i) {
-    EXPECT_LE((one.field.col(i) - two.field.col(i)).norm(), 1e-13 * o.scale[static_cast<std::size_t>(i)]);
-    EXPECT_NEAR(one.rho[static_cast<std::size_t>(i)], two.rho[static_cast<std::size_t>(i)], 1e-14 * two.rho[static_cast<std::size_t>(i)]);
+  std::vector<FieldEstimate> runs;
+  for (const int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    runs.push_back(sphPressureField(ps, Polytrope{5.0 / 3.0}, UniformH{0.08}, allParticles(ps.size())));
   }
-  EXPECT_EQ(two.field, again.field);
-  EXPECT_EQ(two.rho, again.rho);
+  omp_set_num_threads(saved);
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    EXPECT_EQ(runs[0].field, runs[k].field);
+    EXPECT_EQ(runs[0].rho, runs[k].rho);
+    EXPECT_EQ(runs[0].neighbours, runs[k].neighbours);
+  }
+}
+
+// The η rule, h_i = η (m_i/ρ_i)^{1/3}, against a brute force that shares no code with the engine:
+// bisection on every particle at once (Σ_j m_j W(r_ij, h) h³ never decreases in h) over the O(N²)
+// oracle density, 200 halvings; then ρ and the field at those h against the oracle. Both the
+// whole-field engine and the probe path (k-d tree) are held to it, at unequal masses too.
+std::vector<double> bruteEtaH(const ParticleSet& ps, double eta) {
+  const std::size_t n = ps.size();
+  std::vector<double> lo(n, 0.0), hi(n, 100.0);
+  for (int it = 0; it < 200; ++it) {
+    std::vector<double> mid(n);
+    for (std::size_t i = 0; i < n; ++i) mid[i] = 0.5 * (lo[i] + hi[i]);
+    const std::vector<double> rho = oracle::density(ps.positions(), ps.masses(), mid);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double m = ps.masses()[static_cast<Eigen::Index>(i)];
+      (rho[i] * mid[i] * mid[i] * mid[i] < m * eta * eta * eta ? lo[i] : hi[i]) = mid[i];
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) lo[i] = 0.5 * (lo[i] + hi[i]);
+  return lo;
+}
+
+TEST(Estimators, EtaRuleMatchesABruteForceRootAndTheOracle) {
+  Positions x = samplePlummer(PlummerModel(kRc), 400, 31);
+  Eigen::VectorXd m(x.cols());
+  for (Eigen::Index i = 0; i < m.size(); ++i) m[i] = (1.0 + 0.5 * std::sin(0.7 * static_cast<double>(i))) / 400.0;
+  for (const ParticleSet& ps : {ParticleSet::equalMass(x, 1.0), ParticleSet(x, m)}) {
+    for (const double eta : {0.9, 1.2, 2.0}) {
+      const std::vector<double> h = bruteEtaH(ps, eta);
+      const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{eta}, allParticles(ps.size()));
+      const IdList probes = {0, 17, 399, 200};
+      const FieldEstimate sub = sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{eta}, probes);
+      for (std::size_t i = 0; i < ps.size(); ++i) {
+        ASSERT_NEAR(f.h[i], h[i], 1e-12 * h[i]) << "particle " << i << " eta " << eta;
+        // ρ = m η³/h³ at the root, to the root's precision
+        const double mi = ps.masses()[static_cast<Eigen::Index>(i)];
+        EXPECT_NEAR(f.rho[i] * f.h[i] * f.h[i] * f.h[i], mi * eta * eta * eta, 1e-12 * mi * eta * eta * eta);
+      }
+      for (std::size_t k = 0; k < probes.size(); ++k) EXPECT_NEAR(sub.h[k], h[probes[k]], 1e-12 * h[probes[k]]);
+      expectMatchesOracle(ps, f, f.h, 5.0 / 3.0);
+    }
+  }
+  // No root: η at or below π^(−1/3), where W(0) m alone exceeds m η³/h³ at every h.
+  const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{0.68}, allParticles(ps.size())), std::invalid_argument);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{0.68}, {3}), std::invalid_argument);
 }
 
 TEST(Estimators, CoincidentParticlesAreValidInput) {

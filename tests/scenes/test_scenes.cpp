@@ -80,9 +80,19 @@ TEST(SceneNeeds, ErrorVsTimeRunsEachWholeFieldMethodOncePerRepeat) {
   p.repeat = 2;
   p.costInPairs = false;
   const Rendered r = run("error-vs-time", p, bench);
-  // 6 single-kernel fractions, 4 + 4 double-kernel h_mod, each timed `repeat` times.
-  EXPECT_EQ(bench.counts().wholeFieldRuns, 14 * p.repeat);
-  EXPECT_EQ(r.table.values.size(), 15U);  // and the oracle
+  // 6 single-kernel fractions, 4 + 4 double-kernel h_mod, 5 values of η, each timed `repeat` times.
+  EXPECT_EQ(bench.counts().wholeFieldRuns, 19 * p.repeat);
+  EXPECT_EQ(r.table.values.size(), 20U);  // and the oracle
+  // The η rows name their η and no neighbour fraction; the figure says how far time and pairs agree.
+  std::size_t etaRows = 0;
+  for (std::size_t i = 0; i < r.table.values.size(); ++i)
+    if (r.table.text[i][0] == "eta") {
+      ++etaRows;
+      EXPECT_TRUE(std::isnan(r.table.values[i][0]));
+      EXPECT_GT(r.table.values[i][1], 0.9);
+    }
+  EXPECT_EQ(etaRows, 5U);
+  EXPECT_NE(r.figure.footnote.find("run time per kernel pair"), std::string::npos);
 }
 
 TEST(SceneNeeds, ErrorVsTimePairCountsFollowTheNeighbourDefinition) {
@@ -93,7 +103,7 @@ TEST(SceneNeeds, ErrorVsTimePairCountsFollowTheNeighbourDefinition) {
   const double count = std::round(0.01 * static_cast<double>(p.n));  // the 1 % row
   const auto& row = r.table.values.front();
   EXPECT_EQ(row[0], 1.0);
-  EXPECT_EQ(row[4], count * static_cast<double>(p.n));
+  EXPECT_EQ(row[5], count * static_cast<double>(p.n));  // columns: percent, eta, ratio, median, min, pairs
 }
 
 // The overlay draws, for every probe, the exact vector straight down with length ∝ |e| and the SPH

@@ -34,24 +34,42 @@ void checkEtaRule(double eta, std::size_t n);
 std::size_t etaNeighbourCount(double eta, std::size_t n);
 
 // The root h of S(h) = target, where S(h) = Σ_j m_j f(r_j/h) never decreases (f of eq. (2)), by Newton's
-// method kept inside a bracket (bisection where a step would leave it), to within a few ulps. sums(h,
+// method kept inside a bracket (bisection where a step would leave it), until the residual is at the
+// rounding of the sum or the step or bracket is a few ulps of h (so h is the root to a few ulps). sums(h,
 // S, D) gives S and D = Σ_j m_j v f'(v) (so dS/dh = −D/h), or returns false when h lies beyond what
 // its candidates cover; solveEtaRule then returns −1. The η rule is target = π m_i η³.
-template <class Sums>
-double solveEtaRule(double target, double h, Sums&& sums) {
+// One root search of solveEtaRule, a step at a time (so that several particles can go in lockstep).
+struct EtaNewton {
+  double target = 0.0;
+  double h = 0.0;  // the next h to evaluate, or the root once done
   double lo = 0.0, hi = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < 400; ++it) {
-    double S = 0.0, D = 0.0;
-    if (!sums(h, S, D)) return -1.0;
+  int steps = 0;
+  bool done = false;
+  // S and D at h; moves h to the next value to evaluate, or sets done.
+  void step(double S, double D) {
     const double G = S - target;
-    if (G == 0.0) return h;
+    // A residual at the rounding of the sum: h is then the root to about S/|D| ulps (S/|D| = O(1)).
+    if (std::abs(G) <= 4e-16 * target || ++steps >= 400) {
+      done = true;
+      return;
+    }
     (G < 0.0 ? lo : hi) = h;
     double next = D < 0.0 ? h + G * h / D : std::numeric_limits<double>::quiet_NaN();  // h − G/(dS/dh)
     if (!(next > lo && next < hi)) next = std::isfinite(hi) ? 0.5 * (lo + hi) : 2.0 * h;
-    if (std::abs(next - h) <= 4e-16 * h || (std::isfinite(hi) && hi - lo <= 4e-16 * hi)) return next;
+    done = std::abs(next - h) <= 4e-16 * h || (std::isfinite(hi) && hi - lo <= 4e-16 * hi);
     h = next;
   }
-  return h;
+};
+
+template <class Sums>
+double solveEtaRule(double target, double h, Sums&& sums) {
+  EtaNewton s{target, h};
+  while (!s.done) {
+    double S = 0.0, D = 0.0;
+    if (!sums(s.h, S, D)) return -1.0;
+    s.step(S, D);
+  }
+  return s.h;
 }
 
 // The fixed-count rule: given the distances of the count-th and (count+1)-th nearest other particle,

@@ -23,7 +23,11 @@ struct ModulusFromCount {  // h_mod gives each probe this many neighbours (the p
   std::size_t neighbours = 1000;
   bool operator==(const ModulusFromCount&) const = default;
 };
-using ModulusRule = std::variant<ModulusFromEmod, ModulusFromCount>;
+struct ModulusFromEta {  // h_mod is each probe's h of the η rule, h = η (m/ρ)^{1/3} (smoothing.hpp)
+  double eta = 1.2;
+  bool operator==(const ModulusFromEta&) const = default;
+};
+using ModulusRule = std::variant<ModulusFromEmod, ModulusFromCount, ModulusFromEta>;
 
 struct StudyParams {
   std::size_t n = 10000;
