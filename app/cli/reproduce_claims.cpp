@@ -335,6 +335,12 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     c.verdict = (std::abs(m / paper - 1.0) <= 0.3 ? "confirmed in kernel pairs (" + num(m) + " vs " + num(paper) + ", " + dev + ")"
                                                   : "deviates in kernel pairs: " + num(m) + " vs " + num(paper) + " (" + dev + ")") +
                 "; in run time the ratio is " + num(median(*cost)) + " here";
+    // The honest cost axis: say when run time and pairs tell different stories.
+    const double disagree = median(*cost) / m;
+    if (disagree > 2.0 || disagree < 0.5)
+      c.verdict += " (time and pairs disagree by " + num(disagree > 1.0 ? disagree : 1.0 / disagree) + "×)";
+    else
+      c.verdict += " (time and pairs agree within 2×)";
     out.claims.push_back(c);
   }
   // C4: at the same error, a smaller h_mod keeps the double kernel under 2× the single kernel.

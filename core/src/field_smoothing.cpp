@@ -19,6 +19,9 @@ using cluster::kJ;
 
 namespace {
 
+// i-clusters per walk of the neighbour search (each takes its own candidates from the walk's).
+constexpr std::size_t kKnnChunk = 8;
+
 std::size_t lanesOf(const std::vector<std::uint32_t>& ranges) {
   std::size_t lanes = 0;
   for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += (ranges[r + 1] - ranges[r]) * kJ;
@@ -60,7 +63,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
   const double firstReach = size * std::cbrt(static_cast<double>(want) / static_cast<double>(n));
   std::vector<double> hSorted(n);
   std::atomic<long long> degenerate{-1};
-  const auto chunks = static_cast<std::ptrdiff_t>((nc + engine::PairLists::kChunk - 1) / engine::PairLists::kChunk);
+  const auto chunks = static_cast<std::ptrdiff_t>((nc + kKnnChunk - 1) / kKnnChunk);
   const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
 #pragma omp parallel
@@ -71,8 +74,8 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
     double guess2 = 0.0, lastMax2 = 0.0;
 #pragma omp for schedule(dynamic, 16)  // runs of consecutive chunks: each reach is carried over from the one before
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
-      const std::size_t c0 = static_cast<std::size_t>(q) * engine::PairLists::kChunk;
-      const std::size_t c1 = std::min(nc, c0 + engine::PairLists::kChunk);
+      const std::size_t c0 = static_cast<std::size_t>(q) * kKnnChunk;
+      const std::size_t c1 = std::min(nc, c0 + kKnnChunk);
       BucketTree::Box chunkBox = tree.iBox(c0);
       for (std::size_t c = c0 + 1; c < c1; ++c) chunkBox = BucketTree::merged(chunkBox, tree.iBox(c));
       // One walk for the chunk, to the largest reach any of its clusters will use so far; each i-cluster
@@ -122,7 +125,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
           again.clear();
           for (const std::size_t i : pending) {
             const double xi = tree.x()[i], yi = tree.y()[i], zi = tree.z()[i];
-            double cut = guess2 > 0.0 ? std::min(1.21 * guess2, reach2) : reach2;
+            double cut = guess2 > 0.0 ? std::min(1.1 * guess2, reach2) : reach2;
             std::size_t got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
             while (got < want && cut < reach2) {
               const double short3 = static_cast<double>(want) / static_cast<double>(std::max<std::size_t>(got, 1));
