@@ -92,7 +92,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_method->addItem(tr("E_r-optimal h"), static_cast<int>(scenes::Method::ErOptimal));
   m_method->addItem(tr("double kernel (E_mod-optimal h_mod)"), static_cast<int>(scenes::Method::DoubleKernel));
   m_method->addItem(tr("fixed neighbour count"), static_cast<int>(scenes::Method::FixedCount));
-  m_method->addItem(tr("η rule h = η (m/ρ)^⅓"), static_cast<int>(scenes::Method::EtaRule));
+  m_method->addItem(tr("η rule"), static_cast<int>(scenes::Method::EtaRule));
   m_method->setToolTip(tr("How the SPH vector is obtained: h minimising E_r = |e − a|/|e| (eq. 9); the double "
                           "kernel with h_mod minimising E_mod (eq. 11) and h_dir = k·h_mod; h_mod giving a "
                           "fixed N_n (usual SPH when k = 1); or h_mod from the η rule of GADGET, SWIFT and "

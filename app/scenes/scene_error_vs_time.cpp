@@ -148,8 +148,9 @@ class ErrorVsTime final : public Scene {
     if (!perPair.empty() && !p.costInPairs) {
       const auto [lo, hi] = std::minmax_element(perPair.begin(), perPair.end());
       const double spreadFactor = *hi / *lo;
-      fig.footnote += "; run time per kernel pair " + fixed(*lo * 1e9, 1) + "–" + fixed(*hi * 1e9, 1) + " ns (" +
-                      (spreadFactor > 2.0 ? "time and pairs disagree by " + fixed(spreadFactor, 1) + "×"
+      auto ns = [](double s) { return fixed(s * 1e9, 3); };  // 3 significant digits
+      fig.footnote += "; run time per kernel pair " + ns(*lo) + "–" + ns(*hi) + " ns (" +
+                      (spreadFactor > 2.0 ? "time and pairs disagree by up to " + fixed(spreadFactor, 2) + "×"
                                           : "time and pairs agree within 2×") +
                       ")";
     }
