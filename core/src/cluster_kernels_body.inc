@@ -348,9 +348,11 @@ void kernelSums(const Arrays& p, double xi, double yi, double zi, double ih, dou
       const V mj = load(p.m + j);
       const V u = d2 * vih2;
       const Scaled s = scaled(u);
-      const V in = d2 < vs2 ? mj : zero;
-      accS = fmadd(in, splineF(u, s.v), accS);
-      accD = fmadd(in, splineVFPrime(u, s.v, s.inv), accD);
+      // Selects on both factors: outside the support (the padding lanes above all) the spline may be
+      // NaN, and 0 · NaN is not 0.
+      const auto in = d2 < vs2;
+      accS = fmadd(in ? mj : zero, in ? splineF(u, s.v) : zero, accS);
+      accD = fmadd(in ? mj : zero, in ? splineVFPrime(u, s.v, s.inv) : zero, accD);
     }
   }
   S = hsum(accS);

@@ -66,6 +66,29 @@ TEST_F(Cli, FieldWritesOneRowPerProbeWithTheLibrarysNumbers) {
   }
 }
 
+// --eta: each particle's h from the η rule; the numbers are the library's, and ρ h³ = m η³ at every row.
+TEST_F(Cli, FieldTakesTheEtaRule) {
+  ASSERT_EQ(sphx("sample --N 500 --rc 0.25 --seed 4 --out " + file("p.csv").string()).code, 0);
+  const CliRun r = sphx("field --particles " + file("p.csv").string() + " --rc 0.25 --gamma 5/3 --eta 1.3 --out " +
+                        file("f.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = split(slurp(file("f.csv")), '\n');
+  ASSERT_EQ(lines.size(), 501U);
+  const auto header = split(lines[0], ',');
+  const auto column = [&header](const char* name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(0.25), 500, 4), 1.0);
+  const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{1.3}, allParticles(500));
+  for (std::size_t k = 0; k < 500; ++k) {
+    const auto row = split(lines[k + 1], ',');
+    const double h = std::stod(row[column("h")]), rho = std::stod(row[column("rho")]);
+    EXPECT_EQ(h, f.h[k]);
+    EXPECT_EQ(std::stod(row[column("gx")]), f.field(0, static_cast<Eigen::Index>(k)));
+    EXPECT_NEAR(rho * h * h * h, 1.3 * 1.3 * 1.3 / 500.0, 1e-12 * 1.3 * 1.3 * 1.3 / 500.0);
+  }
+}
+
 TEST_F(Cli, FieldWithoutProbesCoversEveryParticleAndFlagsTheUndefined) {
   write("p.csv", "x,y,z,label\n0,0,0,centre\n0.1,0,0,a\n5,5,5,far\n");
   const CliRun r = sphx("field --particles " + file("p.csv").string() + " --rc 0.25 --gamma 1.4 --h 0.2 --out " +
@@ -127,6 +150,8 @@ TEST_F(Cli, BadInputIsRefusedCleanly) {
       {"probe malformed", "field --particles {P} --rc 1 --gamma 2 --h 1 --probes 0,x --out {O}", "--probes"},
       {"too many neighbours", "field --particles {P} --rc 1 --gamma 2 --neighbours 3 --out {O}", "neighbour"},
       {"no h at all", "field --particles {P} --rc 1 --gamma 2 --out {O}", "--h"},
+      {"eta too small", "field --particles {P} --rc 1 --gamma 2 --eta 0.6 --out {O}", "eta"},
+      {"eta and h", "field --particles {P} --rc 1 --gamma 2 --eta 1.2 --h 1 --out {O}", "--eta"},
       {"unknown option", "field --particles {P} --rc 1 --gamma 2 --h 1 --colour red --out {O}", "--colour"},
       {"unknown subcommand", "plot --out {O}", "plot"},
       {"missing --out", "sample --N 10 --rc 1", "--out"},

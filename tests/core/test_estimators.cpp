@@ -131,6 +131,15 @@ std::vector<double> bruteEtaH(const ParticleSet& ps, double eta) {
   return lo;
 }
 
+// A sample where Newton's first steps take some particles' 2h past their cluster's list, so they finish
+// over a wider walk (the path that once summed 0 · NaN from the padding lanes).
+TEST(Estimators, EtaRuleRootsThatOutgrowTheirListAreStillRoots) {
+  const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(kRc), 500, 4), 1.0);
+  const std::vector<double> h = bruteEtaH(ps, 1.3);
+  const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{1.3}, allParticles(ps.size()));
+  for (std::size_t i = 0; i < ps.size(); ++i) ASSERT_NEAR(f.h[i], h[i], 1e-12 * h[i]) << "particle " << i;
+}
+
 TEST(Estimators, EtaRuleMatchesABruteForceRootAndTheOracle) {
   Positions x = samplePlummer(PlummerModel(kRc), 400, 31);
   Eigen::VectorXd m(x.cols());
