@@ -252,11 +252,13 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
   }
 }
 
-// Symmetric form, one h for all: each pair once, added to both sides. The chunks are cut into kParts
+// Symmetric form, one h for all: each pair once, added to both sides. The chunks are cut into `parts`
 // consecutive parts of about equal work, each with its own accumulators for the j side and worked
 // through in order by one thread; the parts' sums are added in a fixed order. So the bits do not
 // depend on the thread count (nor on which thread takes which part).
-constexpr std::size_t kParts = 4;
+// 8 parts (finer load balance on 2 threads) while their accumulators stay small, 4 beyond; a function
+// of N alone, never of the thread count.
+std::size_t partsFor(std::size_t padded) { return padded <= (std::size_t{1} << 19) ? 8 : 4; }
 
 void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster::Arrays& arrays,
                      const PairLists& lists, std::vector<double>& a, std::vector<double>& rho,
@@ -264,6 +266,7 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
                      std::vector<double>& gz) {
   const cluster::Kernels& k = cluster::kernels();
   const std::size_t n = tree.size(), np = tree.padded(), nc = tree.iClusters(), chunks = lists.chunks();
+  const std::size_t kParts = partsFor(np);
   std::vector<std::size_t> cut(kParts + 1, chunks);
   {
     std::vector<double> work(chunks + 1, 0.0);

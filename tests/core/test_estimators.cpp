@@ -93,7 +93,7 @@ TEST(Estimators, OneAndTwoThreadsGiveIdenticalBits) {
 }
 
 // With one h the engine visits each pair once (the symmetric form) and adds j's share into the
-// accumulators of one of four fixed parts of the work, summed in a fixed order: the thread count does
+// accumulators of one of a fixed number of parts of the work (set by N alone), summed in a fixed order: the thread count does
 // not change a bit. 1, 2 and 3 threads (3 takes the parts in another grouping) give identical results.
 TEST(Estimators, UniformHThreadsGiveIdenticalBits) {
   const ParticleSet ps = plummerSet(3000, 29);
