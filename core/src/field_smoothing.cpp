@@ -127,16 +127,22 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
             const double xi = tree.x()[i], yi = tree.y()[i], zi = tree.z()[i];
             double cut = guess2 > 0.0 ? std::min(1.1 * guess2, reach2) : reach2;
             std::size_t got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
-            while (got < want && cut < reach2) {
+            for (int widen = 0; got < want && cut < reach2; ++widen) {
               const double short3 = static_cast<double>(want) / static_cast<double>(std::max<std::size_t>(got, 1));
-              cut = std::min(reach2, cut * std::max(1.21, 1.1 * std::cbrt(short3 * short3)));
+              cut = widen < 4 ? std::min(reach2, cut * std::max(1.21, 1.1 * std::cbrt(short3 * short3))) : reach2;
               got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
+            }
+            if (got < want && everything) {
+              // Every particle is a candidate and fewer than count + 2 lie at a finite d²: the others are so
+              // far that d² overflows, so the (count+1)-th distance, and h, are infinite (as the oracle says).
+              hSorted[i] = std::numeric_limits<double>::infinity();
+              continue;
             }
             if (got >= want) {
               const auto mid = kept.begin() + static_cast<std::ptrdiff_t>(count + 1);
               std::nth_element(kept.begin(), mid, kept.begin() + static_cast<std::ptrdiff_t>(got));
               const double outer2 = *mid;
-              if (outer2 < reach2) {
+              if (outer2 < reach2 || everything) {  // everything: no nearer particle exists anywhere
                 // Below position count+1 all values are smaller: the count-th other is their largest.
                 const double inner2 = *std::max_element(kept.begin(), mid);
                 const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
@@ -187,6 +193,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta) {
                                nullptr,         ih.data(),       s2.data()};
   const engine::PairLists lists = engine::buildPairLists(tree, arrays, [&](std::size_t c) { return reachOf[c]; });
   std::vector<double> hSorted(n);
+  std::atomic<long long> coincident{-1};
   const auto nClusters = static_cast<std::ptrdiff_t>(nc);
 #pragma omp parallel
   {
@@ -232,9 +239,11 @@ std::vector<double> etaH(const BucketTree& tree, double eta) {
           }
         }
         hSorted[s] = e.h;
+        if (e.failed) coincident.store(static_cast<long long>(tree.order()[s]));
       }
     }
   }
+  if (coincident.load() >= 0) throw std::invalid_argument(noEtaRootMessage(coincident.load()));
   return hSorted;
 }
 

@@ -22,6 +22,11 @@ void checkEtaRule(double eta, std::size_t n) {
   if (n < 3) throw std::invalid_argument("the eta rule needs at least 3 particles");
 }
 
+std::string noEtaRootMessage(long long particle) {
+  return "the eta rule has no h for particle " + std::to_string(particle) +
+         ": the mass coincident with it (itself included) outweighs pi m eta^3 at every h";
+}
+
 std::size_t etaNeighbourCount(double eta, std::size_t n) {
   const double c = 4.0 * std::numbers::pi / 3.0 * 8.0 * eta * eta * eta;
   return static_cast<std::size_t>(std::clamp(std::round(c), 1.0, static_cast<double>(n - 2)));
@@ -53,7 +58,7 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
   std::vector<double> h = smoothingLengths(index, FixedNeighbours{etaNeighbourCount(eta, index.size())}, which);
   const double total = m.sum();
   const Positions& pts = index.points();
-  std::atomic<long long> impossible{-1};
+  std::atomic<long long> impossible{-1}, coincident{-1};
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
@@ -81,6 +86,10 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
           }
           return true;
         });
+        if (std::isnan(root)) {
+          coincident.store(static_cast<long long>(which[k]));
+          break;
+        }
         if (root > 0.0) {
           h[k] = root;
           break;
@@ -91,6 +100,7 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
   if (impossible.load() >= 0)
     throw std::invalid_argument("the eta rule has no h for particle " + std::to_string(impossible.load()) +
                                 ": pi m eta^3 is not below the total mass");
+  if (coincident.load() >= 0) throw std::invalid_argument(noEtaRootMessage(coincident.load()));
   return h;
 }
 

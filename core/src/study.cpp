@@ -168,6 +168,7 @@ double etaRuleAtProbe(const SweepContext& c, std::size_t p, double eta) {
     }
     return true;
   });
+  if (std::isnan(h)) throw std::invalid_argument(noEtaRootMessage(static_cast<long long>(nb.id)));
   if (!(h > 0.0)) throw std::runtime_error("the eta rule's h of probe " + std::to_string(nb.id) + " lies beyond its neighbours");
   return h;
 }

@@ -140,6 +140,34 @@ TEST(Estimators, EtaRuleRootsThatOutgrowTheirListAreStillRoots) {
   for (std::size_t i = 0; i < ps.size(); ++i) ASSERT_NEAR(f.h[i], h[i], 1e-12 * h[i]) << "particle " << i;
 }
 
+// Where the mass coincident with a particle (itself included) exceeds π m η³, no h satisfies the rule:
+// a clear refusal on both paths, not an h of 2⁻⁴⁰⁰ and a NaN field (found by review).
+TEST(Estimators, EtaRuleRefusesParticlesThatCoincideTooMuch) {
+  Positions x = samplePlummer(PlummerModel(kRc), 40, 33);
+  for (Eigen::Index i = 1; i < 7; ++i) x.col(i) = x.col(0);  // 7 coincide; π·1.2³ = 5.43 < 7
+  const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{1.2}, allParticles(ps.size())), std::invalid_argument);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{1.2}, {3}), std::invalid_argument);
+  // 5 coinciding do not: the rule has a root for every particle.
+  Positions y = samplePlummer(PlummerModel(kRc), 40, 33);
+  for (Eigen::Index i = 1; i < 5; ++i) y.col(i) = y.col(0);
+  const ParticleSet ok = ParticleSet::equalMass(y, 1.0);
+  const FieldEstimate f = sphPressureField(ok, Polytrope{5.0 / 3.0}, EtaRule{1.2}, allParticles(ok.size()));
+  EXPECT_TRUE(f.field.allFinite());
+}
+
+// A particle so far out that its d² to every other overflows: its (count+1)-th distance is infinite, so
+// is its h (as the oracle's), and the search ends (it once grew its reach forever; found by review).
+TEST(Estimators, NeighbourSearchEndsWhenDistancesOverflow) {
+  Positions x = Positions::Zero(3, 5);
+  for (Eigen::Index i = 0; i < 4; ++i) x(0, i) = static_cast<double>(i);
+  x(0, 4) = 1e155;
+  const std::vector<double> expected = oracle::fixedNeighbourH(x, 1);
+  const std::vector<double> h = fixedNeighbourH(BucketTree(x, Eigen::VectorXd::Ones(5)), 1);
+  EXPECT_EQ(h, expected);
+  EXPECT_TRUE(std::isinf(h[4]));
+}
+
 TEST(Estimators, EtaRuleMatchesABruteForceRootAndTheOracle) {
   Positions x = samplePlummer(PlummerModel(kRc), 400, 31);
   Eigen::VectorXd m(x.cols());

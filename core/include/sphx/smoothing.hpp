@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -33,11 +34,16 @@ void checkEtaRule(double eta, std::size_t n);
 // to [1, N − 2]: the start of the search for h.
 std::size_t etaNeighbourCount(double eta, std::size_t n);
 
+// The message of the std::invalid_argument thrown where the η rule has no root at a particle.
+std::string noEtaRootMessage(long long particle);
+
 // The root h of S(h) = target, where S(h) = Σ_j m_j f(r_j/h) never decreases (f of eq. (2)), by Newton's
 // method kept inside a bracket (bisection where a step would leave it), until the residual is at the
 // rounding of the sum or the step or bracket is a few ulps of h (so h is the root to a few ulps). sums(h,
 // S, D) gives S and D = Σ_j m_j v f'(v) (so dS/dh = −D/h), or returns false when h lies beyond what
-// its candidates cover; solveEtaRule then returns −1. The η rule is target = π m_i η³.
+// its candidates cover; solveEtaRule then returns −1. It returns NaN where there is no root: S(h → 0)
+// (the mass coincident with the particle, itself included) already exceeds target. The η rule is
+// target = π m_i η³.
 // One root search of solveEtaRule, a step at a time (so that several particles can go in lockstep).
 struct EtaNewton {
   double target = 0.0;
@@ -45,12 +51,17 @@ struct EtaNewton {
   double lo = 0.0, hi = std::numeric_limits<double>::infinity();
   int steps = 0;
   bool done = false;
+  bool failed = false;  // no root: S > target at every h tried down to h·2⁻⁴⁰⁰ (coincident mass outweighs it)
   // S and D at h; moves h to the next value to evaluate, or sets done.
   void step(double S, double D) {
     const double G = S - target;
     // A residual at the rounding of the sum: h is then the root to about S/|D| ulps (S/|D| = O(1)).
-    if (std::abs(G) <= 4e-16 * target || ++steps >= 400) {
+    if (std::abs(G) <= 4e-16 * target) {
       done = true;
+      return;
+    }
+    if (++steps >= 400) {  // a bracket halves at least every other step: 400 leave no root unfound
+      done = failed = true;
       return;
     }
     (G < 0.0 ? lo : hi) = h;
@@ -69,7 +80,7 @@ double solveEtaRule(double target, double h, Sums&& sums) {
     if (!sums(s.h, S, D)) return -1.0;
     s.step(S, D);
   }
-  return s.h;
+  return s.failed ? std::numeric_limits<double>::quiet_NaN() : s.h;
 }
 
 // The fixed-count rule: given the distances of the count-th and (count+1)-th nearest other particle,
