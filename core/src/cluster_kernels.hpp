@@ -32,6 +32,18 @@ struct BoxArrays {
   const double* hi[3];
 };
 
+// The lanes of d2 below cut, stored at out in lane order, one lane at a time (for the ISAs without a
+// compress instruction); returns how many. A template, so each ISA's unit instantiates its own.
+template <class V>
+inline std::size_t compressByLane(V d2, V cut, double* out) {
+  std::size_t k = 0;
+  for (std::size_t l = 0; l < sizeof(V) / sizeof(double); ++l) {
+    out[k] = d2[l];
+    k += d2[l] < cut[l] ? 1 : 0;
+  }
+  return k;
+}
+
 struct Kernels {
   const char* name;
   // The j-clusters in the ranges whose box lies nearer than √r2 to the box [lo, hi], appended to out in
@@ -58,14 +70,14 @@ struct Kernels {
   // The j-clusters among cand[0 … n) with at least one pair d² < s²_i for a particle i of i-cluster c,
   // written to out in order; returns how many.
   std::size_t (*prune)(const Arrays& p, std::size_t c, const std::uint32_t* cand, std::size_t n, std::uint32_t* out);
-  // Appends to out every d² < cut from (xi, yi, zi) to the lanes of the ranges; returns how many. out
-  // needs room for every lane of the ranges plus kJ.
-  std::size_t (*keepBelow)(const Arrays& p, double xi, double yi, double zi, const std::uint32_t* ranges,
-                           std::size_t nRanges, double cut, double* out);
-  // For one particle at (xi, yi, zi) with 1/h = ih and (2h)² = s2: S = Σ_j m_j f(v), D = Σ_j m_j v f'(v)
-  // (so dS/dh = −D/h) over the j with r_ij < 2h.
-  void (*kernelSums)(const Arrays& p, double xi, double yi, double zi, double ih, double s2,
-                     const std::uint32_t* ranges, std::size_t nRanges, double& S, double& D);
+  // Appends to out every d² < cut from (xi, yi, zi) to the lanes of the j-clusters js; returns how many.
+  // out needs room for every lane of them plus kJ.
+  std::size_t (*keepBelow)(const Arrays& p, double xi, double yi, double zi, const std::uint32_t* js, std::size_t nj,
+                           double cut, double* out);
+  // The sums of etaSums for one particle at (xi, yi, zi) with 1/h = ih and (2h)² = s2, over the j-clusters
+  // js (a particle that finishes on its own, without the cost of three idle lanes).
+  void (*kernelSums)(const Arrays& p, double xi, double yi, double zi, double ih, double s2, const std::uint32_t* js,
+                     std::size_t nj, double& S, double& D);
 };
 
 // The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one. Throws

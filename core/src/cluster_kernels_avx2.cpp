@@ -23,14 +23,7 @@ inline V rsqrt(V u) {
   }
   return vec(y);
 }
-inline std::size_t compress(V d2, V cut, double* out) {
-  std::size_t k = 0;
-  for (int l = 0; l < 4; ++l) {
-    out[k] = d2[l];
-    k += d2[l] < cut[l] ? 1 : 0;
-  }
-  return k;
-}
+inline std::size_t compress(V d2, V cut, double* out) { return compressByLane(d2, cut, out); }
 }  // namespace
 
 #include "cluster_kernels_body.inc"

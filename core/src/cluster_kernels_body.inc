@@ -323,13 +323,13 @@ std::size_t prune(const Arrays& p, std::size_t c, const std::uint32_t* cand, std
   return k;
 }
 
-std::size_t keepBelow(const Arrays& p, double xi, double yi, double zi, const std::uint32_t* ranges,
-                      std::size_t nRanges, double cut, double* out) {
+std::size_t keepBelow(const Arrays& p, double xi, double yi, double zi, const std::uint32_t* js, std::size_t nj,
+                      double cut, double* out) {
   const V vx = splat(xi), vy = splat(yi), vz = splat(zi), vc = splat(cut);
   std::size_t k = 0;
-  for (std::size_t r = 0; r < nRanges; ++r) {
-    const std::size_t end = static_cast<std::size_t>(ranges[2 * r + 1]) * kJ;
-    for (std::size_t j = static_cast<std::size_t>(ranges[2 * r]) * kJ; j < end; j += L) {
+  for (std::size_t r = 0; r < nj; ++r) {
+    const std::size_t j0 = static_cast<std::size_t>(js[r]) * kJ;
+    for (std::size_t j = j0; j < j0 + kJ; j += L) {
       const V d2 = dist2(vx - load(p.x + j), vy - load(p.y + j), vz - load(p.z + j));
       k += compress(d2, vc, out + k);
     }
@@ -337,13 +337,13 @@ std::size_t keepBelow(const Arrays& p, double xi, double yi, double zi, const st
   return k;
 }
 
-void kernelSums(const Arrays& p, double xi, double yi, double zi, double ih, double s2, const std::uint32_t* ranges,
-                std::size_t nRanges, double& S, double& D) {
+void kernelSums(const Arrays& p, double xi, double yi, double zi, double ih, double s2, const std::uint32_t* js,
+                std::size_t nj, double& S, double& D) {
   const V vx = splat(xi), vy = splat(yi), vz = splat(zi), vih2 = splat(ih * ih), vs2 = splat(s2), zero = V{};
   V accS = V{}, accD = V{};
-  for (std::size_t r = 0; r < nRanges; ++r) {
-    const std::size_t end = static_cast<std::size_t>(ranges[2 * r + 1]) * kJ;
-    for (std::size_t j = static_cast<std::size_t>(ranges[2 * r]) * kJ; j < end; j += L) {
+  for (std::size_t r = 0; r < nj; ++r) {
+    const std::size_t j0 = static_cast<std::size_t>(js[r]) * kJ;
+    for (std::size_t j = j0; j < j0 + kJ; j += L) {
       const V d2 = dist2(vx - load(p.x + j), vy - load(p.y + j), vz - load(p.z + j));
       const V mj = load(p.m + j);
       const V u = d2 * vih2;

@@ -12,14 +12,7 @@ constexpr const char* kIsaName = "sse2";
 namespace {
 inline V fmadd(V a, V b, V c) { return a * b + c; }
 inline V rsqrt(V u) { return 1.0 / __builtin_bit_cast(V, _mm_sqrt_pd(__builtin_bit_cast(__m128d, u))); }
-inline std::size_t compress(V d2, V cut, double* out) {
-  std::size_t k = 0;
-  for (int l = 0; l < 2; ++l) {
-    out[k] = d2[l];
-    k += d2[l] < cut[l] ? 1 : 0;
-  }
-  return k;
-}
+inline std::size_t compress(V d2, V cut, double* out) { return compressByLane(d2, cut, out); }
 }  // namespace
 
 #include "cluster_kernels_body.inc"

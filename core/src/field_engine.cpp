@@ -53,6 +53,8 @@ inline double outside2(const Box& a, const double* low, const double* high) {
   }
   return d2;
 }
+// The smallest distance² between boxes a and b: b's near faces.
+inline double boxDistance2(const Box& a, const Box& b) { return outside2(a, b.hi, b.lo); }
 // The largest distance² from box a of any point in box b: per axis the farther of b's two faces.
 inline double farthestGap2(const Box& a, const Box& b) { return outside2(a, b.lo, b.hi); }
 
@@ -67,8 +69,6 @@ BucketTree::Box BucketTree::merged(const Box& a, const Box& b) {
   return out;
 }
 
-// b's near faces.
-double BucketTree::boxDistance2(const Box& a, const Box& b) { return outside2(a, b.hi, b.lo); }
 
 BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m) {
   const auto n = static_cast<std::size_t>(x.cols());
@@ -106,14 +106,14 @@ BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m) {
   for (std::size_t s = 0; s < n; ++s) m_totalMass += m_m[s];
   const std::size_t ni = (n + kI - 1) / kI, nj = padded / kJ;
   m_iBox.resize(ni);
-  m_jBox.resize(nj);
+  std::vector<Box> jBox(nj);
   for (std::size_t c = 0; c < ni; ++c) m_iBox[c] = boxOf(m_x, m_y, m_z, c * kI, std::min(n, (c + 1) * kI));
-  for (std::size_t c = 0; c < nj; ++c) m_jBox[c] = boxOf(m_x, m_y, m_z, c * kJ, std::min(n, (c + 1) * kJ));
+  for (std::size_t c = 0; c < nj; ++c) jBox[c] = boxOf(m_x, m_y, m_z, c * kJ, std::min(n, (c + 1) * kJ));
   for (int k = 0; k < 6; ++k) m_jBoxSoA[k].assign(nj + kJ, 0.0);
   for (std::size_t c = 0; c < nj; ++c)
     for (int k = 0; k < 3; ++k) {
-      m_jBoxSoA[k][c] = m_jBox[c].lo[k];
-      m_jBoxSoA[3 + k][c] = m_jBox[c].hi[k];
+      m_jBoxSoA[k][c] = jBox[c].lo[k];
+      m_jBoxSoA[3 + k][c] = jBox[c].hi[k];
     }
   m_nodes.reserve(2 * nj);
   std::vector<std::uint64_t> firstKey(nj), lastKey(nj);
@@ -131,7 +131,12 @@ BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m) {
 std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& firstKey,
                                const std::vector<std::uint64_t>& lastKey) {
   const auto id = static_cast<std::int32_t>(m_nodes.size());
-  m_nodes.push_back(Node{m_jBox[lo], lo, hi, -1, -1});
+  Box leaf{};
+  for (int k = 0; k < 3; ++k) {
+    leaf.lo[k] = m_jBoxSoA[k][lo];
+    leaf.hi[k] = m_jBoxSoA[3 + k][lo];
+  }
+  m_nodes.push_back(Node{leaf, lo, hi, -1, -1});
   if (hi - lo == 1) return id;
   while (bit >= 0 && ((firstKey[lo] ^ lastKey[hi - 1]) >> static_cast<unsigned>(bit)) == 0U) --bit;
   std::uint32_t mid = lo + (hi - lo) / 2;
@@ -293,10 +298,8 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
 #pragma omp for schedule(dynamic, 1)
     for (std::ptrdiff_t pp = 0; pp < parts; ++pp) {
       const auto p = static_cast<std::size_t>(pp);
-      double* jr = part(p, 0);
+      double* jr = part(p, 0);  // zero from the allocation
       double* jc = part(p, 1);
-      std::fill(jr, jr + np, 0.0);
-      std::fill(jc, jc + np, 0.0);
       for (std::size_t q = cut[p]; q < cut[p + 1]; ++q) {
         const ChunkRange cr = chunkRange(q, nc);
         for (std::size_t c = cr.lo; c < cr.hi; ++c) {

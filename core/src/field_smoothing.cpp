@@ -68,7 +68,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, near, mine;
+    std::vector<std::uint32_t> ranges, near;
     std::vector<double> kept;
     std::vector<std::size_t> pending, again;
     double guess2 = 0.0, lastMax2 = 0.0;
@@ -101,15 +101,6 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
           }
           const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, ranges.data(),
                                             ranges.size() / 2, near.data());
-          mine.clear();  // back to ranges, adjacent clusters merged
-          for (std::size_t t = 0; t < m; ++t) {
-            if (!mine.empty() && mine.back() == near[t]) {
-              ++mine.back();
-            } else {
-              mine.push_back(near[t]);
-              mine.push_back(near[t] + 1);
-            }
-          }
           const std::size_t mineLanes = m * kJ;
           // A first guess far too large brings in far more candidates than needed (each costs every
           // particle a distance): shrink it before any is visited.
@@ -126,11 +117,11 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count) {
           for (const std::size_t i : pending) {
             const double xi = tree.x()[i], yi = tree.y()[i], zi = tree.z()[i];
             double cut = guess2 > 0.0 ? std::min(1.1 * guess2, reach2) : reach2;
-            std::size_t got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
+            std::size_t got = k.keepBelow(arrays, xi, yi, zi, near.data(), m, cut, kept.data());
             for (int widen = 0; got < want && cut < reach2; ++widen) {
               const double short3 = static_cast<double>(want) / static_cast<double>(std::max<std::size_t>(got, 1));
               cut = widen < 4 ? std::min(reach2, cut * std::max(1.21, 1.1 * std::cbrt(short3 * short3))) : reach2;
-              got = k.keepBelow(arrays, xi, yi, zi, mine.data(), mine.size() / 2, cut, kept.data());
+              got = k.keepBelow(arrays, xi, yi, zi, near.data(), m, cut, kept.data());
             }
             if (got < want && everything) {
               // Every particle is a candidate and fewer than count + 2 lie at a finite d²: the others are so
@@ -197,7 +188,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta) {
   const auto nClusters = static_cast<std::ptrdiff_t>(nc);
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges;
+    std::vector<std::uint32_t> ranges, wide;
 #pragma omp for schedule(dynamic, 16)
     for (std::ptrdiff_t q = 0; q < nClusters; ++q) {
       const auto c = static_cast<std::size_t>(q);
@@ -224,17 +215,22 @@ std::vector<double> etaH(const BucketTree& tree, double eta) {
         for (std::size_t s = lo; s < hi; ++s)
           if (active[s - lo]) lane[s - lo].step(S[s - lo], D[s - lo]);
       }
+      // Those whose 2h outgrew the list finish one at a time, over every j-cluster within a reach grown
+      // until the root lies inside it.
       for (std::size_t s = lo; s < hi; ++s) {
         EtaNewton& e = lane[s - lo];
         for (double reach = 1.5 * reachOf[c]; !e.done; reach *= 1.6) {
           ranges.clear();
           tree.jRangesNear(tree.iBox(c), reach, ranges);
-          const bool everything = lanesOf(ranges) == allLanes;
+          wide.clear();
+          for (std::size_t t = 0; t < ranges.size(); t += 2)
+            for (std::uint32_t j = ranges[t]; j < ranges[t + 1]; ++j) wide.push_back(j);
+          const bool everything = wide.size() * kJ == allLanes;
           const double limit = everything ? std::numeric_limits<double>::infinity() : reach;
           while (!e.done && 2.0 * e.h < limit) {
             double S = 0.0, D = 0.0;
             k.kernelSums(arrays, tree.x()[s], tree.y()[s], tree.z()[s], 1.0 / e.h, (2.0 * e.h) * (2.0 * e.h),
-                         ranges.data(), ranges.size() / 2, S, D);
+                         wide.data(), wide.size(), S, D);
             e.step(S, D);
           }
         }

@@ -22,6 +22,14 @@ void checkEtaRule(double eta, std::size_t n) {
   if (n < 3) throw std::invalid_argument("the eta rule needs at least 3 particles");
 }
 
+void addEtaTerm(double r, double m, double h, double& S, double& D) {
+  if (!(r < 2.0 * h)) return;
+  const double pih3 = std::numbers::pi * h * h * h;
+  const KernelValue kv = CubicSpline::evaluate(r, h);
+  S += m * kv.w * pih3;         // W = f/(π h³)
+  D += m * r * kv.dwdr * pih3;  // ∂W/∂r = f'/(π h⁴), so v f' = r ∂W/∂r π h³
+}
+
 std::string noEtaRootMessage(long long particle) {
   return "the eta rule has no h for particle " + std::to_string(particle) +
          ": the mass coincident with it (itself included) outweighs pi m eta^3 at every h";
@@ -76,14 +84,7 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
         const double root = solveEtaRule(target, h[k], [&](double hh, double& S, double& D) {
           if (!everything && !(2.0 * hh < reach)) return false;
           S = D = 0.0;
-          const double pih3 = std::numbers::pi * hh * hh * hh;
-          for (const Neighbour& n : nb) {
-            if (!(n.dist2 < (2.0 * hh) * (2.0 * hh))) continue;
-            const double r = std::sqrt(n.dist2);
-            const KernelValue kv = CubicSpline::evaluate(r, hh);
-            S += m[n.index] * kv.w * pih3;            // m f(v), W = f/(π h³)
-            D += m[n.index] * r * kv.dwdr * pih3;     // m v f'(v), ∂W/∂r = f'/(π h⁴)
-          }
+          for (const Neighbour& n : nb) addEtaTerm(std::sqrt(n.dist2), m[n.index], hh, S, D);
           return true;
         });
         if (std::isnan(root)) {

@@ -158,14 +158,9 @@ double etaRuleAtProbe(const SweepContext& c, std::size_t p, double eta) {
   const double reach = nb.r.back();
   const double h = solveEtaRule(target, start, [&](double hh, double& S, double& D) {
     if (!(2.0 * hh < reach) && nb.r.size() + 1 < c.particles.size()) return false;
-    const double pih3 = std::numbers::pi * hh * hh * hh;
     S = mi;  // the particle itself, f(0) = 1
     D = 0.0;
-    for (std::size_t k = 0; k < nb.r.size() && nb.r[k] < 2.0 * hh; ++k) {
-      const KernelValue kv = CubicSpline::evaluate(nb.r[k], hh);
-      S += m[nb.j[k]] * kv.w * pih3;
-      D += m[nb.j[k]] * nb.r[k] * kv.dwdr * pih3;
-    }
+    for (std::size_t k = 0; k < nb.r.size() && nb.r[k] < 2.0 * hh; ++k) addEtaTerm(nb.r[k], m[nb.j[k]], hh, S, D);
     return true;
   });
   if (std::isnan(h)) throw std::invalid_argument(noEtaRootMessage(static_cast<long long>(nb.id)));

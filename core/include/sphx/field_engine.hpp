@@ -37,12 +37,9 @@ class BucketTree {
   };
   std::size_t iClusters() const noexcept { return m_iBox.size(); }
   const Box& iBox(std::size_t c) const { return m_iBox[c]; }
-  const Box& jBox(std::size_t c) const { return m_jBox[c]; }
   static Box merged(const Box& a, const Box& b);
   // The j-clusters' boxes as arrays, padded by 8 entries: lo x, y, z then hi x, y, z.
   const std::vector<double>& jBoxArray(int k) const { return m_jBoxSoA[static_cast<std::size_t>(k)]; }
-  // The smallest distance² between the boxes.
-  static double boxDistance2(const Box& a, const Box& b);
   // The ranges [lo, hi) of j-cluster indices (pairs of entries appended to `out`, in curve order,
   // adjacent ranges merged) that hold every particle within `radius` of box b: a superset, at the
   // granularity of whole j-clusters and of whole tree nodes that lie within reach. Only j-clusters
@@ -59,7 +56,7 @@ class BucketTree {
                      const std::vector<std::uint64_t>& lastKey);
   std::vector<ParticleId> m_order;
   std::vector<double> m_x, m_y, m_z, m_m;
-  std::vector<Box> m_iBox, m_jBox;
+  std::vector<Box> m_iBox;
   std::vector<double> m_jBoxSoA[6];
   std::vector<Node> m_nodes;
   double m_totalMass = 0.0;

@@ -34,6 +34,10 @@ void checkEtaRule(double eta, std::size_t n);
 // to [1, N − 2]: the start of the search for h.
 std::size_t etaNeighbourCount(double eta, std::size_t n);
 
+// One neighbour's share of solveEtaRule's sums: S += m f(r/h), D += m v f'(v) (f of eq. (2)); nothing
+// outside the support r < 2h.
+void addEtaTerm(double r, double m, double h, double& S, double& D);
+
 // The message of the std::invalid_argument thrown where the η rule has no root at a particle.
 std::string noEtaRootMessage(long long particle);
 
