@@ -13,6 +13,8 @@ add_library(sphx_core
   src/sweep_field.cpp
   src/sweep_optima.cpp
   src/study.cpp
+  src/cost.cpp
+  src/progress.cpp
   src/stability.cpp
   src/bias.cpp
   src/field_engine.cpp

@@ -12,6 +12,7 @@ add_library(sphx_cli_lib STATIC
   cmd_reproduce.cpp
   reproduce_claims.cpp
   report.cpp
+  progress.cpp
 )
 target_include_directories(sphx_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sphx_cli_lib PUBLIC sphx_core sphx_scenes CLI11::CLI11)

@@ -3,6 +3,8 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <fstream>
+#include <string>
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -66,7 +68,65 @@ struct BenchArgs {
   std::size_t neighbours = 64;
   std::uint64_t seed = 1;
   double eta = 1.2;
+  bool quiet = false;
 };
+
+std::uint64_t statusBytes(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  const std::string k = std::string(key) + ":";
+  while (std::getline(f, line))
+    if (line.rfind(k, 0) == 0) return std::stoull(line.substr(k.size())) * 1024ULL;
+  return 0;
+}
+
+// The cost estimate (sphx/cost.hpp) against one measured sweep of a fresh sample, stage by stage:
+// time from the clock, memory from the growth of the peak resident set (VmHWM) over the resident set
+// before the sample was drawn. One sweep per process, as the peak only grows.
+void benchCost(const BenchArgs& a) {
+  const auto n = static_cast<std::size_t>(a.n);
+  const std::uint64_t rss0 = statusBytes("VmRSS");
+  StudyParams p;
+  p.n = n;
+  p.rc = a.rc;
+  p.gamma = a.gamma;
+  p.seed = a.seed;
+  p.probes = ShellProbes{a.perShell};
+  p.hValues = a.hValues;
+  Study study(p);
+  const auto t0 = Clock::now();
+  const SweepCost est = study.cost();  // samples, selects the probes and plans the grid
+  const double planS = std::chrono::duration<double>(Clock::now() - t0).count();
+  Report r{"cost", n, 0, {}, {}};
+  std::vector<double> measured;
+  const auto stage = [&](auto&& f) {
+    const auto s0 = Clock::now();
+    f();
+    measured.push_back(std::chrono::duration<double>(Clock::now() - s0).count());
+  };
+  stage([&] { (void)study.geometry(); });
+  stage([&] { (void)study.densities(); });
+  stage([&] { (void)study.pressure(); });
+  stage([&] { (void)study.curves(); });
+  stage([&] { (void)study.optima(); });
+  double total = 0.0;
+  for (const double t : measured) total += t;
+  r.times = {total};
+  const double bytes = static_cast<double>(statusBytes("VmHWM") - rss0);
+  r.extra = {{"grid_values", static_cast<double>(est.gridSize)},
+             {"plan_s", planS},
+             {"estimate_s", est.seconds()},
+             {"measured_s", total},
+             {"time_ratio", est.seconds() / total},
+             {"estimate_bytes", static_cast<double>(est.peakBytes)},
+             {"measured_bytes", bytes},
+             {"memory_ratio", static_cast<double>(est.peakBytes) / bytes}};
+  for (std::size_t i = 0; i < est.stages.size(); ++i) {
+    r.extra.push_back({std::string(est.stages[i].stage) + "_estimate_s", est.stages[i].seconds});
+    r.extra.push_back({std::string(est.stages[i].stage) + "_measured_s", measured[i]});
+  }
+  print(r);
+}
 
 void benchField(const BenchArgs& a) {
   const ParticleSet ps = ParticleSet::equalMass(readParticlesCsv(a.particles), 1.0);
@@ -184,6 +244,16 @@ void addBenchCommand(CLI::App& app) {
   sweep->add_option("--h-values", args->hValues, "grid values")->check(CLI::Range(2, 100000))->capture_default_str();
   repeat(sweep);
   sweep->callback([args] { benchSweep(*args); });
+
+  CLI::App* cost = bench->add_subcommand(
+      "cost", "the sweep's cost estimate against one measured sweep (time per stage and peak memory)");
+  cost->add_option("--N", args->n, "number of particles")->check(CLI::Range(3LL, 100000000LL))->capture_default_str();
+  cost->add_option("--rc", args->rc, "Plummer radius")->transform(positiveReal())->capture_default_str();
+  cost->add_option("--gamma", args->gamma, "polytropic exponent")->transform(positiveReal())->capture_default_str();
+  cost->add_option("--probes-per-shell", args->perShell, "probes per shell")->capture_default_str();
+  cost->add_option("--h-values", args->hValues, "grid values")->check(CLI::Range(2, 100000))->capture_default_str();
+  cost->add_option("--seed", args->seed, "sample seed")->capture_default_str();
+  cost->callback([args] { benchCost(*args); });
 
   CLI::App* usual = bench->add_subcommand("usual", "usual SPH: per-particle h for a neighbour count, then rho and force");
   usual->add_option("--N", args->n, "number of particles")->check(CLI::Range(3LL, 100000000LL))->capture_default_str();

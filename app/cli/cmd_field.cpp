@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "csv.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "sphx/errors.hpp"
 #include "sphx/estimators.hpp"
 
@@ -22,12 +23,14 @@ struct FieldArgs {
   double eta = 0.0;
   std::string probes;
   std::string out;
+  bool quiet = false;
 };
 
 void runField(const FieldArgs& a) {
   const PlummerModel model = a.model.model();
   const Polytrope eos{a.gamma};
-  const ParticleSet particles = ParticleSet::equalMass(readParticlesCsv(a.particles), a.model.mass);
+  ProgressMeter meter("sphx field", a.quiet);
+  const ParticleSet particles = ParticleSet::equalMass(readParticlesCsv(a.particles, meter.sink()), a.model.mass);
   const std::size_t n = particles.size();
   const SmoothingRule rule = a.eta > 0.0          ? SmoothingRule{EtaRule{a.eta}}
                              : a.neighbours > 0 ? SmoothingRule{FixedNeighbours{a.neighbours}}
@@ -40,10 +43,12 @@ void runField(const FieldArgs& a) {
   const IdList probes = a.probes.empty() ? allParticles(n) : parseProbeIds(a.probes, n, a.particles);
 
   AtomicOutput out(a.out);
-  const FieldEstimate f = sphPressureField(particles, eos, rule, probes);
+  const ProgressSink sink = meter.sink();
+  const FieldEstimate f = sphPressureField(particles, eos, rule, probes, WorkControl{{}, sink});
   std::ostream& os = out.stream();
   os << "id,x,y,z,r,h,n_ngb,rho,rho_exact,gx,gy,gz,ex,ey,ez,E_r,E_mod,E_dir,cos_theta,flags\n";
   for (std::size_t k = 0; k < probes.size(); ++k) {
+    if (sink && k % 16384 == 0) sink("writing", static_cast<double>(k) / static_cast<double>(probes.size()));
     const Vec3 x = particles.positions().col(probes[k]);
     const Vec3 g = f.field.col(static_cast<Eigen::Index>(k));
     const Vec3 e = exactPressureField(model, eos, x);
@@ -56,6 +61,7 @@ void runField(const FieldArgs& a) {
       os << ',' << formatNumber(v);
     os << ',' << errorFlagNames(t.flags) << '\n';
   }
+  meter.finish();
   out.commit();
 }
 }  // namespace
@@ -82,6 +88,7 @@ void addFieldCommand(CLI::App& app) {
   eta->excludes(nn);
   cmd->add_option("--probes", args->probes, "comma-separated 0-based particle ids (default: every particle)");
   cmd->add_option("--out", args->out, "output CSV, one row per probe")->required();
+  cmd->add_flag("--quiet", args->quiet, "no progress on stderr");
   cmd->callback([args, h, nn, eta] {
     if (h->count() == 0 && nn->count() == 0 && eta->count() == 0)
       throw UsageError("field: give --h H, --neighbours N or --eta ETA");

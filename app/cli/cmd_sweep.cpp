@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "csv.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "sphx/study.hpp"
 
 namespace sphx::cli {
@@ -25,6 +26,7 @@ struct SweepArgs {
   std::string crossings;
   std::string window = "0:100";
   std::string emodChoice = "nearest-er";
+  RunOptions run;
 };
 
 void writeOptimum(std::ostream& os, const Optimum& o) {
@@ -34,7 +36,8 @@ void writeOptimum(std::ostream& os, const Optimum& o) {
 }
 
 void runSweep(const SweepArgs& a) {
-  Positions x = readParticlesCsv(a.particles);
+  ProgressMeter meter("sphx sweep", a.run.quiet);
+  Positions x = readParticlesCsv(a.particles, meter.sink());
   const std::size_t n = static_cast<std::size_t>(x.cols());
   StudyParams p;
   p.rc = a.rc;
@@ -53,10 +56,23 @@ void runSweep(const SweepArgs& a) {
   }
   Study study(p);
   study.setParticles(std::move(x));
-
+  // Every output is opened first (an unwritable path fails before any work); none is renamed into place
+  // unless the whole sweep succeeds.
   AtomicOutput out(a.out);
   std::unique_ptr<AtomicOutput> opt = a.optima.empty() ? nullptr : std::make_unique<AtomicOutput>(a.optima);
   std::unique_ptr<AtomicOutput> cross = a.crossings.empty() ? nullptr : std::make_unique<AtomicOutput>(a.crossings);
+
+  // The grid is planned in O(N) memory; the estimate is held to the limit before anything large exists.
+  study.setControl(WorkControl{{}, meter.sink()});
+  const SweepCost cost = study.cost();
+  const MemoryLimit limit = a.run.limit();
+  requireMemory("the sweep of " + describeSweep(cost), cost.peakBytes, limit);
+  study.setMemoryLimit([limit] { return limit; });
+  if (cost.seconds() > kAnnounceSeconds)
+    meter.note("estimate " + describeCost(cost) + " (" + formatBytes(limit.bytes) + " available: " + limit.source + ")");
+  std::vector<PlannedStage> plan;
+  for (const StageCost& st : cost.stages) plan.push_back({st.stage, st.seconds});
+  meter.plan(std::move(plan));
   const auto& optima = study.optima();
   const auto& curves = study.curves();
   const SweepGeometry& g = study.geometry();
@@ -97,6 +113,7 @@ void runSweep(const SweepArgs& a) {
         o << probes.ids[q] << ',' << formatNumber(c.h) << ',' << c.nNgb << ',' << formatNumber(c.eR) << ','
           << formatNumber(c.eDir) << '\n';
   }
+  meter.finish();
   out.commit();
   if (opt) opt->commit();
   if (cross) cross->commit();
@@ -127,6 +144,7 @@ void addSweepCommand(CLI::App& app) {
   cmd->add_option("--crossings", args->crossings,
                   "CSV of every crossing |a| = |e| (E_mod = 0) of each probe: id,h,n_ngb,E_r,E_dir");
   addOptimumOptions(*cmd, args->window, args->emodChoice);
+  addRunOptions(*cmd, args->run);
   cmd->callback([args] { runSweep(*args); });
 }
 

@@ -34,7 +34,7 @@ std::vector<std::string_view> splitFields(std::string_view line) {
 
 }  // namespace
 
-Positions readParticlesCsv(const std::filesystem::path& path) {
+Positions readParticlesCsv(const std::filesystem::path& path, const ProgressSink& progress) {
   const std::string name = path.string();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(name + ": no such file");
@@ -73,8 +73,10 @@ Positions readParticlesCsv(const std::filesystem::path& path) {
                        "' (a header line naming x,y,z is needed; found '" + std::string(trim(headerLine)) + "')");
 
   std::vector<double> xyz;
+  const double bytes = static_cast<double>(std::filesystem::file_size(path, ec));
   while (std::getline(in, line)) {
     ++lineNo;
+    if (progress && lineNo % 16384 == 0 && bytes > 0.0) progress("reading particles", static_cast<double>(in.tellg()) / bytes);
     if (trim(line).empty()) continue;
     const auto fields = splitFields(line);
     const std::string where = name + ":" + std::to_string(lineNo) + ": ";

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sphx/cancel.hpp"
 #include "sphx/types.hpp"
 
 namespace sphx::cli {
@@ -16,7 +17,8 @@ struct InputError : std::runtime_error {
 // Reads a CSV with a header line naming at least the columns x, y and z (any order; other columns are
 // ignored). Blank lines are skipped; CRLF line ends and a UTF-8 byte-order mark are accepted. Every
 // value must be a finite number. Throws InputError for a missing, unreadable, empty or malformed file.
-Positions readParticlesCsv(const std::filesystem::path& path);
+// `progress` hears "reading particles" and the fraction of the file read.
+Positions readParticlesCsv(const std::filesystem::path& path, const ProgressSink& progress = {});
 
 // A double with 17 significant digits (round-trips exactly); NaN is written "nan".
 std::string formatNumber(double value);

@@ -1,6 +1,7 @@
 // sphx: the command-line front end over sphx_core.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <new>
 
 #include "atomic_output.hpp"
 #include "commands.hpp"
@@ -41,6 +42,14 @@ int main(int argc, char** argv) {
   } catch (const sphx::cli::UsageError& e) {
     std::cerr << "sphx: error: " << e.what() << '\n';
     return 2;
+  } catch (const sphx::MemoryRefused& e) {
+    std::cerr << "sphx: error: " << sphx::cli::refusalAdvice(e) << '\n';
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "sphx: error: out of memory: an allocation failed, so the work needs more memory than this "
+                 "machine (or its cgroup or ulimit) gives; nothing was written; ask for less (fewer --h-values, "
+                 "probes or particles)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "sphx: error: " << e.what() << '\n';
     return 1;

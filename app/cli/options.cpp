@@ -1,5 +1,11 @@
 #include "options.hpp"
 
+#include <omp.h>
+
+#include <cctype>
+#include <cmath>
+#include <regex>
+
 #include <charconv>
 #include <cmath>
 
@@ -108,6 +114,42 @@ void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {
   cmd.add_option("--truncation", opts.truncation,
                  "truncation radius r_t of the sphere (default: none, as in the paper)")
       ->transform(positiveReal());
+}
+
+std::uint64_t parseBytes(const std::string& text) {
+  static const std::regex re(R"(\s*([0-9]+(\.[0-9]*)?([eE][0-9]+)?)\s*(|[kKMGT]|[kKMGT]B|[KMGT]iB|B)\s*)");
+  std::smatch m;
+  if (!std::regex_match(text, m, re))
+    throw UsageError("--memory-limit must be a number of bytes, optionally with k, M, G, T (powers of 1000) or "
+                     "KiB, MiB, GiB, TiB (powers of 1024), not '" + text + "'");
+  const std::string unit = m[4];
+  double scale = 1.0;
+  if (!unit.empty() && unit != "B") {
+    const bool binary = unit.size() == 3;
+    const std::string prefixes = "KMGT";
+    const auto power = prefixes.find(static_cast<char>(std::toupper(static_cast<unsigned char>(unit[0])))) + 1;
+    scale = std::pow(binary ? 1024.0 : 1000.0, static_cast<double>(power));
+  }
+  const double v = std::stod(m[1]) * scale;
+  if (!(v >= 1.0) || !(v < 1.8e19)) throw UsageError("--memory-limit must lie between 1 byte and 18 EB, not '" + text + "'");
+  return static_cast<std::uint64_t>(v);
+}
+
+MemoryLimit RunOptions::limit() const {
+  if (!memoryLimit.empty()) return {parseBytes(memoryLimit), "--memory-limit"};
+  return availableMemory(omp_get_max_threads());
+}
+
+void addRunOptions(CLI::App& cmd, RunOptions& opts) {
+  cmd.add_flag("--quiet", opts.quiet, "no progress or estimate on stderr");
+  cmd.add_option("--memory-limit", opts.memoryLimit,
+                 "refuse work whose estimated memory exceeds this (bytes; k, M, G or KiB, MiB, GiB accepted); "
+                 "default: the memory available (MemAvailable, cgroup and ulimit limits)");
+}
+
+std::string refusalAdvice(const MemoryRefused& e) {
+  return std::string(e.what()) + "; ask for less: fewer --h-values, fewer probes (--probes-per-shell, --per-shell) "
+         "or fewer particles, or raise --memory-limit if the memory is really there";
 }
 
 }  // namespace sphx::cli

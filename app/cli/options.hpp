@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sphx/cost.hpp"
 #include "sphx/plummer.hpp"
 #include "sphx/sweep.hpp"
 #include "sphx/types.hpp"
@@ -31,6 +32,19 @@ IdList parseProbeIds(const std::string& text, std::size_t n, const std::string& 
 OptimumOptions optimumOptions(const std::string& window, const std::string& emodChoice);
 // Adds --nn-window and --emod-choice (help, defaults and the choice's names) to a command.
 void addOptimumOptions(CLI::App& cmd, std::string& window, std::string& emodChoice);
+
+// --quiet and --memory-limit, for every command whose work can last.
+struct RunOptions {
+  bool quiet = false;
+  std::string memoryLimit;  // empty: detect
+  // The limit to hold estimates to: --memory-limit, else sphx::availableMemory.
+  MemoryLimit limit() const;
+};
+void addRunOptions(CLI::App& cmd, RunOptions& opts);
+// "2000000000", "1.5G", "800M", "64k" (powers of 1000) or "2GiB", "512MiB" (powers of 1024); UsageError else.
+std::uint64_t parseBytes(const std::string& text);
+// A refusal as the command line says it: the core's message and which options ask for less.
+std::string refusalAdvice(const MemoryRefused& e);
 
 // The Plummer model's options, shared by every command that needs one.
 struct ModelOptions {

@@ -2,24 +2,43 @@
 
 #include <QPromise>
 #include <QtConcurrent/QtConcurrentRun>
+#include <omp.h>
+
 #include <chrono>
+#include <string_view>
+
+#include "sphx/cost.hpp"
+#include "sphx/progress.hpp"
 
 namespace sphx::gui {
 
 namespace {
 
-void compute(QPromise<Outcome>& promise, std::shared_ptr<scenes::Workbench> bench, quint64 serial,
-             scenes::Preset preset) {
+// Work estimated above this many seconds is announced in the status bar as it starts.
+constexpr double kAnnounceSeconds = 2.0;
+
+void compute(QPromise<Outcome>& promise, Computer* computer, std::shared_ptr<scenes::Workbench> bench,
+             quint64 serial, scenes::Preset preset, std::uint64_t memoryLimit) {
   Outcome out;
   out.serial = serial;
   out.preset = preset;
   const auto t0 = std::chrono::steady_clock::now();
+  const auto elapsed = [t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   try {
+    ProgressTracker tracker;
     scenes::Control control;
     control.cancelled = [&promise] { return promise.isCanceled(); };
-    control.progress = [&promise](int done, int total) {
-      promise.setProgressRange(0, total);
-      promise.setProgressValue(done);
+    promise.setProgressRange(0, 1000);
+    control.progress = [&](std::string_view stage, double fraction) {
+      tracker.update(stage, fraction, elapsed());
+      promise.setProgressValue(static_cast<int>(1000.0 * tracker.fraction()));
+    };
+    control.started = [&](const scenes::WorkEstimate& e) {
+      tracker = ProgressTracker(e.plan);
+      if (e.seconds > kAnnounceSeconds) emit computer->estimated(serial, QString::fromStdString(e.text));
+    };
+    control.memoryLimit = [memoryLimit] {
+      return memoryLimit > 0 ? MemoryLimit{memoryLimit, "--memory-limit"} : availableMemory(omp_get_max_threads());
     };
     const auto scene = scenes::makeScene(preset.scene);
     out.rendered = scenes::runScene(*scene, preset.params, *bench, preset.title, control);
@@ -75,7 +94,7 @@ void Computer::startNext() {
   m_running = true;
   m_runningSerial = serial;
   emit started(serial);
-  m_watcher.setFuture(QtConcurrent::run(&m_pool, compute, m_bench, serial, std::move(preset)));
+  m_watcher.setFuture(QtConcurrent::run(&m_pool, compute, this, m_bench, serial, std::move(preset), m_memoryLimit));
 }
 
 void Computer::onFinished() {

@@ -6,6 +6,7 @@
 #include <QFutureWatcher>
 #include <QObject>
 #include <QThreadPool>
+#include <cstdint>
 #include <memory>
 #include <optional>
 
@@ -33,11 +34,16 @@ class Computer : public QObject {
   quint64 request(const scenes::Preset& preset);
   void cancel();  // the running computation and any pending request
   bool busy() const { return m_running; }
+  // Refuse work whose estimated memory exceeds this many bytes (0: the memory this process may still
+  // take, sphx::availableMemory).
+  void setMemoryLimit(std::uint64_t bytes) { m_memoryLimit = bytes; }
   quint64 latestSerial() const { return m_serial; }
 
  signals:
   void started(quint64 serial);
   void progressChanged(int done, int total);
+  // Emitted from the worker as lasting work starts: its estimate ("… about 12 s and 1.6 GB").
+  void estimated(quint64 serial, const QString& text);
   void resultReady(const sphx::gui::Outcome& outcome);
   void failed(quint64 serial, const QString& message);
   void cancelled(quint64 serial);
@@ -54,6 +60,7 @@ class Computer : public QObject {
   quint64 m_serial = 0;
   quint64 m_runningSerial = 0;
   bool m_running = false;
+  std::uint64_t m_memoryLimit = 0;
 };
 
 }  // namespace sphx::gui

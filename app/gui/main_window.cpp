@@ -169,6 +169,9 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
     m_progress->setRange(0, std::max(total, 1));
     m_progress->setValue(done);
   });
+  connect(m_computer, &Computer::estimated, this, [this](quint64 serial, const QString& text) {
+    if (serial == m_computer->latestSerial()) m_status->setText(tr("Computing %1").arg(text));
+  });
   connect(m_computer, &Computer::resultReady, this, &MainWindow::onResult);
   connect(m_computer, &Computer::failed, this, [this](quint64, const QString& msg) {
     showMessage(tr("Not computed: %1").arg(msg));

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 
 #include "sphx/estimators.hpp"
@@ -23,6 +24,7 @@ constexpr std::size_t kMaxCachedStudies = 6;
 void add(StageCounts& into, const StageCounts& c) {
   into.particles += c.particles;
   into.probes += c.probes;
+  into.grid += c.grid;
   into.geometry += c.geometry;
   into.densities += c.densities;
   into.pressure += c.pressure;
@@ -41,6 +43,10 @@ double seconds(F&& f) {
 std::size_t neighboursFor(double percent, std::size_t n) {
   const auto c = static_cast<std::size_t>(std::llround(percent / 100.0 * static_cast<double>(n)));
   return std::clamp<std::size_t>(c, 1, n - 2);
+}
+
+bool needsOptima(const StudyNeed& need) {
+  return need.depth >= Depth::Optima || need.fieldAtErOptimum || !need.modRatios.empty();
 }
 
 }  // namespace
@@ -62,14 +68,16 @@ Study& Workbench::studyFor(const StudyParams& p) {
   return *it->second;
 }
 
-StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void()>& step,
-                                const CancelCheck& cancelled) {
+StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   Study& s = studyFor(need.params);
-  s.setCancelCheck(cancelled);
+  s.setControl(WorkControl{control.cancelled, control.progress});
   struct Clear {
     Study& s;
-    ~Clear() { s.setCancelCheck({}); }
+    ~Clear() { s.setControl({}); }
   } clear{s};
+  const auto step = [&] {
+    if (control.cancelled && control.cancelled()) throw Cancelled();
+  };
   const int curvesBefore = s.counts().curves;
   StudyResult r;
   r.params = need.params;
@@ -88,7 +96,7 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void(
   for (std::size_t k = 0; k < grid.size(); ++k) r.h[k] = grid.h(k);
   const Positions& x = s.particles().positions();
   for (const ParticleId id : r.probes.ids) r.radius.push_back(x.col(static_cast<Eigen::Index>(id)).norm());
-  if (need.depth >= Depth::Optima || need.fieldAtErOptimum || !need.modRatios.empty()) r.optima = s.optima();
+  if (needsOptima(need)) r.optima = s.optima();
   if (need.depth == Depth::DoubleKernel) r.doubleKernel = s.doubleKernel();
   const std::size_t np = r.curves.size();
   if (need.fieldAtErOptimum) {
@@ -109,22 +117,74 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const std::function<void(
   return r;
 }
 
+namespace {
+
+// Pair terms of one whole-field run (density and force passes) and its time from the engine's measured
+// cost per term (README "Cost estimates").
+double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
+  const double nn = f.kind == FieldNeed::Kind::Eta ? static_cast<double>(etaNeighbourCount(f.eta, n))
+                                                   : static_cast<double>(neighboursFor(f.neighbourPercent, n));
+  const double terms = 2.0 * static_cast<double>(n) * (nn + 1.0) * (f.kind == FieldNeed::Kind::Double ? 1.0 + f.ratio * f.ratio * f.ratio : 1.0);
+  return 1.5e-9 * terms / std::max(threads, 1);
+}
+
+}  // namespace
+
+WorkEstimate Workbench::estimate(const Needs& needs) {
+  WorkEstimate e;
+  const int threads = omp_get_max_threads();
+  const int repeat = std::max(needs.repeat, 1);
+  std::vector<const Study*> counted;
+  std::ostringstream text;
+  for (const StudyNeed& need : needs.studies) {
+    Study& s = studyFor(need.params);
+    const bool again = std::find(counted.begin(), counted.end(), &s) != counted.end();
+    const SweepCost c = s.pendingCost(needsOptima(need), again);
+    if (!again) counted.push_back(&s);
+    for (const StageCost& st : c.stages)
+      if (st.seconds > 0.0) e.plan.push_back({st.stage, st.seconds});
+    e.seconds += c.seconds();
+    e.bytes += c.peakBytes;
+    if (!again && c.seconds() > 0.0) text << (text.tellp() > 0 ? "; " : "") << describeCost(c);
+  }
+  if (!needs.studies.empty() && (!needs.fields.empty() || needs.timeOracle)) {
+    Study& base = studyFor(needs.studies.front().params);
+    const std::size_t n = base.particles().size();
+    double fields = 0.0;
+    for (const FieldNeed& f : needs.fields) fields += repeat * fieldSeconds(f, n, threads);
+    if (!needs.fields.empty()) e.plan.push_back({"whole field", fields});
+    e.seconds += fields;
+    if (needs.timeOracle) {
+      const SweepCost c = base.cost();  // a fresh sweep per repetition, beside the cached one
+      e.plan.push_back({"timing the sweep", repeat * c.seconds()});
+      e.seconds += repeat * c.seconds();
+      e.bytes += c.peakBytes;
+    }
+    if (fields > 0.0) text << (text.tellp() > 0 ? "; " : "") << needs.fields.size() * static_cast<std::size_t>(repeat)
+                           << " whole-field runs of N = " << n;
+  }
+  std::ostringstream all;
+  all << text.str() << (text.tellp() > 0 ? " — " : "") << "in all about " << formatSeconds(e.seconds) << " and "
+      << formatBytes(e.bytes);
+  e.text = all.str();
+  return e;
+}
+
 Results Workbench::fulfil(const Needs& needs, const Control& control) {
   if ((!needs.fields.empty() || needs.timeOracle) && needs.studies.empty())
     throw std::invalid_argument("timed runs need a study for their sample and probes");
   const int repeat = std::max(needs.repeat, 1);
   Results out;
   out.threads = static_cast<std::size_t>(omp_get_max_threads());
-  constexpr int kStepsPerStudy = 4;
-  const int total = kStepsPerStudy * static_cast<int>(needs.studies.size()) + static_cast<int>(needs.fields.size()) +
-                    (needs.timeOracle ? 1 : 0);
-  int done = 0;
+  if (control.started || control.memoryLimit) {
+    const WorkEstimate e = estimate(needs);
+    if (control.memoryLimit) requireMemory("this figure (" + e.text + ")", e.bytes, control.memoryLimit());
+    if (control.started) control.started(e);
+  }
   const auto step = [&] {
-    ++done;
-    if (control.progress) control.progress(done, total);
     if (control.cancelled && control.cancelled()) throw Cancelled();
   };
-  for (const StudyNeed& need : needs.studies) out.studies.push_back(runStudy(need, step, control.cancelled));
+  for (const StudyNeed& need : needs.studies) out.studies.push_back(runStudy(need, control));
   if (needs.fields.empty() && !needs.timeOracle) return out;
 
   const StudyParams& base = needs.studies.front().params;
@@ -134,6 +194,11 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   const std::vector<ProbeCurves>& curves = out.studies.front().curves;
   const IdList& probes = out.studies.front().probes.ids;
   const Polytrope eos{base.gamma, base.K};
+  const double fieldRuns = static_cast<double>(needs.fields.size()) * repeat;
+  int fieldRunsDone = 0;
+  const auto report = [&](const char* stage, double fraction) {
+    if (control.progress) control.progress(stage, fraction);
+  };
   for (const FieldNeed& f : needs.fields) {
     const SmoothingRule rule = f.kind == FieldNeed::Kind::Eta
                                    ? SmoothingRule{EtaRule{f.eta}}
@@ -147,6 +212,8 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
       }));
       ++m_wholeFieldRuns;
       m_wholeFieldPairs += est.pairs;
+      report("whole field", ++fieldRunsDone / fieldRuns);
+      step();
     }
     FieldResult fr;
     fr.need = f;
@@ -166,7 +233,9 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
     for (int i = 0; i < repeat; ++i) {
       Study fresh(base);
       fresh.setParticles(particles.positions());
+      fresh.setCancelCheck(control.cancelled);
       times.push_back(seconds([&] { (void)fresh.optima(); }));
+      report("timing the sweep", (i + 1.0) / repeat);
       if (i == 0) {
         // The density table visits every pair once; each probe's curve visits its neighbours at every h.
         const std::uint64_t n = particles.size();

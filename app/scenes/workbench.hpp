@@ -7,10 +7,13 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <string>
 #include <tuple>
 #include <vector>
 
 #include "sphx/cancel.hpp"
+#include "sphx/cost.hpp"
+#include "sphx/progress.hpp"
 #include "sphx/errors.hpp"
 #include "sphx/study.hpp"
 
@@ -77,12 +80,26 @@ struct WorkCounts {
   std::size_t probeCurves = 0;       // probes whose E(h) curves were computed
 };
 
-// Cancellation and progress for long work: `cancelled` is polled between stages and inside the long
-// ones (sphx/cancel.hpp), `progress` gets the stages done out of the total.
+// What fulfilling some needs will take: the stages that will run with their estimated times (for a
+// ProgressTracker), and the peak of the memory they will add.
+struct WorkEstimate {
+  std::vector<PlannedStage> plan;
+  double seconds = 0.0;
+  std::uint64_t bytes = 0;
+  std::string text;  // "N = 100000, 90 probes, 458 h values: about 19 s and 1.6 GB" (or the sum of several)
+};
+
+// Cancellation, progress and memory for long work: `cancelled` is polled between stages and inside the
+// long ones (sphx/cancel.hpp); `progress` hears every stage (the study's own: "neighbourhoods",
+// "densities", …; "whole field" and "timing the sweep" for the timed runs, by run); `started` is told
+// the estimate before anything heavy runs; when the estimate exceeds `memoryLimit()`, fulfil throws
+// MemoryRefused and computes nothing.
 using Cancelled = sphx::Cancelled;
 struct Control {
   CancelCheck cancelled;
-  std::function<void(int done, int total)> progress;
+  ProgressSink progress;
+  std::function<void(const WorkEstimate&)> started;
+  std::function<MemoryLimit()> memoryLimit;
 };
 
 class Workbench {
@@ -94,12 +111,14 @@ class Workbench {
 
   // Throws Cancelled when control.cancelled() turns true; what was computed stays cached.
   Results fulfil(const Needs& needs, const Control& control = {});
+  // What fulfil(needs) would compute now (it samples and plans the grids, which fulfil reuses).
+  WorkEstimate estimate(const Needs& needs);
   WorkCounts counts() const;
 
  private:
   using SampleKey = std::tuple<std::size_t, double, std::uint64_t, ProbeSpec, std::size_t>;
   Study& studyFor(const StudyParams& p);
-  StudyResult runStudy(const StudyNeed& need, const std::function<void()>& step, const CancelCheck& cancelled);
+  StudyResult runStudy(const StudyNeed& need, const Control& control);
   std::map<SampleKey, std::unique_ptr<Study>> m_studies;
   StageCounts m_retired;  // counts of studies dropped from the cache
   int m_wholeFieldRuns = 0;

@@ -37,10 +37,12 @@ std::uint64_t neighbourSum(const std::vector<std::uint32_t>& nn) {
 
 // The whole field under `rule`, from the engine (every particle at once): usual SPH sums over the
 // neighbour lists its h search finds.
-WholeField engineField(const BucketTree& tree, const Polytrope& eos, const SmoothingRule& rule) {
-  if (const auto* fixed = std::get_if<FixedNeighbours>(&rule)) return wholeFieldFixedCount(tree, eos, fixed->count);
-  if (const auto* e = std::get_if<EtaRule>(&rule)) return wholeFieldEta(tree, eos, e->eta);
-  return wholeField(tree, eos, std::vector<double>(tree.size(), std::get<UniformH>(rule).h));
+WholeField engineField(const BucketTree& tree, const Polytrope& eos, const SmoothingRule& rule,
+                       const WorkControl& control) {
+  if (const auto* fixed = std::get_if<FixedNeighbours>(&rule))
+    return wholeFieldFixedCount(tree, eos, fixed->count, control);
+  if (const auto* e = std::get_if<EtaRule>(&rule)) return wholeFieldEta(tree, eos, e->eta, control);
+  return wholeField(tree, eos, std::vector<double>(tree.size(), std::get<UniformH>(rule).h), control);
 }
 
 void checkIds(const IdList& ids, std::size_t n) {
@@ -99,7 +101,7 @@ std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which
 
 template <SmoothingKernel K>
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,
-                               const SmoothingRule& rule, const IdList& probes) {
+                               const SmoothingRule& rule, const IdList& probes, const WorkControl& control) {
   checkIds(probes, particles.size());
   const NeighbourIndex& index = particles.index();
   const Positions& x = particles.positions();
@@ -114,7 +116,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   if (everyParticle && std::is_same_v<K, CubicSpline>) {
     checkSmoothingRule(rule, n);
     const BucketTree& tree = particles.buckets();
-    WholeField w = engineField(tree, eos, rule);
+    WholeField w = engineField(tree, eos, rule, control);
     out.h = std::move(w.h);
     out.rho = std::move(w.rho);
     out.neighbours = std::move(w.neighbours);
@@ -194,15 +196,15 @@ Positions monteCarloField(const ParticleSet& particles, const PlummerModel& mode
 }
 
 FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& modulus,
-                                double ratio) {
+                                double ratio, const WorkControl& control) {
   if (!(ratio > 0.0) || !std::isfinite(ratio)) throw std::invalid_argument("the kernel ratio k must be > 0");
   const std::size_t n = particles.size();
   checkSmoothingRule(modulus, n);
   const BucketTree& tree = particles.buckets();
-  WholeField mod = engineField(tree, eos, modulus);
+  WholeField mod = engineField(tree, eos, modulus, control);
   std::vector<double> hDir(mod.h);
   for (double& h : hDir) h *= ratio;
-  const WholeField dir = wholeField(tree, eos, std::move(hDir));
+  const WholeField dir = wholeField(tree, eos, std::move(hDir), control);
   FieldEstimate out;
   out.ids = allParticles(n);
   out.h = std::move(mod.h);
@@ -219,7 +221,7 @@ FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& e
 template std::vector<double> sphDensity<CubicSpline>(const ParticleSet&, const IdList&,
                                                      const std::vector<double>&);
 template FieldEstimate sphPressureField<CubicSpline>(const ParticleSet&, const Polytrope&,
-                                                     const SmoothingRule&, const IdList&);
+                                                     const SmoothingRule&, const IdList&, const WorkControl&);
 template Positions monteCarloField<CubicSpline>(const ParticleSet&, const PlummerModel&, const Polytrope&,
                                                 double, const Positions&);
 

@@ -216,45 +216,57 @@ ChunkRange chunkRange(std::size_t q, std::size_t nc) {
 // Gather form, any h per particle: each particle sums its own terms over its list.
 void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::Arrays& arrays, const PairLists& lists,
                   std::vector<double>& a, std::vector<double>& rho, std::vector<std::uint32_t>& count,
-                  std::vector<double>& gx, std::vector<double>& gy, std::vector<double>& gz) {
+                  std::vector<double>& gx, std::vector<double>& gy, std::vector<double>& gz,
+                  const WorkControl& control) {
   const cluster::Kernels& k = cluster::kernels();
   const std::size_t n = tree.size(), nc = tree.iClusters();
   const auto chunks = static_cast<std::ptrdiff_t>(lists.chunks());
   const double invPi = std::numbers::inv_pi;
+  CancelPoll density(control, "density", lists.chunks()), force(control, "force", lists.chunks());
+  LoopErrors errors;
 #pragma omp parallel
   {
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
-      const ChunkRange cr = chunkRange(static_cast<std::size_t>(q), nc);
-      for (std::size_t c = cr.lo; c < cr.hi; ++c) {
-        double sum[kI], cnt[kI];
-        k.density(arrays, c, lists.of(c), lists.count[c], sum, cnt);
-        for (std::size_t l = 0; l < kI && c * kI + l < n; ++l) {
-          const std::size_t s = c * kI + l;
-          const double ih = arrays.ih[s];
-          rho[s] = sum[l] * invPi * ih * ih * ih;  // eq. (4), self term included
-          a[s] = eos.pressureOverRhoSquared(rho[s]);
-          count[s] = static_cast<std::uint32_t>(cnt[l]) - 1;  // others: the particle itself is in its list
+      if (density.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        const ChunkRange cr = chunkRange(static_cast<std::size_t>(q), nc);
+        for (std::size_t c = cr.lo; c < cr.hi; ++c) {
+          double sum[kI], cnt[kI];
+          k.density(arrays, c, lists.of(c), lists.count[c], sum, cnt);
+          for (std::size_t l = 0; l < kI && c * kI + l < n; ++l) {
+            const std::size_t s = c * kI + l;
+            const double ih = arrays.ih[s];
+            rho[s] = sum[l] * invPi * ih * ih * ih;  // eq. (4), self term included
+            a[s] = eos.pressureOverRhoSquared(rho[s]);
+            count[s] = static_cast<std::uint32_t>(cnt[l]) - 1;  // others: the particle itself is in its list
+          }
         }
-      }
+      });
     }
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
-      const ChunkRange cr = chunkRange(static_cast<std::size_t>(q), nc);
-      for (std::size_t c = cr.lo; c < cr.hi; ++c) {
-        double g[kI][3];
-        k.force(arrays, c, lists.of(c), lists.count[c], g);
-        for (std::size_t l = 0; l < kI && c * kI + l < n; ++l) {
-          const std::size_t s = c * kI + l;
-          const double ih = arrays.ih[s];
-          const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
-          gx[s] = g[l][0] * scale;
-          gy[s] = g[l][1] * scale;
-          gz[s] = g[l][2] * scale;
+      if (force.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        const ChunkRange cr = chunkRange(static_cast<std::size_t>(q), nc);
+        for (std::size_t c = cr.lo; c < cr.hi; ++c) {
+          double g[kI][3];
+          k.force(arrays, c, lists.of(c), lists.count[c], g);
+          for (std::size_t l = 0; l < kI && c * kI + l < n; ++l) {
+            const std::size_t s = c * kI + l;
+            const double ih = arrays.ih[s];
+            const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
+            gx[s] = g[l][0] * scale;
+            gy[s] = g[l][1] * scale;
+            gz[s] = g[l][2] * scale;
+          }
         }
-      }
+      });
     }
   }
+  errors.rethrow();
+  density.finish();
+  force.finish();
 }
 
 // Symmetric form, one h for all: each pair once, added to both sides. The chunks are cut into `parts`
@@ -268,7 +280,7 @@ std::size_t partsFor(std::size_t padded) { return padded <= (std::size_t{1} << 1
 void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster::Arrays& arrays,
                      const PairLists& lists, std::vector<double>& a, std::vector<double>& rho,
                      std::vector<std::uint32_t>& count, std::vector<double>& gx, std::vector<double>& gy,
-                     std::vector<double>& gz) {
+                     std::vector<double>& gz, const WorkControl& control) {
   const cluster::Kernels& k = cluster::kernels();
   const std::size_t n = tree.size(), np = tree.padded(), nc = tree.iClusters(), chunks = lists.chunks();
   const std::size_t kParts = partsFor(np);
@@ -293,24 +305,29 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
   const double invPi = std::numbers::inv_pi;
   const double ih = arrays.ih[0];
   const auto parts = static_cast<std::ptrdiff_t>(kParts);
+  CancelPoll density(control, "density", kParts), force(control, "force", kParts);
+  LoopErrors errors;
 #pragma omp parallel
   {
 #pragma omp for schedule(dynamic, 1)
     for (std::ptrdiff_t pp = 0; pp < parts; ++pp) {
-      const auto p = static_cast<std::size_t>(pp);
-      double* jr = part(p, 0);  // zero from the allocation
-      double* jc = part(p, 1);
-      for (std::size_t q = cut[p]; q < cut[p + 1]; ++q) {
-        const ChunkRange cr = chunkRange(q, nc);
-        for (std::size_t c = cr.lo; c < cr.hi; ++c) {
-          double sum[kI], cnt[kI];
-          k.densitySym(arrays, c, lists.of(c), lists.count[c], jr, jc, sum, cnt);
-          for (std::size_t l = 0; l < kI; ++l) {
-            jr[c * kI + l] += sum[l];
-            jc[c * kI + l] += cnt[l];
+      if (density.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        const auto p = static_cast<std::size_t>(pp);
+        double* jr = part(p, 0);  // zero from the allocation
+        double* jc = part(p, 1);
+        for (std::size_t q = cut[p]; q < cut[p + 1]; ++q) {
+          const ChunkRange cr = chunkRange(q, nc);
+          for (std::size_t c = cr.lo; c < cr.hi; ++c) {
+            double sum[kI], cnt[kI];
+            k.densitySym(arrays, c, lists.of(c), lists.count[c], jr, jc, sum, cnt);
+            for (std::size_t l = 0; l < kI; ++l) {
+              jr[c * kI + l] += sum[l];
+              jc[c * kI + l] += cnt[l];
+            }
           }
         }
-      }
+      });
     }
 #pragma omp for schedule(static)
     for (std::size_t s = 0; s < n; ++s) {
@@ -325,25 +342,28 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
     }
 #pragma omp for schedule(dynamic, 1)
     for (std::ptrdiff_t pp = 0; pp < parts; ++pp) {
-      const auto p = static_cast<std::size_t>(pp);
-      double* fx = part(p, 0);
-      double* fy = part(p, 1);
-      double* fz = part(p, 2);
-      std::fill(fx, fx + np, 0.0);
-      std::fill(fy, fy + np, 0.0);
-      std::fill(fz, fz + np, 0.0);
-      for (std::size_t q = cut[p]; q < cut[p + 1]; ++q) {
-        const ChunkRange cr = chunkRange(q, nc);
-        for (std::size_t c = cr.lo; c < cr.hi; ++c) {
-          double g[kI][3];
-          k.forceSym(arrays, c, lists.of(c), lists.count[c], fx, fy, fz, g);
-          for (std::size_t l = 0; l < kI; ++l) {
-            fx[c * kI + l] += g[l][0];
-            fy[c * kI + l] += g[l][1];
-            fz[c * kI + l] += g[l][2];
+      if (force.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        const auto p = static_cast<std::size_t>(pp);
+        double* fx = part(p, 0);
+        double* fy = part(p, 1);
+        double* fz = part(p, 2);
+        std::fill(fx, fx + np, 0.0);
+        std::fill(fy, fy + np, 0.0);
+        std::fill(fz, fz + np, 0.0);
+        for (std::size_t q = cut[p]; q < cut[p + 1]; ++q) {
+          const ChunkRange cr = chunkRange(q, nc);
+          for (std::size_t c = cr.lo; c < cr.hi; ++c) {
+            double g[kI][3];
+            k.forceSym(arrays, c, lists.of(c), lists.count[c], fx, fy, fz, g);
+            for (std::size_t l = 0; l < kI; ++l) {
+              fx[c * kI + l] += g[l][0];
+              fy[c * kI + l] += g[l][1];
+              fz[c * kI + l] += g[l][2];
+            }
           }
         }
-      }
+      });
     }
     const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
 #pragma omp for schedule(static)
@@ -359,11 +379,15 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
       gz[s] = sz * scale;
     }
   }
+  errors.rethrow();
+  density.finish();
+  force.finish();
 }
 
 }  // namespace
 
-WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted) {
+WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted,
+                             const WorkControl& control) {
   const std::size_t n = tree.size(), np = tree.padded();
   std::vector<double> ih(np, 0.0), s2(np, 0.0), a(np, 0.0), rho(n), gx(n), gy(n), gz(n);
   std::vector<std::uint32_t> count(n);
@@ -387,22 +411,22 @@ WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const
         for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) h = std::max(h, hSorted[s]);
         return 2.0 * h;
       },
-      uniform);
+      uniform, control);
   if (uniform)
-    symmetricPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz);
+    symmetricPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control);
   else
-    gatherPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz);
+    gatherPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control);
   return fromCurveOrder(tree, hSorted, rho, count, gx, gy, gz);
 }
 
 }  // namespace engine
 
-WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h) {
+WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h, const WorkControl& control) {
   const std::size_t n = tree.size();
   if (h.size() != n) throw std::invalid_argument("wholeField: one h per particle is needed");
   std::vector<double> hs(n);
   for (std::size_t s = 0; s < n; ++s) hs[s] = h[tree.order()[s]];
-  WholeField out = engine::fieldInCurveOrder(tree, eos, hs);
+  WholeField out = engine::fieldInCurveOrder(tree, eos, hs, control);
   out.h = std::move(h);  // the caller's values, bit for bit
   return out;
 }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cluster_kernels.hpp"
+#include "sphx/cancel.hpp"
 #include "sphx/field_engine.hpp"
 
 namespace sphx::engine {
@@ -29,7 +30,8 @@ struct PairLists {
 // at least one pair inside a support (the kernels' prune).
 // half: only j-clusters at or after each i-cluster's own (the symmetric forms' lists).
 template <class Radius>
-PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, Radius&& radius, bool half = false) {
+PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, Radius&& radius, bool half = false,
+                         const WorkControl& control = {}) {
   PairLists out;
   const cluster::Kernels& k = cluster::kernels();
   const std::size_t nc = tree.iClusters();
@@ -40,47 +42,54 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   out.begin.resize(nc);
   out.count.resize(nc);
   const auto nChunks = static_cast<std::ptrdiff_t>(chunks);
+  CancelPoll poll(control, "pair lists", chunks);
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<std::uint32_t> ranges, near, clipped;
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
-      auto& dst = out.js[static_cast<std::size_t>(q)];
-      const std::size_t c0 = static_cast<std::size_t>(q) * PairLists::kChunk, c1 = std::min(nc, c0 + PairLists::kChunk);
-      BucketTree::Box box = tree.iBox(c0);
-      double reach = 0.0;
-      for (std::size_t c = c0; c < c1; ++c) {
-        box = BucketTree::merged(box, tree.iBox(c));
-        reach = std::max(reach, radius(c));
-      }
-      ranges.clear();
-      tree.jRangesNear(box, reach, ranges, half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U);
-      std::size_t lanes = 0;
-      for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
-      near.resize(lanes + cluster::kJ);
-      for (std::size_t c = c0; c < c1; ++c) {
-        const double r = radius(c);
-        const std::vector<std::uint32_t>* use = &ranges;
-        if (half) {
-          const auto own = static_cast<std::uint32_t>(c * cluster::kI / cluster::kJ);
-          clipped.clear();
-          for (std::size_t t = 0; t < ranges.size(); t += 2)
-            if (ranges[t + 1] > own) {
-              clipped.push_back(std::max(ranges[t], own));
-              clipped.push_back(ranges[t + 1]);
-            }
-          use = &clipped;
+      if (poll.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        auto& dst = out.js[static_cast<std::size_t>(q)];
+        const std::size_t c0 = static_cast<std::size_t>(q) * PairLists::kChunk, c1 = std::min(nc, c0 + PairLists::kChunk);
+        BucketTree::Box box = tree.iBox(c0);
+        double reach = 0.0;
+        for (std::size_t c = c0; c < c1; ++c) {
+          box = BucketTree::merged(box, tree.iBox(c));
+          reach = std::max(reach, radius(c));
         }
-        const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, r * r, use->data(),
-                                          use->size() / 2, near.data());
-        out.begin[c] = static_cast<std::uint32_t>(dst.size());
-        dst.resize(dst.size() + m);
-        const std::size_t kept = k.prune(arrays, c, near.data(), m, dst.data() + out.begin[c]);
-        dst.resize(out.begin[c] + kept);
-        out.count[c] = static_cast<std::uint32_t>(kept);
-      }
+        ranges.clear();
+        tree.jRangesNear(box, reach, ranges, half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U);
+        std::size_t lanes = 0;
+        for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
+        near.resize(lanes + cluster::kJ);
+        for (std::size_t c = c0; c < c1; ++c) {
+          const double r = radius(c);
+          const std::vector<std::uint32_t>* use = &ranges;
+          if (half) {
+            const auto own = static_cast<std::uint32_t>(c * cluster::kI / cluster::kJ);
+            clipped.clear();
+            for (std::size_t t = 0; t < ranges.size(); t += 2)
+              if (ranges[t + 1] > own) {
+                clipped.push_back(std::max(ranges[t], own));
+                clipped.push_back(ranges[t + 1]);
+              }
+            use = &clipped;
+          }
+          const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, r * r, use->data(),
+                                            use->size() / 2, near.data());
+          out.begin[c] = static_cast<std::uint32_t>(dst.size());
+          dst.resize(dst.size() + m);
+          const std::size_t kept = k.prune(arrays, c, near.data(), m, dst.data() + out.begin[c]);
+          dst.resize(out.begin[c] + kept);
+          out.count[c] = static_cast<std::uint32_t>(kept);
+        }
+      });
     }
   }
+  errors.rethrow();
+  poll.finish();
   return out;
 }
 
@@ -99,6 +108,7 @@ std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sor
 }
 
 // The engine's field from h in curve order (padded); the result in original order.
-WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted);
+WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted,
+                             const WorkControl& control = {});
 
 }  // namespace sphx::engine

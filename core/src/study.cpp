@@ -9,6 +9,8 @@
 #include <string>
 #include <tuple>
 
+#include <omp.h>
+
 #include "sphx/sampler.hpp"
 
 namespace sphx {
@@ -34,6 +36,7 @@ struct Stage {
     }
     return *value;
   }
+  bool fresh(const Key& k) const { return key && *key == k; }
 };
 
 void requirePositive(double v, const char* what) {
@@ -48,7 +51,8 @@ struct Study::Stages {
   PlummerModel model{0.25};
   Stage<std::tuple<std::size_t, double, std::uint64_t, double, std::uint64_t>, ParticleSet> particles;
   Stage<std::tuple<std::uint64_t, double, ProbeSpec>, ProbeSet> probes;
-  Stage<std::tuple<std::uint64_t, std::size_t>, SweepGeometry> geometry;
+  Stage<std::tuple<std::uint64_t, std::size_t>, HGrid> grid;
+  Stage<std::uint64_t, SweepGeometry> geometry;
   Stage<std::uint64_t, DensityTable> densities;
   Stage<std::tuple<std::uint64_t, double, double>, PressureTable> pressure;
   Stage<std::tuple<std::uint64_t, double, double, NeighbourWindow>, std::vector<ProbeCurves>> curves;
@@ -101,23 +105,66 @@ const ProbeSet& Study::probes() {
                               [&] { return selectProbes(ps.positions(), m_params.rc, m_params.probes); });
 }
 
-const SweepGeometry& Study::geometry() {
+const HGrid& Study::grid() {
   const ProbeSet& pr = probes();
-  return m_stages->geometry.get(std::make_tuple(m_stages->probes.generation, m_params.hValues), m_counts.geometry,
-                                [&] { return buildSweepGeometry(*m_stages->particles.value, pr.ids, m_params.hValues, m_cancel); });
+  return m_stages->grid.get(std::make_tuple(m_stages->probes.generation, m_params.hValues), m_counts.grid,
+                            [&] { return planSweepGrid(*m_stages->particles.value, pr.ids, m_params.hValues, m_control); });
+}
+
+SweepCost Study::cost() {
+  const HGrid& g = grid();
+  return sweepCost(m_stages->particles.value->size(), m_stages->probes.value->ids.size(), g, omp_get_max_threads());
+}
+
+SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
+  SweepCost c = cost();
+  const Stages& s = *m_stages;
+  // A stage runs when its key differs from the one it holds, and so does every stage after it; it
+  // allocates anew only where it holds nothing (a stage that runs again frees its value first).
+  const bool fresh[] = {
+      s.geometry.fresh(s.grid.generation), s.densities.fresh(s.geometry.generation),
+      s.pressure.fresh(std::make_tuple(s.densities.generation, m_params.gamma, m_params.K)),
+      s.curves.fresh(std::make_tuple(s.pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window)),
+      s.optima.fresh(std::make_tuple(s.curves.generation, m_params.optimum))};
+  const bool held[] = {s.geometry.value.has_value(), s.densities.value.has_value(), s.pressure.value.has_value(),
+                       s.curves.value.has_value(), s.optima.value.has_value()};
+  std::uint64_t added = 0;
+  bool stale = sampleStagesCounted, sampleRuns = false;
+  for (std::size_t i = 0; i < c.stages.size(); ++i) {
+    StageCost& st = c.stages[i];
+    stale = stale || !fresh[i];
+    const bool runs = stale && !(sampleStagesCounted && i < 2) && (throughOptima || i + 1 < c.stages.size());
+    sampleRuns = sampleRuns || (runs && i < 2);
+    if (!runs) st.seconds = 0.0;
+    if (!runs || held[i]) st.bytes = 0;
+    added += st.bytes;
+  }
+  // The particles exist already; the transient is needed while the neighbourhoods or the densities run.
+  c.particleBytes = 0;
+  if (!sampleRuns) c.transientBytes = 0;
+  c.peakBytes = added + c.transientBytes;
+  return c;
+}
+
+const SweepGeometry& Study::geometry() {
+  const HGrid& g = grid();
+  return m_stages->geometry.get(m_stages->grid.generation, m_counts.geometry, [&] {
+    if (m_memoryLimit) requireMemory("the sweep of " + describeSweep(cost()), cost().peakBytes, m_memoryLimit());
+    return buildSweepGeometry(*m_stages->particles.value, m_stages->probes.value->ids, g, m_control);
+  });
 }
 
 const DensityTable& Study::densities() {
   const SweepGeometry& g = geometry();
   return m_stages->densities.get(m_stages->geometry.generation, m_counts.densities,
-                                 [&] { return buildDensityTable(*m_stages->particles.value, g.grid, m_cancel); });
+                                 [&] { return buildDensityTable(*m_stages->particles.value, g.grid, m_control); });
 }
 
 const PressureTable& Study::pressure() {
   const DensityTable& d = densities();
   return m_stages->pressure.get(std::make_tuple(m_stages->densities.generation, m_params.gamma, m_params.K),
                                 m_counts.pressure,
-                                [&] { return buildPressureTable(d, Polytrope{m_params.gamma, m_params.K}); });
+                                [&] { return buildPressureTable(d, Polytrope{m_params.gamma, m_params.K}, m_control); });
 }
 
 SweepContext Study::context() {
@@ -133,14 +180,14 @@ const std::vector<ProbeCurves>& Study::curves() {
   const SweepContext c = context();
   return m_stages->curves.get(
       std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window),
-      m_counts.curves, [&] { return computeCurves(c, m_stages->model, m_params.optimum.window, m_cancel); });
+      m_counts.curves, [&] { return computeCurves(c, m_stages->model, m_params.optimum.window, m_control); });
 }
 
 const std::vector<ProbeOptima>& Study::optima() {
   const std::vector<ProbeCurves>& cv = curves();
   const SweepContext c = context();
   return m_stages->optima.get(std::make_tuple(m_stages->curves.generation, m_params.optimum), m_counts.optima,
-                              [&] { return findOptima(c, cv, m_params.optimum, m_cancel); });
+                              [&] { return findOptima(c, cv, m_params.optimum, m_control); });
 }
 
 namespace {

@@ -6,6 +6,8 @@
 // are unions of grid cells, so one histogram of moments per particle gives ρ_j at every grid value.
 // The slope uses d/dh [h⁻³ f(r/h)] = −h⁻⁴ (3f + v f'), also a cubic in v:
 //   3f + v f' = 3 − 15v²/2 + 9v³/2 (v < 1),  6 − 12v + 15v²/2 − 3v³/2 (1 ≤ v < 2).
+#include <omp.h>
+
 #include <bit>
 #include <algorithm>
 #include <cmath>
@@ -95,9 +97,9 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
 
 }  // namespace
 
-DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const CancelCheck& cancelled) {
-  CancelPoll poll(cancelled);
+DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const WorkControl& control) {
   const std::size_t n = particles.size();
+  CancelPoll poll(control, "densities", n);
   const std::size_t kCount = grid.size();
   const auto m = static_cast<std::size_t>(grid.perOctave());
   const std::vector<double>& b2 = grid.bounds2();
@@ -128,16 +130,34 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
   // away), so the tables are not zeroed first.
   t.lnRho.resize(t.layout.size());
   t.slope.resize(t.layout.size());
+  // Each thread's buffers, allocated here (an allocation failing inside the parallel region could not
+  // be reported). kCopies interleaved histograms, so consecutive distances in one bin do not wait on each
+  // other's stores; hist[b + 1]: bin b, hist[0]: below h_0.
+  struct Buffers {
+    std::vector<Moments> copies, hist;
+    std::vector<double> rho, lnRho, d2buf, rbuf;
+    std::vector<std::int32_t> guess;
+  };
+  std::vector<Buffers> buffers(static_cast<std::size_t>(omp_get_max_threads()));
+  for (Buffers& b : buffers) {
+    b.copies.resize(kCopies * (static_cast<std::size_t>(nb) + 1));  // + the overflow bin
+    b.hist.resize(static_cast<std::size_t>(nb));
+    b.rho.resize(kCount);
+    b.lnRho.resize(kCount);
+    b.d2buf.resize(n);
+    b.rbuf.resize(n);
+    b.guess.resize(n);
+  }
 #pragma omp parallel
   {
-    // kCopies interleaved histograms, so consecutive distances in one bin do not wait on each other's
-    // stores; hist[b + 1]: bin b, hist[0]: below h_0.
-    std::vector<Moments> copies(kCopies * (static_cast<std::size_t>(nb) + 1));  // + the overflow bin
-    std::vector<Moments> hist(static_cast<std::size_t>(nb));
-    std::vector<double> rho(kCount), lnRho(kCount);
-    std::vector<double> d2buf(n);
-    std::vector<double> rbuf(n);
-    std::vector<std::int32_t> guess(n);
+    Buffers& mine = buffers[static_cast<std::size_t>(omp_get_thread_num())];
+    std::vector<Moments>& copies = mine.copies;
+    std::vector<Moments>& hist = mine.hist;
+    std::vector<double>& rho = mine.rho;
+    std::vector<double>& lnRho = mine.lnRho;
+    std::vector<double>& d2buf = mine.d2buf;
+    std::vector<double>& rbuf = mine.rbuf;
+    std::vector<std::int32_t>& guess = mine.guess;
 #pragma omp for schedule(dynamic, 16)
     for (std::size_t j = 0; j < n; ++j) {
       if (poll.stop()) continue;  // an OpenMP loop cannot break: the rest is skipped

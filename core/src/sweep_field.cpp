@@ -30,15 +30,19 @@ std::string optimumFlagNames(std::uint32_t flags) {
   return s.empty() ? "ok" : s;
 }
 
-PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos) {
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control) {
   PressureTable t;
   t.layout = rho.layout;
   t.a.resize(t.layout.size());  // every entry is written below
   const std::size_t size = t.layout.size();
-  const std::size_t chunk = t.layout.n * kSweepBlock;  // one slab
+  constexpr std::size_t kChunk = std::size_t{1} << 16U;  // 512 KB of each table per iteration
+  CancelPoll poll(control, "pressure", (size + kChunk - 1) / kChunk);
 #pragma omp parallel for schedule(static)
-  for (std::size_t from = 0; from < size; from += chunk)
-    detail::scaledExp(&rho.lnRho[from], &t.a[from], std::min(chunk, size - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
+  for (std::size_t from = 0; from < size; from += kChunk) {
+    if (poll.stop()) continue;
+    detail::scaledExp(&rho.lnRho[from], &t.a[from], std::min(kChunk, size - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
+  }
+  poll.finish();
   return t;
 }
 
@@ -280,10 +284,12 @@ double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const Ta
 }  // namespace
 
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const NeighbourWindow& window,
-                                       const CancelCheck& cancelled) {
-  CancelPoll poll(cancelled);
+                                       const WorkControl& control) {
   const std::size_t probes = c.geometry.probes.size();
   const std::size_t total = c.geometry.grid.size();
+  const std::size_t blocks = (total + kSweepBlock - 1) / kSweepBlock;
+  // One unit per probe and block; a probe whose curve ends counts its remaining blocks at once.
+  CancelPoll poll(control, "curves", probes * blocks);
   const std::size_t n = c.particles.size();
   const TailShape shape = tailShape(c.eos.gamma);
   const double totalMass = c.particles.masses().sum();
@@ -292,17 +298,22 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
   std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0);
   std::vector<HInterval> win(probes);
   std::vector<char> done(probes, 0);
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<double> powR;
     std::size_t powFor = probes;  // the probe powR holds
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < probes; ++p) {
-      out[p].exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
-      win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry.probes[p], n, window);
-      ErrorCurve& cv = out[p].curve;
-      for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
-      cv.field.reserve(total);
+      errors.capture([&] {
+        out[p].exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
+        win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry.probes[p], n, window);
+        ErrorCurve& cv = out[p].curve;
+        for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
+        cv.nNgb.reserve(total);
+        cv.flags.reserve(total);
+        cv.field.reserve(total);
+      });
     }
     // Block by block, every probe in turn: a block's slab of P/ρ² stays in cache while all probes read it.
     // Each probe stays on one thread (round robin), so no block waits for the others: a probe's state is
@@ -311,60 +322,66 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
       const std::size_t count = std::min(kSweepBlock, total - k0);
 #pragma omp for schedule(static, 1) nowait
       for (std::size_t p = 0; p < probes; ++p) {
-        if (done[p] != 0 || poll.stop()) continue;
-        Vec3 fields[kSweepBlock];
-        fieldsOnGridBlock(c, p, k0, 0, count, fields);
-        ErrorCurve& cv = out[p].curve;
-        const double ne = out[p].exact.norm();
-        for (std::size_t l = 0; l < count; ++l) {
-          const std::size_t k = k0 + l;
-          const ErrorTerms t = decomposeError(out[p].exact, fields[l]);
-          cv.eR.push_back(t.eR);
-          cv.eMod.push_back(t.eMod);
-          cv.eDir.push_back(t.eDir);
-          cv.cosTheta.push_back(t.cosTheta);
-          cv.nNgb.push_back(c.geometry.probes[p].inside[k]);
-          cv.flags.push_back(t.flags);
-          cv.field.push_back(fields[l]);
-          cv.computed = k + 1;
+        if (done[p] != 0 || poll.stop() || errors.failed()) continue;
+        errors.capture([&] {
+          Vec3 fields[kSweepBlock];
+          fieldsOnGridBlock(c, p, k0, 0, count, fields);
+          ErrorCurve& cv = out[p].curve;
+          const double ne = out[p].exact.norm();
+          for (std::size_t l = 0; l < count; ++l) {
+            const std::size_t k = k0 + l;
+            const ErrorTerms t = decomposeError(out[p].exact, fields[l]);
+            cv.eR.push_back(t.eR);
+            cv.eMod.push_back(t.eMod);
+            cv.eDir.push_back(t.eDir);
+            cv.cosTheta.push_back(t.cosTheta);
+            cv.nNgb.push_back(c.geometry.probes[p].inside[k]);
+            cv.flags.push_back(t.flags);
+            cv.field.push_back(fields[l]);
+            cv.computed = k + 1;
+            const double h = c.geometry.grid.h(k);
+            if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
+            if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
+          }
+          const std::size_t k = cv.computed - 1;
           const double h = c.geometry.grid.h(k);
-          if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
-          if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
-        }
-        const std::size_t k = cv.computed - 1;
-        const double h = c.geometry.grid.h(k);
-        if (cv.computed < c.geometry.grid.mainSize()) continue;
-        if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
-          done[p] = 1;
-          continue;
-        }
-        // The last grid value is always checked; before it, a check waits for nextCheck.
-        const bool last = cv.computed == total;
-        if (!shape.usable || (h < nextCheck[p] && !last)) continue;
-        // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
-        // window that ends later (and that some h reaches), above the window's lowest value too.
-        double target = (1.0 - bestR[p]) * ne;
-        if (h < win[p].to && win[p].from < kInf) target = std::min(target, (1.0 - bestWindow[p]) * ne);
-        // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
-        if (!(target > 0.0) || cv.field.back().norm() > target) continue;
-        if (powFor != p) {
-          const ProbeNeighbourhood& nb = c.geometry.probes[p];
-          powR.resize(nb.lnR.size());
-          detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * c.eos.gamma, 1.0);
-          powFor = p;
-        }
-        const double u = tailBoundAt(c, p, k, shape, powR.data(), totalMass);
-        if (u <= target * (1.0 - 1e-12)) {
-          done[p] = 1;
-          cv.proven = true;
-          cv.tailBound = u;
-        } else {
-          // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
-          nextCheck[p] = h * std::pow(u / target, 0.5 / (3.0 * c.eos.gamma - 1.0));
-        }
+          if (cv.computed < c.geometry.grid.mainSize()) return;
+          const std::size_t left = blocks - 1 - k0 / kSweepBlock;
+          if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
+            done[p] = 1;
+            poll.advance(left);
+            return;
+          }
+          // The last grid value is always checked; before it, a check waits for nextCheck.
+          const bool last = cv.computed == total;
+          if (!shape.usable || (h < nextCheck[p] && !last)) return;
+          // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
+          // window that ends later (and that some h reaches), above the window's lowest value too.
+          double target = (1.0 - bestR[p]) * ne;
+          if (h < win[p].to && win[p].from < kInf) target = std::min(target, (1.0 - bestWindow[p]) * ne);
+          // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
+          if (!(target > 0.0) || cv.field.back().norm() > target) return;
+          if (powFor != p) {
+            const ProbeNeighbourhood& nb = c.geometry.probes[p];
+            powR.resize(nb.lnR.size());
+            detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * c.eos.gamma, 1.0);
+            powFor = p;
+          }
+          const double u = tailBoundAt(c, p, k, shape, powR.data(), totalMass);
+          if (u <= target * (1.0 - 1e-12)) {
+            done[p] = 1;
+            poll.advance(left);
+            cv.proven = true;
+            cv.tailBound = u;
+          } else {
+            // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
+            nextCheck[p] = h * std::pow(u / target, 0.5 / (3.0 * c.eos.gamma - 1.0));
+          }
+        });
       }
     }
   }
+  errors.rethrow();
   poll.finish();
   return out;
 }

@@ -1,5 +1,6 @@
 // The h grid and each probe's sorted neighbourhood.
 #include <algorithm>
+#include <limits>
 #include <bit>
 #include <cstdint>
 #include <utility>
@@ -41,63 +42,63 @@ std::size_t HGrid::cellOf(double h) const noexcept {
 
 namespace {
 
-// h for `count` others from a probe's sorted distances to the others (count clamped to what exists).
-double hForCount(const std::vector<double>& sortedR, std::size_t count) {
-  count = std::clamp<std::size_t>(count, 1, sortedR.size() - 1);
-  return hForNeighbourCount(sortedR[count - 1], sortedR[count]);
-}
-
-}  // namespace
-
-SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
-                                 const CancelCheck& cancelled) {
-  CancelPoll poll(cancelled);
-  const std::size_t n = particles.size();
+void checkSweepInput(std::size_t n, const IdList& probes, std::size_t hValues) {
   if (n < 3) throw std::invalid_argument("an h sweep needs at least 3 particles");
   if (hValues < 2) throw std::invalid_argument("an h sweep needs at least 2 values of h");
   if (probes.empty()) throw std::invalid_argument("an h sweep needs at least one probe");
   for (const ParticleId id : probes)
     if (id >= n) throw std::invalid_argument("probe id " + std::to_string(id) + " is out of range");
-  const Positions& x = particles.positions();
+}
 
-  // Every probe's distances to every other particle, sorted: the grid's ends come from them.
-  SweepGeometry g;
-  g.probes.resize(probes.size());
-  std::vector<double> hLow(probes.size()), hHalf(probes.size()), hAll(probes.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::size_t p = 0; p < probes.size(); ++p) {
-    if (poll.stop()) continue;
-    ProbeNeighbourhood& nb = g.probes[p];
-    nb.id = probes[p];
-    const Vec3 xi = x.col(nb.id);
-    std::vector<std::uint64_t> key;
-    std::vector<ParticleId> id;
-    key.reserve(n - 1);
-    id.reserve(n - 1);
-    for (std::size_t j = 0; j < n; ++j) {
-      if (j == nb.id) continue;
-      const double dx = xi.x() - x(0, static_cast<Eigen::Index>(j));
-      const double dy = xi.y() - x(1, static_cast<Eigen::Index>(j));
-      const double dz = xi.z() - x(2, static_cast<Eigen::Index>(j));
-      // the order a kd-tree uses, so N_n agrees bit for bit
-      key.push_back(std::bit_cast<std::uint64_t>(dx * dx + dy * dy + dz * dz));
-      id.push_back(static_cast<ParticleId>(j));
-    }
-    detail::sortByKey(key, id);  // by d², then by id
-    nb.j = std::move(id);
-    nb.d2.resize(key.size());
-    nb.r.resize(key.size());
-    for (std::size_t q = 0; q < key.size(); ++q) {
-      nb.d2[q] = std::bit_cast<double>(key[q]);
-      nb.r[q] = std::sqrt(nb.d2[q]);
-    }
-    // Just below the first (non-coincident) neighbour's entry: no neighbour there, E_r = 1.
-    for (std::size_t q = 0; q < nb.r.size() && !(hLow[p] > 0.0); ++q) hLow[p] = 0.99 * 0.5 * nb.r[q];
-    hHalf[p] = hForCount(nb.r, n / 2);
-    // Every other particle inside 2h, and four doublings more: where |e| is small (far out) the tail bound
-    // holds only once |a| has fallen well below it.
-    hAll[p] = 16.0 * 0.5 * nb.r.back();
+// |x_i − x_j|² for every j ≠ i, in particle order.
+void distancesToOthers(const Positions& x, ParticleId i, std::vector<double>& d2) {
+  const Vec3 xi = x.col(i);
+  d2.clear();
+  for (Eigen::Index j = 0; j < x.cols(); ++j) {
+    if (static_cast<ParticleId>(j) == i) continue;
+    const double dx = xi.x() - x(0, j), dy = xi.y() - x(1, j), dz = xi.z() - x(2, j);
+    d2.push_back(dx * dx + dy * dy + dz * dz);
   }
+}
+
+}  // namespace
+
+HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+                    const WorkControl& control) {
+  const std::size_t n = particles.size();
+  checkSweepInput(n, probes, hValues);
+  CancelPoll poll(control, "planning the h grid", probes.size());
+  // Per probe, from its distances to the others: just below the first (non-coincident) neighbour's
+  // entry (no neighbour there, E_r = 1); the h for 50 % of N; and every other particle inside 2h, and
+  // four doublings more (where |e| is small, far out, the tail bound holds only once |a| has fallen well
+  // below it). Order statistics, so O(N) per probe and no neighbourhood is kept.
+  std::vector<double> hLow(probes.size()), hHalf(probes.size()), hAll(probes.size());
+  const std::size_t count = std::clamp<std::size_t>(n / 2, 1, n - 2);  // as hForCount's clamp to N − 1 others
+  LoopErrors errors;
+#pragma omp parallel
+  {
+    std::vector<double> d2;
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t p = 0; p < probes.size(); ++p) {
+      if (poll.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        d2.reserve(n - 1);
+        distancesToOthers(particles.positions(), probes[p], d2);
+        double nearest = std::numeric_limits<double>::infinity(), farthest = 0.0;
+        for (const double v : d2) {
+          if (v > 0.0 && v < nearest) nearest = v;
+          farthest = std::max(farthest, v);
+        }
+        hLow[p] = nearest < std::numeric_limits<double>::infinity() ? 0.99 * 0.5 * std::sqrt(nearest) : 0.0;
+        const auto kth = d2.begin() + static_cast<std::ptrdiff_t>(count - 1);
+        std::nth_element(d2.begin(), kth, d2.end());
+        const double below = *kth, above = *std::min_element(kth + 1, d2.end());
+        hHalf[p] = hForNeighbourCount(std::sqrt(below), std::sqrt(above));
+        hAll[p] = 16.0 * 0.5 * std::sqrt(farthest);
+      });
+    }
+  }
+  errors.rethrow();
   poll.finish();
   const double h0 = *std::min_element(hLow.begin(), hLow.end());
   const double hHi = std::max(*std::max_element(hHalf.begin(), hHalf.end()), h0 * 1.0001);
@@ -106,39 +107,87 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
   // m values per doubling, so that hValues values span [h0, hHi].
   const int m = std::max(1, static_cast<int>(std::lround(static_cast<double>(hValues - 1) / std::log2(hHi / h0))));
   const auto total = std::max(hValues, static_cast<std::size_t>(std::ceil(m * std::log2(hTop / h0))) + 2);
-  g.grid = HGrid(h0, m, hValues, total);
+  return HGrid(h0, m, hValues, total);
+}
 
-  const std::vector<double>& b2 = g.grid.bounds2();
-  const double support2 = b2[total - 1 + static_cast<std::size_t>(m)];
-  for (ProbeNeighbourhood& nb : g.probes) {
-    const auto keep = static_cast<std::size_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), support2) - nb.d2.begin());
-    nb.j.resize(keep);
-    nb.d2.resize(keep);
-    nb.r.resize(keep);
-    nb.mux.resize(keep);
-    nb.muy.resize(keep);
-    nb.muz.resize(keep);
-    nb.lnR.resize(keep);
-    detail::logOf(nb.r.data(), nb.lnR.data(), keep);
-    const Vec3 xi = x.col(nb.id);
-    for (std::size_t q = 0; q < keep; ++q) {
-      const Vec3 mu = nb.r[q] > 0.0 ? Vec3((particles.masses()[nb.j[q]] / nb.r[q]) * (xi - x.col(nb.j[q])))
-                                    : Vec3::Zero();
-      nb.mux[q] = mu.x();
-      nb.muy[q] = mu.y();
-      nb.muz[q] = mu.z();
-    }
-    nb.inside.resize(total);
-    nb.core.resize(total);
-    for (std::size_t k = 0, q = 0, c = 0; k < total; ++k) {
-      const double s2 = b2[k + static_cast<std::size_t>(m)];  // (2 h_k)²
-      while (q < keep && nb.d2[q] < s2) ++q;
-      while (c < keep && nb.d2[c] < b2[k]) ++c;
-      nb.inside[k] = static_cast<std::uint32_t>(q);
-      nb.core[k] = static_cast<std::uint32_t>(c);
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, const HGrid& grid,
+                                 const WorkControl& control) {
+  const std::size_t n = particles.size();
+  checkSweepInput(n, probes, grid.mainSize());
+  CancelPoll poll(control, "neighbourhoods", probes.size());
+  const Positions& x = particles.positions();
+  const std::size_t total = grid.size();
+  const auto m = static_cast<std::size_t>(grid.perOctave());
+  const std::vector<double>& b2 = grid.bounds2();
+  const double support2 = b2[total - 1 + m];
+
+  // Every probe's distances to every other particle within the largest support, sorted.
+  SweepGeometry g;
+  g.grid = grid;
+  g.probes.resize(probes.size());
+  LoopErrors errors;
+#pragma omp parallel
+  {
+    std::vector<double> d2;
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t p = 0; p < probes.size(); ++p) {
+      if (poll.stop() || errors.failed()) continue;
+      errors.capture([&] {
+        ProbeNeighbourhood& nb = g.probes[p];
+        nb.id = probes[p];
+        distancesToOthers(x, nb.id, d2);
+        std::vector<std::uint64_t> key;
+        std::vector<ParticleId> id;
+        key.reserve(n - 1);
+        id.reserve(n - 1);
+        for (std::size_t q = 0; q < d2.size(); ++q) {
+          if (!(d2[q] < support2)) continue;
+          // the order a kd-tree uses, so N_n agrees bit for bit
+          key.push_back(std::bit_cast<std::uint64_t>(d2[q]));
+          id.push_back(static_cast<ParticleId>(q < nb.id ? q : q + 1));
+        }
+        detail::sortByKey(key, id);  // by d², then by id
+        const std::size_t keep = key.size();
+        nb.j = std::move(id);
+        nb.d2.resize(keep);
+        nb.r.resize(keep);
+        for (std::size_t q = 0; q < keep; ++q) {
+          nb.d2[q] = std::bit_cast<double>(key[q]);
+          nb.r[q] = std::sqrt(nb.d2[q]);
+        }
+        nb.mux.resize(keep);
+        nb.muy.resize(keep);
+        nb.muz.resize(keep);
+        nb.lnR.resize(keep);
+        detail::logOf(nb.r.data(), nb.lnR.data(), keep);
+        const Vec3 xi = x.col(nb.id);
+        for (std::size_t q = 0; q < keep; ++q) {
+          const Vec3 mu = nb.r[q] > 0.0 ? Vec3((particles.masses()[nb.j[q]] / nb.r[q]) * (xi - x.col(nb.j[q])))
+                                        : Vec3::Zero();
+          nb.mux[q] = mu.x();
+          nb.muy[q] = mu.y();
+          nb.muz[q] = mu.z();
+        }
+        nb.inside.resize(total);
+        nb.core.resize(total);
+        for (std::size_t k = 0, q = 0, c = 0; k < total; ++k) {
+          const double s2 = b2[k + m];  // (2 h_k)²
+          while (q < keep && nb.d2[q] < s2) ++q;
+          while (c < keep && nb.d2[c] < b2[k]) ++c;
+          nb.inside[k] = static_cast<std::uint32_t>(q);
+          nb.core[k] = static_cast<std::uint32_t>(c);
+        }
+      });
     }
   }
+  errors.rethrow();
+  poll.finish();
   return g;
+}
+
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+                                 const WorkControl& control) {
+  return buildSweepGeometry(particles, probes, planSweepGrid(particles, probes, hValues, control), control);
 }
 
 HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const NeighbourWindow& w) {

@@ -321,57 +321,61 @@ ModulusChoice parseModulusChoice(const std::string& name) {
 }
 
 std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
-                                    const OptimumOptions& options, const CancelCheck& cancelled) {
-  CancelPoll poll(cancelled);
+                                    const OptimumOptions& options, const WorkControl& control) {
+  CancelPoll poll(control, "optima", curves.size());
   std::vector<ProbeOptima> out(curves.size());
+  LoopErrors errors;
 #pragma omp parallel
   {
   detail::CellTerms cells[2];  // reused by each of this thread's probes
 #pragma omp for schedule(dynamic, 1)
   for (std::size_t p = 0; p < curves.size(); ++p) {
-    if (poll.stop()) continue;
-    const ProbeCurves& pc = curves[p];
-    ProbeOptima& o = out[p];
-    const ErrorCurve& cv = pc.curve;
-    const bool defined = pc.exact.norm() > 0.0 && cv.computed > 0 &&
-                         std::any_of(cv.eR.begin(), cv.eR.begin() + static_cast<std::ptrdiff_t>(cv.computed),
-                                     [](double e) { return !std::isnan(e); });
-    if (!defined) {
-      o.byEr = o.byEmod = o.globalEr = o.globalEmod = undefinedOptimum(pc);
-      continue;
-    }
-    ProbeSearch search(c, p, pc, cells);
-    for (const double h : search.crossings()) {
-      const ErrorTerms t = decomposeError(pc.exact, search.eval(h));
-      o.crossings.push_back({h, sweepNeighbours(c.geometry, p, h), t.eR, t.eDir});
-    }
-    o.globalEr = optimumAt(search, c, p, pc, search.minimise(Objective::Er, search.low(), search.high()));
-    o.globalEmod =
-        modulusOptimum(search, c, p, pc, o.crossings, options.modulus, search.low(), search.high(), o.globalEr);
-    if (options.window.whole()) {
-      o.byEr = o.globalEr;
-      o.byEmod = o.globalEmod;
-      continue;
-    }
-    const HInterval w = windowInterval(c.geometry.probes[p], c.particles.size(), options.window);
-    const double lo = std::max(search.low(), w.from), hi = std::min(search.high(), w.to);
-    if (!(lo <= hi)) {  // no h evaluated has N_n in the window (it needs more neighbours than exist, or none)
-      o.byEr = o.byEmod = undefinedOptimum(pc);
-      o.byEr.flags |= kOptimumOutsideWindow;
-      o.byEmod.flags |= kOptimumOutsideWindow;
-      continue;
-    }
-    // A global optimum inside the window is the window's: no second search (one clipped to the window could
-    // settle in another local minimum). The E_mod choice is then relative to the same E_r optimum.
-    const bool erInside = w.contains(o.globalEr.h);
-    o.byEr = erInside ? o.globalEr : optimumAt(search, c, p, pc, search.minimise(Objective::Er, lo, hi));
-    o.byEmod = erInside && w.contains(o.globalEmod.h)
-                   ? o.globalEmod
-                   : modulusOptimum(search, c, p, pc, o.crossings, options.modulus, lo, hi, o.byEr);
-    if (!w.contains(o.globalEr.h)) o.byEr.flags |= kOptimumOutsideWindow;
-    if (!w.contains(o.globalEmod.h)) o.byEmod.flags |= kOptimumOutsideWindow;
+    if (poll.stop() || errors.failed()) continue;
+    errors.capture([&] {
+      const ProbeCurves& pc = curves[p];
+      ProbeOptima& o = out[p];
+      const ErrorCurve& cv = pc.curve;
+      const bool defined = pc.exact.norm() > 0.0 && cv.computed > 0 &&
+                           std::any_of(cv.eR.begin(), cv.eR.begin() + static_cast<std::ptrdiff_t>(cv.computed),
+                                       [](double e) { return !std::isnan(e); });
+      if (!defined) {
+        o.byEr = o.byEmod = o.globalEr = o.globalEmod = undefinedOptimum(pc);
+        return;
+      }
+      ProbeSearch search(c, p, pc, cells);
+      for (const double h : search.crossings()) {
+        const ErrorTerms t = decomposeError(pc.exact, search.eval(h));
+        o.crossings.push_back({h, sweepNeighbours(c.geometry, p, h), t.eR, t.eDir});
+      }
+      o.globalEr = optimumAt(search, c, p, pc, search.minimise(Objective::Er, search.low(), search.high()));
+      o.globalEmod =
+          modulusOptimum(search, c, p, pc, o.crossings, options.modulus, search.low(), search.high(), o.globalEr);
+      if (options.window.whole()) {
+        o.byEr = o.globalEr;
+        o.byEmod = o.globalEmod;
+        return;
+      }
+      const HInterval w = windowInterval(c.geometry.probes[p], c.particles.size(), options.window);
+      const double lo = std::max(search.low(), w.from), hi = std::min(search.high(), w.to);
+      if (!(lo <= hi)) {  // no h evaluated has N_n in the window (it needs more neighbours than exist, or none)
+        o.byEr = o.byEmod = undefinedOptimum(pc);
+        o.byEr.flags |= kOptimumOutsideWindow;
+        o.byEmod.flags |= kOptimumOutsideWindow;
+        return;
+      }
+      // A global optimum inside the window is the window's: no second search (one clipped to the window could
+      // settle in another local minimum). The E_mod choice is then relative to the same E_r optimum.
+      const bool erInside = w.contains(o.globalEr.h);
+      o.byEr = erInside ? o.globalEr : optimumAt(search, c, p, pc, search.minimise(Objective::Er, lo, hi));
+      o.byEmod = erInside && w.contains(o.globalEmod.h)
+                     ? o.globalEmod
+                     : modulusOptimum(search, c, p, pc, o.crossings, options.modulus, lo, hi, o.byEr);
+      if (!w.contains(o.globalEr.h)) o.byEr.flags |= kOptimumOutsideWindow;
+      if (!w.contains(o.globalEmod.h)) o.byEmod.flags |= kOptimumOutsideWindow;
+    });
   }
   }
+  errors.rethrow();
   poll.finish();
   return out;
 }

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <vector>
 
+#include "sphx/cancel.hpp"
 #include "sphx/eos.hpp"
 #include "sphx/field_engine.hpp"
 #include "sphx/kernel.hpp"
@@ -64,10 +65,10 @@ struct FieldEstimate {
 // where every ρ is the SPH density of eq. (4) with that particle's own h. Only the probes and their
 // neighbours get a density; nothing else is computed. With every particle as a probe (0 … N−1 in order)
 // it runs the whole-field engine instead. Throws std::invalid_argument for ids ≥ N or a
-// rule that does not fit N.
+// rule that does not fit N. The engine polls `control` (sphx/field_engine.hpp).
 template <SmoothingKernel K = CubicSpline>
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,
-                               const SmoothingRule& rule, const IdList& probes);
+                               const SmoothingRule& rule, const IdList& probes, const WorkControl& control = {});
 
 // The double kernel's vector: the modulus of `modulus`, the direction of `direction` (0 if that is 0).
 inline Vec3 combineDoubleKernel(const Vec3& modulus, const Vec3& direction) {
@@ -80,7 +81,7 @@ inline Vec3 combineDoubleKernel(const Vec3& modulus, const Vec3& direction) {
 // recomputed at h_dir too). `h` holds h_mod and `neighbours` N_n at h_mod. Throws like sphPressureField,
 // and for ratio ≤ 0.
 FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& modulus,
-                                double ratio);
+                                double ratio, const WorkControl& control = {});
 
 // eq. (14), the Monte-Carlo estimate at arbitrary points: Σ_i m_i ∇P(r_i)/ρ(r_i)² W(r − r_i, h), with
 // the exact ρ and ∇P of the model at the particles (the paper's 1/N is m_i for M = 1).

@@ -5,12 +5,14 @@
 //   → curves(r_c, γ, window) → optima(window, E_mod choice) → double kernel(k, modulus rule)
 // Moving γ re-samples nothing, searches no neighbours and recomputes no density; moving k redoes no
 // optimum search. The stage counters say what ran, for tests and for the GUI's status bar.
+#include <functional>
 #include <memory>
 #include <optional>
 #include <variant>
 #include <vector>
 
 #include "sphx/cancel.hpp"
+#include "sphx/cost.hpp"
 #include "sphx/probes.hpp"
 #include "sphx/sweep.hpp"
 
@@ -44,7 +46,7 @@ struct StudyParams {
 };
 
 struct StageCounts {
-  int particles = 0, probes = 0, geometry = 0, densities = 0, pressure = 0, curves = 0, optima = 0,
+  int particles = 0, probes = 0, grid = 0, geometry = 0, densities = 0, pressure = 0, curves = 0, optima = 0,
       doubleKernel = 0;
 };
 
@@ -65,6 +67,14 @@ class Study {
   const PlummerModel& model() const noexcept;
   const ParticleSet& particles();
   const ProbeSet& probes();
+  // The h grid, planned in O(N) memory before any neighbourhood is kept (planSweepGrid).
+  const HGrid& grid();
+  // The sweep's cost through the optima, from the planned grid, on omp_get_max_threads() threads.
+  SweepCost cost();
+  // The cost of what optima() (curves() when throughOptima is false) would compute now: stages that are
+  // cached count nothing, stages that replace a value count no memory. sampleStagesCounted: an earlier
+  // estimate already counts this study's neighbourhoods and densities (so they are not counted again).
+  SweepCost pendingCost(bool throughOptima = true, bool sampleStagesCounted = false);
   const SweepGeometry& geometry();
   const DensityTable& densities();
   const PressureTable& pressure();
@@ -75,16 +85,22 @@ class Study {
   Vec3 fieldAt(std::size_t p, double h);
 
   const StageCounts& counts() const noexcept { return m_counts; }
-  // Polled by the long stages (geometry, densities, curves, optima): when it says yes the running
-  // stage throws Cancelled and keeps nothing, and the stages before it stay cached.
-  void setCancelCheck(CancelCheck check) { m_cancel = std::move(check); }
+  // Polled by the long stages (geometry, densities, pressure, curves, optima): when it says cancel the
+  // running stage throws Cancelled and keeps nothing, and the stages before it stay cached; its
+  // progress sink hears each stage's name and fraction.
+  void setControl(WorkControl control) { m_control = std::move(control); }
+  void setCancelCheck(CancelCheck check) { m_control.cancelled = std::move(check); }
+  // Asked before the geometry stage allocates: when the sweep's estimated peak (cost()) exceeds the
+  // limit, the stage throws MemoryRefused and nothing large is allocated. None by default.
+  void setMemoryLimit(std::function<MemoryLimit()> limit) { m_memoryLimit = std::move(limit); }
 
  private:
   struct Stages;
   SweepContext context();
   StudyParams m_params;
   StageCounts m_counts;
-  CancelCheck m_cancel;
+  WorkControl m_control;
+  std::function<MemoryLimit()> m_memoryLimit;
   std::unique_ptr<Stages> m_stages;
 };
 

@@ -75,9 +75,16 @@ struct SweepGeometry {
 // particle lies inside the support of every probe (the extension where optima at very large h are found;
 // the curves stop earlier, where the tail bound proves that E_r cannot fall lower). Every probe keeps all
 // the other particles. Throws for N < 3 or hValues < 2.
-// `cancelled` (here and below) is polled per iteration; when it says yes the function throws Cancelled.
+// `control` (here and below) is polled per iteration; when it says cancel the function throws Cancelled.
+//
+// planSweepGrid finds the grid alone, in O(N) memory (what a cost estimate needs before anything large
+// is allocated); buildSweepGeometry(…, grid) then sorts each probe's neighbourhood.
+HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+                    const WorkControl& control = {});
+SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, const HGrid& grid,
+                                 const WorkControl& control = {});
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
-                                 const CancelCheck& cancelled = {});
+                                 const WorkControl& control = {});
 
 // Grid values are handled in blocks of kSweepBlock (one 8-lane vector of doubles). A table over
 // (grid value k, particle j) stores each block of grid values as its own slab, particle after particle:
@@ -104,7 +111,7 @@ struct DensityTable {
   double lnRhoAt(std::size_t kk, std::size_t j) const noexcept { return lnRho[layout.index(kk, j)]; }
   double slopeAt(std::size_t kk, std::size_t j) const noexcept { return slope[layout.index(kk, j)]; }
 };
-DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const CancelCheck& cancelled = {});
+DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const WorkControl& control = {});
 
 // A = P/ρ² = K ρ_j(h_k)^(γ−2) at every (k, j), laid out like DensityTable.
 struct PressureTable {
@@ -112,7 +119,7 @@ struct PressureTable {
   HugeVector<double> a;
   double at(std::size_t k, std::size_t j) const noexcept { return a[layout.index(k, j)]; }
 };
-PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos);
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control = {});
 
 // Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
@@ -211,7 +218,7 @@ std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
 // The curves of every probe, at least over the main grid and then on until the tail bound holds for the
 // lowest E_r so far, globally and (if the window ends later) within the window.
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model,
-                                       const NeighbourWindow& window = {}, const CancelCheck& cancelled = {});
+                                       const NeighbourWindow& window = {}, const WorkControl& control = {});
 
 // A crossing of |a(h)| = |e|: E_mod = 0 there and E_r = E_dir.
 struct Crossing {
@@ -231,7 +238,7 @@ struct ProbeOptima {
 // where a probe has few neighbours every interval between events (a neighbour entering the support or
 // crossing h) is sampled. E_r to better than 1e-6 relative in h. Crossings by bracketing roots.
 std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<ProbeCurves>& curves,
-                                    const OptimumOptions& options = {}, const CancelCheck& cancelled = {});
+                                    const OptimumOptions& options = {}, const WorkControl& control = {});
 
 // The double-kernel estimate at probe p: the modulus of eq. (3) at hMod, the direction at hDir.
 struct DoubleKernelEstimate {
