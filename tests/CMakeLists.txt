@@ -17,6 +17,7 @@ add_executable(sphx_core_tests
   core/test_probes.cpp
   core/test_stability.cpp
   core/test_bias.cpp
+  core/test_cost.cpp
 )
 target_include_directories(sphx_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sphx_core_tests PRIVATE sphx_core GTest::gtest_main)

@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "csv.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "sphx/estimators.hpp"
 #include "sphx/sampler.hpp"
 #include "sphx/stats.hpp"
@@ -24,13 +25,17 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// `meter` (if any) hears "timed runs" after each run, and shows which run is going on.
 template <class F>
-std::vector<double> timeRuns(int repeat, F&& run) {
+std::vector<double> timeRuns(int repeat, F&& run, ProgressMeter* meter = nullptr) {
   std::vector<double> t;
+  const ProgressSink sink = meter != nullptr ? meter->sink() : ProgressSink{};
   for (int i = 0; i < repeat; ++i) {
+    if (meter != nullptr) meter->setContext("run " + std::to_string(i + 1) + " of " + std::to_string(repeat));
     const auto t0 = Clock::now();
     run(i);
     t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    if (sink) sink("timed runs", (i + 1.0) / repeat);
   }
   return t;
 }
@@ -133,7 +138,8 @@ void benchField(const BenchArgs& a) {
   const IdList all = allParticles(ps.size());
   Report r{"field", ps.size(), 0, {}, {{"h", a.h}}};
   FieldEstimate f;
-  r.times = timeRuns(a.repeat, [&](int) { f = sphPressureField(ps, Polytrope{a.gamma}, UniformH{a.h}, all); });
+  ProgressMeter meter("sphx bench field", a.quiet);
+  r.times = timeRuns(a.repeat, [&](int) { f = sphPressureField(ps, Polytrope{a.gamma}, UniformH{a.h}, all); }, &meter);
   for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);  // density and force passes
   r.extra.push_back({"mean_neighbours", r.pairs / 2.0 / static_cast<double>(ps.size()) - 1.0});
   print(r);
@@ -147,15 +153,22 @@ void benchEta(const BenchArgs& a) {
   const Eigen::VectorXd m = Eigen::VectorXd::Constant(x.cols(), 1.0 / static_cast<double>(x.cols()));
   Report r{"eta", static_cast<std::size_t>(x.cols()), 0, {}, {{"eta", a.eta}}};
   std::vector<double> h;
-  const std::vector<double> hTimes = timeRuns(a.repeat, [&](int) {
-    const BucketTree tree(x, m);
-    h = etaRuleH(tree, a.eta);
-  });
+  ProgressMeter meter("sphx bench eta", a.quiet);
+  const std::vector<double> hTimes = timeRuns(
+      a.repeat,
+      [&](int) {
+        const BucketTree tree(x, m);
+        h = etaRuleH(tree, a.eta);
+      },
+      &meter);
   FieldEstimate f;
-  r.times = timeRuns(a.repeat, [&](int) {
-    const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
-    f = sphPressureField(ps, Polytrope{a.gamma}, EtaRule{a.eta}, allParticles(ps.size()));
-  });
+  r.times = timeRuns(
+      a.repeat,
+      [&](int) {
+        const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
+        f = sphPressureField(ps, Polytrope{a.gamma}, EtaRule{a.eta}, allParticles(ps.size()));
+      },
+      &meter);
   for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);
   r.extra.push_back({"mean_neighbours", r.pairs / 2.0 / static_cast<double>(x.cols()) - 1.0});
   r.extra.push_back({"h_median_s", median(hTimes)});
@@ -172,11 +185,18 @@ void benchSweep(const BenchArgs& a) {
   p.hValues = a.hValues;
   Report r{"sweep", static_cast<std::size_t>(x.cols()), 0, {}, {}};
   std::unique_ptr<Study> study;
-  r.times = timeRuns(a.repeat, [&](int) {
-    study = std::make_unique<Study>(p);
-    study->setParticles(x);
-    study->optima();
-  });
+  // The sweep reports its stages as sphx sweep does (--quiet: no sink at all), so the timings show
+  // what progress costs.
+  ProgressMeter meter("sphx bench sweep", a.quiet);
+  r.times = timeRuns(
+      a.repeat,
+      [&](int) {
+        study = std::make_unique<Study>(p);
+        study->setParticles(x);
+        study->setControl(WorkControl{{}, meter.sink()});
+        study->optima();
+      },
+      &meter);
   // Re-γ: alternate between two exponents so each run really changes γ.
   StudyParams q = p;
   const std::vector<double> regamma = timeRuns(a.repeat, [&](int i) {
@@ -202,11 +222,16 @@ void benchUsual(const BenchArgs& a) {
   const auto n = static_cast<std::size_t>(a.n);
   const Positions x = samplePlummer(PlummerModel(a.rc), n, a.seed);
   Report r{"usual", n, 0, {}, {{"neighbours", static_cast<double>(a.neighbours)}}};
-  r.times = timeRuns(a.repeat, [&](int) {
-    const ParticleSet ps = ParticleSet::equalMass(x, 1.0);  // the tree build is part of the run
-    const FieldEstimate f = sphPressureField(ps, Polytrope{a.gamma}, FixedNeighbours{a.neighbours}, allParticles(n));
-    if (!f.field.allFinite()) throw std::runtime_error("non-finite field");
-  });
+  ProgressMeter meter("sphx bench usual", a.quiet);
+  r.times = timeRuns(
+      a.repeat,
+      [&](int) {
+        const ParticleSet ps = ParticleSet::equalMass(x, 1.0);  // the tree build is part of the run
+        const FieldEstimate f =
+            sphPressureField(ps, Polytrope{a.gamma}, FixedNeighbours{a.neighbours}, allParticles(n));
+        if (!f.field.allFinite()) throw std::runtime_error("non-finite field");
+      },
+      &meter);
   r.pairs = 2.0 * static_cast<double>(n) * static_cast<double>(a.neighbours + 1);
   print(r);
 }
@@ -221,6 +246,7 @@ void addBenchCommand(CLI::App& app) {
     c->add_option("--repeat", args->repeat, "timed repetitions (the median is reported)")
         ->check(CLI::Range(1, 1000))
         ->capture_default_str();
+    c->add_flag("--quiet", args->quiet, "no progress on stderr");
   };
   CLI::App* field = bench->add_subcommand("field", "whole field: SPH density and grad P/rho at all N, one h");
   field->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();

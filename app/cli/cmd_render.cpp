@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "csv.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "presets.hpp"
 #include "render.hpp"
 #include "scene.hpp"
@@ -24,6 +25,7 @@ struct RenderArgs {
   double rc = 0, gamma = 0, ratio = 0, percent = 0, eta = 0;
   int repeat = 0;
   bool list = false;
+  RunOptions run;
 };
 
 std::pair<int, int> parseSize(const std::string& s) {
@@ -83,7 +85,10 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   const std::string display = scenes::ensureDisplay();
   const auto t0 = std::chrono::steady_clock::now();
   scenes::Workbench bench;
-  const scenes::Rendered r = scenes::runScene(*scene, p, bench, preset.title);
+  ProgressMeter meter("sphx render", a.run.quiet);
+  const MemoryLimit limit = a.run.limit();
+  const scenes::Rendered r = scenes::runScene(*scene, p, bench, preset.title, meterControl(meter, limit));
+  meter.finish();
   const auto t1 = std::chrono::steady_clock::now();
   const scenes::Image img = scenes::renderFigure(r.figure, w, h);
   const std::vector<std::uint8_t> bytes = scenes::encodePng(img);
@@ -127,6 +132,7 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "Output PNG (written whole or not at all)");
   cmd->add_option("--data", args->data, "Also write the numbers behind the picture as CSV");
   cmd->add_flag("--list", args->list, "List the scenes and presets");
+  addRunOptions(*cmd, args->run);
   cmd->callback([args, cmd] { runRender(*args, *cmd); });
 }
 

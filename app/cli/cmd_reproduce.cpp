@@ -19,6 +19,7 @@
 #include "atomic_output.hpp"
 #include "commands.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "presets.hpp"
 #include "render.hpp"
 #include "report.hpp"
@@ -41,6 +42,7 @@ struct ReproduceArgs {
   bool quick = false;
   std::size_t seeds = 0, n = 0;
   std::string window = "0:100", emodChoice = "nearest-er";
+  RunOptions run;
 };
 
 struct Part {
@@ -134,6 +136,8 @@ void runReproduce(const ReproduceArgs& a) {
     const std::string display = scenes::ensureDisplay();
     const int totalFigures = 14;
     scenes::Workbench bench;
+    ProgressMeter meter("sphx reproduce", a.run.quiet);
+    const scenes::Control control = meterControl(meter, a.run.limit(), [] { return g_interrupted.load(); });
     for (int i = 1; i <= totalFigures; ++i) {
       checkInterrupt();
       const auto tf = std::chrono::steady_clock::now();
@@ -154,20 +158,26 @@ void runReproduce(const ReproduceArgs& a) {
       p.params.hValues = cfg.hValues;
       p.params.window = cfg.optimum.window;
       p.params.emodChoice = cfg.optimum.modulus;
-      std::fprintf(stderr, "sphx reproduce: [%2d/%d] %s (%s) …", i, totalFigures, file.c_str(), p.scene.c_str());
-      const auto r = scenes::runScene(*scenes::makeScene(p.scene), p.params, bench, p.title);
+      char step[64];
+      std::snprintf(step, sizeof step, "[%2d/%d] %s", i, totalFigures, file.c_str());
+      meter.setContext(step);
+      const auto r = scenes::runScene(*scenes::makeScene(p.scene), p.params, bench, p.title, control);
       scenes::writePng(work / file, scenes::renderFigure(r.figure, 1200, 800));
       figures.emplace_back(file, r.figure.title);
       parts.push_back({file, since(tf)});
-      std::fprintf(stderr, " %.1f s\n", parts.back().seconds);
+      meter.note(std::string(step) + " (" + p.scene + ") " + formatSeconds(parts.back().seconds));
     }
     const auto tc = std::chrono::steady_clock::now();
     const ClaimsResult claims = measureClaims(
         cfg,
-        [](int step, int total, const std::string& what) {
-          std::fprintf(stderr, "sphx reproduce: [%2d/%d] %s\n", step, total, what.c_str());
+        [&meter](int step, int total, const std::string& what) {
+          char head[32];
+          std::snprintf(head, sizeof head, "[%2d/%d] ", step, total);
+          meter.note(head + what);
+          meter.setContext(head + what);
         },
-        [] { return g_interrupted.load(); });
+        [] { return g_interrupted.load(); }, control);
+    meter.setContext("");
     parts.push_back({"claims over " + std::to_string(cfg.seeds.size()) + " seeds", since(tc)});
     checkInterrupt();
 
@@ -177,7 +187,7 @@ void runReproduce(const ReproduceArgs& a) {
     std::vector<StabilityResult> stability;
     for (std::size_t i = 0; i < grid.size(); ++i) {
       checkInterrupt();
-      std::fprintf(stderr, "sphx reproduce: [%2zu/%zu] stability: %s\n", i + 1, grid.size(), grid[i].name.c_str());
+      meter.note("[" + std::to_string(i + 1) + "/" + std::to_string(grid.size()) + "] stability: " + grid[i].name);
       stability.push_back(runStabilityCase(grid[i]));
     }
     parts.push_back({"stability grid (" + std::to_string(grid.size()) + " cases)", since(ts)});
@@ -281,7 +291,7 @@ void runReproduce(const ReproduceArgs& a) {
       if (ec) throw OutputError("cannot move " + f + " into " + dir.string() + ": " + ec.message());
     }
     std::fprintf(stderr, "sphx reproduce: done in %.1f s; report in %s\n", total, (dir / "report.html").c_str());
-  } catch (const std::runtime_error& e) {
+  } catch (const std::exception& e) {  // runtime errors, and Cancelled from a stage that saw the interrupt
     if (g_interrupted) throw std::runtime_error("interrupted: nothing in " + dir.string() + " was changed");
     throw;
   }
@@ -298,6 +308,7 @@ void addReproduceCommand(CLI::App& app) {
   cmd->add_option("--seeds", args->seeds, "Number of seeds (default 5, quick 2)")->check(CLI::Range(1, 50));
   cmd->add_option("--N", args->n, "Particles (default 10000, quick 3000)")->check(CLI::Range(1000, 200000));
   addOptimumOptions(*cmd, args->window, args->emodChoice);
+  addRunOptions(*cmd, args->run);
   cmd->callback([args] { runReproduce(*args); });
 }
 

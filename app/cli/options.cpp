@@ -2,9 +2,6 @@
 
 #include <omp.h>
 
-#include <cctype>
-#include <cmath>
-#include <regex>
 
 #include <charconv>
 #include <cmath>
@@ -117,22 +114,11 @@ void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {
 }
 
 std::uint64_t parseBytes(const std::string& text) {
-  static const std::regex re(R"(\s*([0-9]+(\.[0-9]*)?([eE][0-9]+)?)\s*(|[kKMGT]|[kKMGT]B|[KMGT]iB|B)\s*)");
-  std::smatch m;
-  if (!std::regex_match(text, m, re))
-    throw UsageError("--memory-limit must be a number of bytes, optionally with k, M, G, T (powers of 1000) or "
-                     "KiB, MiB, GiB, TiB (powers of 1024), not '" + text + "'");
-  const std::string unit = m[4];
-  double scale = 1.0;
-  if (!unit.empty() && unit != "B") {
-    const bool binary = unit.size() == 3;
-    const std::string prefixes = "KMGT";
-    const auto power = prefixes.find(static_cast<char>(std::toupper(static_cast<unsigned char>(unit[0])))) + 1;
-    scale = std::pow(binary ? 1024.0 : 1000.0, static_cast<double>(power));
+  try {
+    return parseByteSize(text);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--memory-limit: ") + e.what());
   }
-  const double v = std::stod(m[1]) * scale;
-  if (!(v >= 1.0) || !(v < 1.8e19)) throw UsageError("--memory-limit must lie between 1 byte and 18 EB, not '" + text + "'");
-  return static_cast<std::uint64_t>(v);
 }
 
 MemoryLimit RunOptions::limit() const {

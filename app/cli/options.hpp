@@ -41,7 +41,7 @@ struct RunOptions {
   MemoryLimit limit() const;
 };
 void addRunOptions(CLI::App& cmd, RunOptions& opts);
-// "2000000000", "1.5G", "800M", "64k" (powers of 1000) or "2GiB", "512MiB" (powers of 1024); UsageError else.
+// sphx::parseByteSize, with a UsageError naming --memory-limit.
 std::uint64_t parseBytes(const std::string& text);
 // A refusal as the command line says it: the core's message and which options ask for less.
 std::string refusalAdvice(const MemoryRefused& e);

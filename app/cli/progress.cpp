@@ -29,6 +29,13 @@ void ProgressMeter::plan(std::vector<PlannedStage> stages) {
   m_tracker = ProgressTracker(std::move(stages));
   m_start = std::chrono::steady_clock::now();
   m_lastLine = -1.0;
+  m_lastStage.store(nullptr);
+  m_nextDue.store(0.0);
+}
+
+void ProgressMeter::setContext(std::string context) {
+  const std::lock_guard<std::mutex> lock(m_mutex);
+  m_context = std::move(context);
 }
 
 ProgressSink ProgressMeter::sink() {
@@ -37,19 +44,34 @@ ProgressSink ProgressMeter::sink() {
 }
 
 void ProgressMeter::update(std::string_view stage, double fraction) {
+  // Within a stage the tracker needs only the latest fraction, when a line is due: every other call
+  // returns here, without the lock.
+  const double t0 = now();
+  if (stage.data() == m_lastStage.load(std::memory_order_relaxed) && t0 < m_nextDue.load(std::memory_order_relaxed))
+    return;
   const std::lock_guard<std::mutex> lock(m_mutex);
   const double t = now();
   m_tracker.update(stage, fraction, t);
+  m_lastStage.store(stage.data(), std::memory_order_relaxed);
   const bool due = m_tty ? (m_lastLine < 0.0 || t - m_lastLine >= kTerminalInterval)
                          : (m_lastLine < 0.0 ? t >= kFirstPlainLine : t - m_lastLine >= kPlainInterval);
-  if (!due || m_finished) return;
+  if (!due || m_finished) {
+    const double next = m_lastLine < 0.0 ? (m_tty ? t : kFirstPlainLine) : m_lastLine + (m_tty ? kTerminalInterval : kPlainInterval);
+    m_nextDue.store(next, std::memory_order_relaxed);
+    return;
+  }
   m_lastLine = t;
+  m_nextDue.store(t + (m_tty ? kTerminalInterval : kPlainInterval), std::memory_order_relaxed);
   const double left = m_tracker.secondsLeft();
-  std::string line = m_command + ": " + m_tracker.stage() + " " +
-                     std::to_string(static_cast<int>(std::floor(100.0 * m_tracker.stageFraction()))) + " %";
-  if (m_tracker.fraction() != m_tracker.stageFraction())
-    line += " (all " + std::to_string(static_cast<int>(std::floor(100.0 * m_tracker.fraction()))) + " %)";
-  if (std::isfinite(left)) line += ", about " + formatSeconds(left) + " left";
+  const auto percent = [](double f) { return std::to_string(static_cast<int>(std::floor(100.0 * f))) + " %"; };
+  std::string line = m_command + ": " + (m_context.empty() ? "" : m_context + ": ") + m_tracker.stage() + " " +
+                     percent(m_tracker.stageFraction());
+  if (m_tracker.planned()) {
+    line += " (all " + percent(m_tracker.fraction()) + ")";
+    if (std::isfinite(left)) line += ", about " + formatSeconds(left) + " left";
+  } else if (std::isfinite(left)) {
+    line += ", about " + formatSeconds(left) + " left in this stage";
+  }
   if (m_tty) {
     std::fprintf(m_out, "\r\033[K%s", line.c_str());
     m_lineOpen = true;
@@ -75,6 +97,19 @@ void ProgressMeter::finish(bool success) {
   if (m_lineOpen) std::fprintf(m_out, "\r\033[K");
   else if (m_printed && !m_tty && success) std::fprintf(m_out, "%s: done in %s\n", m_command.c_str(), formatSeconds(now()).c_str());
   std::fflush(m_out);
+}
+
+scenes::Control meterControl(ProgressMeter& meter, const MemoryLimit& limit, CancelCheck cancelled) {
+  scenes::Control c;
+  c.cancelled = std::move(cancelled);
+  c.progress = meter.sink();
+  c.memoryLimit = [limit] { return limit; };
+  c.started = [&meter, limit](const scenes::WorkEstimate& e) {
+    meter.plan(e.plan);
+    if (e.seconds > kAnnounceSeconds)
+      meter.note("estimate " + e.text + " (" + formatBytes(limit.bytes) + " available: " + limit.source + ")");
+  };
+  return c;
 }
 
 }  // namespace sphx::cli

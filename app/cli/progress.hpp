@@ -4,6 +4,7 @@
 // (sphx/progress.hpp). On a terminal one line is rewritten at most 4 times a second and cleared at the
 // end; otherwise (a log, a pipe) a plain line appears once the work has run a second, then every 10 s.
 // Quiet, it prints nothing at all.
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <mutex>
@@ -11,7 +12,9 @@
 #include <vector>
 
 #include "sphx/cancel.hpp"
+#include "sphx/cost.hpp"
 #include "sphx/progress.hpp"
+#include "workbench.hpp"
 
 namespace sphx::cli {
 
@@ -30,6 +33,8 @@ class ProgressMeter {
   void plan(std::vector<PlannedStage> stages);
   // A sink for the core: thread-safe, and it returns at once when a line is not due.
   ProgressSink sink();
+  // Put before the stage in every line ("fig03.png", "run 2 of 5"); empty for none.
+  void setContext(std::string context);
   // One line of its own (the cost estimate), unless quiet.
   void note(const std::string& line);
   // Clears the terminal line; after plain lines and a success, says how long the work took.
@@ -39,7 +44,7 @@ class ProgressMeter {
  private:
   void update(std::string_view stage, double fraction);
   double now() const;
-  std::string m_command;
+  std::string m_command, m_context;
   bool m_quiet, m_tty;
   std::FILE* m_out;
   std::mutex m_mutex;
@@ -49,6 +54,13 @@ class ProgressMeter {
   bool m_lineOpen = false;   // a terminal line to clear
   bool m_printed = false;
   bool m_finished = false;
+  // The fast path of a sink call that prints nothing: same stage as before and no line due.
+  std::atomic<const char*> m_lastStage{nullptr};
+  std::atomic<double> m_nextDue{0.0};
 };
+
+// A workbench control that reports to `meter`: its plan and estimate line when the work starts (the
+// line for work estimated above kAnnounceSeconds), and `limit` for the memory refusal.
+scenes::Control meterControl(ProgressMeter& meter, const MemoryLimit& limit, CancelCheck cancelled = {});
 
 }  // namespace sphx::cli

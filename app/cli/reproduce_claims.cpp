@@ -159,7 +159,7 @@ Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const 
 }  // namespace
 
 ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int, int, const std::string&)>& progress,
-                           const std::function<bool()>& interrupted) {
+                           const std::function<bool()>& interrupted, const scenes::Control& control) {
   const int total = static_cast<int>(cfg.seeds.size() * (cfg.rcs.size() + 1)) + 1;
   int step = 0;
   auto next = [&](const std::string& what) {
@@ -177,6 +177,8 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     for (std::size_t c = 0; c < cfg.rcs.size(); ++c) {
       next("claims: seed " + std::to_string(seed) + ", r_c = " + num(cfg.rcs[c]));
       Study study(scenes::shellStudy(sceneParams(cfg, cfg.rcs[c], seed)));
+      study.setControl(WorkControl{control.cancelled, control.progress});
+      if (control.memoryLimit) study.setMemoryLimit(control.memoryLimit);
       const auto& optima = study.optima();
       const auto& curves = study.curves();
       const auto& shell = study.probes().shell;
@@ -226,7 +228,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
     needs.repeat = cfg.repeat;
     needs.timeOracle = seed == cfg.seeds.front();  // the per-probe E_r optimum, found by the sweep
     needs.studies.front().depth = scenes::Depth::Optima;
-    const scenes::Results res = bench.fulfil(needs);
+    const scenes::Results res = bench.fulfil(needs, control);
     if (needs.timeOracle) {
       std::vector<double> r, d, m;
       for (const ProbeOptima& o : res.studies.front().optima) {

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "workbench.hpp"
+
 #include "sphx/sweep.hpp"
 
 namespace sphx::cli {
@@ -45,8 +47,9 @@ struct ClaimsResult {
 };
 
 // `progress(step, total, what)` is called before each unit of work; `interrupted()` is polled between
-// units and makes the function throw std::runtime_error("interrupted").
+// units and makes the function throw std::runtime_error("interrupted"). The studies and the workbench
+// report to `control` (their stages, the memory refusal, a cancel inside a stage).
 ClaimsResult measureClaims(const ClaimsConfig& config, const std::function<void(int, int, const std::string&)>& progress,
-                           const std::function<bool()>& interrupted);
+                           const std::function<bool()>& interrupted, const scenes::Control& control = {});
 
 }  // namespace sphx::cli

@@ -44,6 +44,12 @@ void compute(QPromise<Outcome>& promise, Computer* computer, std::shared_ptr<sce
     out.rendered = scenes::runScene(*scene, preset.params, *bench, preset.title, control);
   } catch (const scenes::Cancelled&) {
     return;  // no result: the watcher reports the cancel
+  } catch (const MemoryRefused& e) {
+    out.error = QString::fromStdString(e.what()) +
+                QObject::tr(". Choose fewer particles (N), fewer probes per shell or fewer h values.");
+  } catch (const std::bad_alloc&) {
+    out.error = QObject::tr("out of memory: an allocation failed. Choose fewer particles (N), fewer probes per "
+                            "shell or fewer h values.");
   } catch (const std::exception& e) {
     out.error = QString::fromStdString(e.what());
   }

@@ -12,6 +12,7 @@
 #include "latency.hpp"
 #include "main_window.hpp"
 #include "presets.hpp"
+#include "sphx/cost.hpp"
 #include "vtk_view.hpp"
 
 int main(int argc, char** argv) {
@@ -45,8 +46,19 @@ int main(int argc, char** argv) {
   const QCommandLineOption shot("screenshot", "Grab the whole window after the first computation, then exit.", "file");
   const QCommandLineOption latency("latency-report", "Move each slider, print the latency per slider as JSON, exit.");
   const QCommandLineOption dark("dark", "Use the dark palette for this run.");
-  cli.addOptions({preset, session, shot, latency, dark});
+  const QCommandLineOption memory("memory-limit",
+                                  "Refuse work whose estimated memory exceeds this (bytes; k, M, G or KiB, MiB, GiB); "
+                                  "default: the memory available.",
+                                  "bytes");
+  cli.addOptions({preset, session, shot, latency, dark, memory});
   cli.process(app);
+  std::uint64_t memoryLimit = 0;
+  try {
+    if (cli.isSet(memory)) memoryLimit = sphx::parseByteSize(cli.value(memory).toStdString());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sphx-gui: error: --memory-limit: %s\n", e.what());
+    return 2;
+  }
 
   sphx::scenes::Preset start;
   try {
@@ -57,7 +69,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "sphx-gui: error: %s\n", e.what());
     return 2;
   }
-  sphx::gui::MainWindow window(start);
+  sphx::gui::MainWindow window(start, memoryLimit);
   if (cli.isSet(dark)) sphx::gui::MainWindow::setDarkMode(true, false);
   window.show();
 

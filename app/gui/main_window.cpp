@@ -64,7 +64,7 @@ QPalette darkPalette() {
 
 }  // namespace
 
-MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
+MainWindow::MainWindow(const scenes::Preset& start, std::uint64_t memoryLimit, QWidget* parent)
     : QMainWindow(parent),
       m_computer(new Computer(this)),
       m_params(new ParamPanel),
@@ -75,6 +75,7 @@ MainWindow::MainWindow(const scenes::Preset& start, QWidget* parent)
       m_status(new QLabel),
       m_progress(new QProgressBar),
       m_cancel(new QPushButton(tr("Cancel"))) {
+  m_computer->setMemoryLimit(memoryLimit);
   setWindowTitle(tr("sphx — SPH pressure-force explorer"));
   for (const std::string& name : scenes::presetNames()) {
     const scenes::Preset p = scenes::loadPreset(name);
@@ -346,6 +347,8 @@ void MainWindow::showMessage(const QString& text) {
   m_message->setText(text);
   m_message->setVisible(!text.isEmpty());
 }
+
+QString MainWindow::statusBarText() const { return m_status->text(); }
 
 QString MainWindow::message() const { return m_message->isVisible() ? m_message->text() : QString(); }
 

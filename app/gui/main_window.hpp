@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 // The explorer's window: parameters on the left, the VTK scene in the middle, the linked E(h) plot and
 // the probe's numbers on the right, the status bar below. It edits a Preset and shows what the
 // Computer returns; it computes nothing itself.
@@ -24,7 +25,8 @@ class VtkView;
 class MainWindow : public QMainWindow {
   Q_OBJECT
  public:
-  explicit MainWindow(const scenes::Preset& start, QWidget* parent = nullptr);
+  // memoryLimit: refuse work estimated above this many bytes (0: the memory available).
+  explicit MainWindow(const scenes::Preset& start, std::uint64_t memoryLimit = 0, QWidget* parent = nullptr);
   ~MainWindow() override;
 
   const scenes::Preset& current() const { return m_current; }
@@ -37,6 +39,7 @@ class MainWindow : public QMainWindow {
   Computer* computer() const { return m_computer; }
   ProbePanel* probePanel() const { return m_probe; }
   QString message() const;     // the inline message, empty when none
+  QString statusBarText() const;  // what the status bar shows now
   QString statusText() const;
 
   // Replaces the whole state by a preset or session file; on error keeps the state and shows why.

@@ -119,13 +119,17 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
 
 namespace {
 
-// Pair terms of one whole-field run (density and force passes) and its time from the engine's measured
-// cost per term (README "Cost estimates").
+// One timed whole-field run: a cost per particle (the h search: the neighbour count or the η rule's
+// iterations) and per neighbour pair (ρ and ∇P/ρ; the double kernel's direction pass at h_dir = k·h_mod
+// has k³ times the neighbours, in the cheaper symmetric form where h_dir is uniform). Measured on the
+// reference machine (README "Cost estimates") per thread.
 double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
-  const double nn = f.kind == FieldNeed::Kind::Eta ? static_cast<double>(etaNeighbourCount(f.eta, n))
-                                                   : static_cast<double>(neighboursFor(f.neighbourPercent, n));
-  const double terms = 2.0 * static_cast<double>(n) * (nn + 1.0) * (f.kind == FieldNeed::Kind::Double ? 1.0 + f.ratio * f.ratio * f.ratio : 1.0);
-  return 1.5e-9 * terms / std::max(threads, 1);
+  const bool eta = f.kind == FieldNeed::Kind::Eta;
+  const double nn = eta ? static_cast<double>(etaNeighbourCount(f.eta, n))
+                        : static_cast<double>(neighboursFor(f.neighbourPercent, n));
+  const double N = static_cast<double>(n);
+  const double dir = f.kind == FieldNeed::Kind::Double ? f.ratio * f.ratio * f.ratio * nn : 0.0;
+  return (N * (eta ? 12e-6 : 6.5e-6) + N * nn * 9e-9 + N * dir * 4e-9) / std::max(threads, 1);
 }
 
 }  // namespace
@@ -145,7 +149,7 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
       if (st.seconds > 0.0) e.plan.push_back({st.stage, st.seconds});
     e.seconds += c.seconds();
     e.bytes += c.peakBytes;
-    if (!again && c.seconds() > 0.0) text << (text.tellp() > 0 ? "; " : "") << describeCost(c);
+    if (!again && c.seconds() > 0.0) text << (text.tellp() > 0 ? "; " : "") << describeSweep(c);
   }
   if (!needs.studies.empty() && (!needs.fields.empty() || needs.timeOracle)) {
     Study& base = studyFor(needs.studies.front().params);
@@ -161,12 +165,10 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
       e.bytes += c.peakBytes;
     }
     if (fields > 0.0) text << (text.tellp() > 0 ? "; " : "") << needs.fields.size() * static_cast<std::size_t>(repeat)
-                           << " whole-field runs of N = " << n;
+                           << " timed whole-field runs";
   }
-  std::ostringstream all;
-  all << text.str() << (text.tellp() > 0 ? " — " : "") << "in all about " << formatSeconds(e.seconds) << " and "
-      << formatBytes(e.bytes);
-  e.text = all.str();
+  e.what = text.tellp() > 0 ? text.str() : std::string("nothing new to compute");
+  e.text = e.what + ": about " + formatSeconds(e.seconds) + " and " + formatBytes(e.bytes);
   return e;
 }
 
@@ -178,7 +180,7 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   out.threads = static_cast<std::size_t>(omp_get_max_threads());
   if (control.started || control.memoryLimit) {
     const WorkEstimate e = estimate(needs);
-    if (control.memoryLimit) requireMemory("this figure (" + e.text + ")", e.bytes, control.memoryLimit());
+    if (control.memoryLimit) requireMemory("the work (" + e.what + ")", e.bytes, control.memoryLimit());
     if (control.started) control.started(e);
   }
   const auto step = [&] {

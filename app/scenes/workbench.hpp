@@ -86,7 +86,8 @@ struct WorkEstimate {
   std::vector<PlannedStage> plan;
   double seconds = 0.0;
   std::uint64_t bytes = 0;
-  std::string text;  // "N = 100000, 90 probes, 458 h values: about 19 s and 1.6 GB" (or the sum of several)
+  std::string what;  // "N = 100000, 90 probes, 458 h values" (several parts joined by "; ")
+  std::string text;  // what + ": about 19 s and 1.6 GB"
 };
 
 // Cancellation, progress and memory for long work: `cancelled` is polled between stages and inside the

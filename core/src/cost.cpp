@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <regex>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -168,6 +170,25 @@ MemoryLimit availableMemory(int threads) {
   rlimitRoom(RLIMIT_AS, "VmSize", "address-space limit (ulimit -v)");
   rlimitRoom(RLIMIT_DATA, "VmData", "data limit (ulimit -d)");
   return l;
+}
+
+std::uint64_t parseByteSize(const std::string& text) {
+  static const std::regex re(R"(\s*([0-9]+(\.[0-9]*)?([eE][0-9]+)?)\s*(|[kKMGT]|[kKMGT]B|[KMGT]iB|B)\s*)");
+  std::smatch m;
+  if (!std::regex_match(text, m, re))
+    throw std::invalid_argument("a memory size is a number of bytes, optionally with k, M, G, T (powers of 1000) "
+                                "or KiB, MiB, GiB, TiB (powers of 1024), not '" + text + "'");
+  const std::string unit = m[4];
+  double scale = 1.0;
+  if (!unit.empty() && unit != "B") {
+    const std::string prefixes = "KMGT";
+    const auto power = prefixes.find(static_cast<char>(std::toupper(static_cast<unsigned char>(unit[0])))) + 1;
+    scale = std::pow(unit.size() == 3 ? 1024.0 : 1000.0, static_cast<double>(power));
+  }
+  const double v = std::stod(m[1]) * scale;
+  if (!(v >= 1.0) || !(v < 1.8e19))
+    throw std::invalid_argument("a memory size must lie between 1 byte and 18 EB, not '" + text + "'");
+  return static_cast<std::uint64_t>(v);
 }
 
 MemoryRefused::MemoryRefused(const std::string& what, std::uint64_t need, const MemoryLimit& limit)

@@ -49,10 +49,15 @@ class Cli : public ::testing::Test {
 
   // withoutDisplay runs it with DISPLAY unset, as on a machine with no screen.
   CliRun sphx(const std::string& args, bool withoutDisplay = false) const {
-    const fs::path out = m_dir / ".stdout";
-    const fs::path err = m_dir / ".stderr";
-    const std::string cmd = std::string(withoutDisplay ? "env -u DISPLAY " : "") + SPHX_CLI_PATH + " " + args + " >" + quote(out.string()) + " 2>" +
-                            quote(err.string()) + " </dev/null";
+    return sphxUnder(withoutDisplay ? "env -u DISPLAY" : "", args);
+  }
+  // Run under a wrapper command ("prlimit --as=…", "env -u DISPLAY"). The captured streams live outside
+  // the test's folder, so listing() shows only what sphx wrote.
+  CliRun sphxUnder(const std::string& wrapper, const std::string& args) const {
+    const fs::path out = fs::path(m_dir.string() + ".stdout");
+    const fs::path err = fs::path(m_dir.string() + ".stderr");
+    const std::string cmd = wrapper + (wrapper.empty() ? "" : " ") + SPHX_CLI_PATH + " " + args + " >" +
+                            quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
     const int status = std::system(cmd.c_str());
     CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
     fs::remove(out);

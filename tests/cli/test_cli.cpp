@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -300,4 +301,64 @@ TEST_F(Cli, SummaryRunsTheDefaultJob) {
 }
 
 }  // namespace
+}  // namespace sphx::cli
+
+namespace sphx::cli {
+
+// A sweep of seconds says at once what it will cost, then shows its stages with percent and time left
+// (plain lines: stderr is a file here), and says when it is done; --quiet prints nothing at all.
+TEST_F(Cli, ALongSweepShowsItsEstimateAndProgress) {
+  ASSERT_EQ(sphx("sample --N 40000 --rc 0.25 --out " + file("p.csv").string()).code, 0);
+  const std::string base = "sweep --particles " + file("p.csv").string() +
+                           " --rc 0.25 --gamma 5/3 --probes-per-shell 10 --h-values 100 --out " + file("c.csv").string();
+  const CliRun r = sphx(base);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = split(r.err, '\n');
+  ASSERT_GE(lines.size(), 3U) << r.err;
+  EXPECT_EQ(lines.front().rfind("sphx sweep: estimate N = 40000, 30 probes, ", 0), 0U) << r.err;
+  EXPECT_NE(lines.front().find(" MB"), std::string::npos) << r.err;
+  EXPECT_NE(lines.front().find("available"), std::string::npos) << r.err;
+  bool stageLine = false;
+  for (const std::string& l : lines)
+    stageLine = stageLine || (l.find(" %") != std::string::npos && l.find("left") != std::string::npos);
+  EXPECT_TRUE(stageLine) << r.err;
+  EXPECT_EQ(lines.back().rfind("sphx sweep: done in ", 0), 0U) << r.err;
+  const std::string curves = slurp(file("c.csv"));
+  const CliRun q = sphx(base + " --quiet");
+  ASSERT_EQ(q.code, 0) << q.err;
+  EXPECT_EQ(q.err, "");
+  EXPECT_EQ(slurp(file("c.csv")), curves);  // progress changes no number
+}
+
+// Refused before anything large is allocated: exit 2 with the estimate and the limit, in well under
+// the time the sweep would take, and no output file, not even a temporary one.
+TEST_F(Cli, ASweepThatCannotFitIsRefusedBeforeItAllocates) {
+  ASSERT_EQ(sphx("sample --N 100000 --rc 0.25 --out " + file("p.csv").string()).code, 0);
+  const std::string base = "sweep --particles " + file("p.csv").string() + " --rc 0.25 --gamma 5/3 --out " +
+                           file("c.csv").string() + " --optima " + file("o.csv").string();
+  const auto t0 = std::chrono::steady_clock::now();
+  const CliRun r = sphx(base + " --memory-limit 500M");
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("needs about 1.6 GB, more than the 500 MB available (--memory-limit)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("fewer --h-values"), std::string::npos) << r.err;
+  EXPECT_LT(s, 5.0);  // the sweep itself takes about 20 s
+  EXPECT_EQ(listing(), std::vector<std::string>{"p.csv"});
+  // Under an address-space limit (ulimit -v) the detected limit refuses it the same way.
+  const CliRun v = sphxUnder("prlimit --as=1500000000", base);
+  EXPECT_EQ(v.code, 2) << v.err;
+  EXPECT_NE(v.err.find("address-space limit"), std::string::npos) << v.err;
+  EXPECT_EQ(listing(), std::vector<std::string>{"p.csv"});
+  // With the estimate overridden, the allocation itself fails: a message and exit 1, not an abort.
+  const CliRun a = sphxUnder("prlimit --as=1000000000", base + " --memory-limit 100G");
+  EXPECT_EQ(a.code, 1) << a.err;
+  EXPECT_NE(a.err.find("out of memory"), std::string::npos) << a.err;
+  EXPECT_EQ(listing(), std::vector<std::string>{"p.csv"});
+  for (const char* bad : {"lots", "-1G", "0"}) {
+    const CliRun b = sphx(base + " --memory-limit " + bad);
+    EXPECT_EQ(b.code, 2) << bad;
+    EXPECT_NE(b.err.find("--memory-limit"), std::string::npos) << b.err;
+  }
+}
+
 }  // namespace sphx::cli

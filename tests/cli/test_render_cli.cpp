@@ -61,6 +61,9 @@ TEST_F(Cli, RenderRefusesBadInputAndWritesNothing) {
       {"render --scene overlay --gamma -1" + out, 2, "gamma"},
       {"render --scene overlay --N 50" + out, 2, "--N"},
       {"render --scene overlay --out /nonexistent/dir/x.png", 1, "/nonexistent/dir/x.png"},
+      // fig. 3 at N = 10⁴ needs about 170 MB: refused before the sweep, with the estimate and the limit
+      {"render --preset fig3 --memory-limit 50M" + out, 2, "more than the 50 MB available (--memory-limit)"},
+      {"render --preset fig3 --memory-limit much" + out, 2, "--memory-limit"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);

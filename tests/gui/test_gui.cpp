@@ -172,6 +172,38 @@ class GuiTest : public QObject {
     QCOMPARE(w.shown()->serial, shownBefore);  // the old view stays
   }
 
+  // A long computation announces its estimate in the status bar as it starts.
+  void aLongComputationShowsItsEstimate() {
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    w.params()->n()->setValue(200000);  // estimated at minutes
+    QTRY_VERIFY_WITH_TIMEOUT(w.statusBarText().contains("N = 200000"), 20000);
+    QVERIFY2(w.statusBarText().contains(" GB"), qPrintable(w.statusBarText()));
+    QVERIFY(w.statusBarText().contains("about"));
+    w.computer()->cancel();
+    QTRY_VERIFY_WITH_TIMEOUT(!w.computer()->busy(), 60000);
+  }
+
+  // N whose sweep would not fit is refused inline before anything large is allocated; the view stays.
+  void aSampleThatCannotFitIsRefusedAndTheViewKept() {
+    gui::MainWindow w(small(), 100'000'000);  // 100 MB: N = 3000 fits (about 20 MB), N = 50000 does not
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const quint64 shownBefore = w.shown()->serial;
+    QElapsedTimer t;
+    t.start();
+    w.params()->n()->setValue(50000);
+    QTRY_VERIFY_WITH_TIMEOUT(!w.message().isEmpty(), 30000);
+    QVERIFY2(w.message().contains("needs about") && w.message().contains("--memory-limit"),
+             qPrintable(w.message()));
+    QVERIFY2(t.elapsed() < 5000, qPrintable(QString("the refusal took %1 ms").arg(t.elapsed())));
+    QTRY_VERIFY_WITH_TIMEOUT(!w.computer()->busy(), 10000);
+    QCOMPARE(w.shown()->serial, shownBefore);
+    QCOMPARE(w.shown()->preset.params.n, std::size_t{3000});
+    if (qEnvironmentVariableIsSet("SHOT")) w.screenshot().save(qEnvironmentVariable("SHOT"));
+  }
+
   void savedSessionReopensToTheSameView() {
     QTemporaryDir dir;
     gui::MainWindow w(small("shell-stats"));

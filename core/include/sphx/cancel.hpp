@@ -42,7 +42,7 @@ class CancelPoll {
  public:
   CancelPoll(const WorkControl& control, std::string_view stage, std::size_t total)
       : m_control(control), m_stage(stage), m_total(total == 0 ? 1 : total),
-        m_stride(m_total / 2048 == 0 ? 1 : m_total / 2048) {}
+        m_stride((m_total + 2047) / 2048) {}
   bool stop() {
     if (m_stop.load(std::memory_order_relaxed)) return true;
     if (m_control.cancelRequested()) m_stop.store(true, std::memory_order_relaxed);

@@ -57,6 +57,10 @@ struct MemoryLimit {
 };
 MemoryLimit availableMemory(int threads);
 
+// "2000000000", "1.5G", "800M", "64k" (powers of 1000) or "2GiB", "512MiB" (powers of 1024); throws
+// std::invalid_argument saying what is accepted.
+std::uint64_t parseByteSize(const std::string& text);
+
 // A computation refused before it allocated: its estimate exceeds the limit.
 class MemoryRefused : public std::runtime_error {
  public:

@@ -25,6 +25,8 @@ class ProgressTracker {
   void update(std::string_view stage, double fraction, double elapsed);
   const std::string& stage() const noexcept { return m_stage; }
   double stageFraction() const noexcept { return m_stageFraction; }
+  // The current stage is in the plan (else fraction() and secondsLeft() know only that stage).
+  bool planned() const noexcept { return m_cur != npos; }
   // The fraction of the plan's estimated time that is done (the stage's own fraction without a plan).
   double fraction() const noexcept;
   // Estimated seconds left; NaN until the first fraction above 0.
