@@ -201,7 +201,6 @@ class GuiTest : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!w.computer()->busy(), 10000);
     QCOMPARE(w.shown()->serial, shownBefore);
     QCOMPARE(w.shown()->preset.params.n, std::size_t{3000});
-    if (qEnvironmentVariableIsSet("SHOT")) w.screenshot().save(qEnvironmentVariable("SHOT"));
   }
 
   void savedSessionReopensToTheSameView() {
