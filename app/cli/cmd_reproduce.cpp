@@ -187,7 +187,9 @@ void runReproduce(const ReproduceArgs& a) {
     std::vector<StabilityResult> stability;
     for (std::size_t i = 0; i < grid.size(); ++i) {
       checkInterrupt();
-      meter.note("[" + std::to_string(i + 1) + "/" + std::to_string(grid.size()) + "] stability: " + grid[i].name);
+      char head[32];
+      std::snprintf(head, sizeof head, "[%2zu/%zu] ", i + 1, grid.size());
+      meter.note(head + ("stability: " + grid[i].name));
       stability.push_back(runStabilityCase(grid[i]));
     }
     parts.push_back({"stability grid (" + std::to_string(grid.size()) + " cases)", since(ts)});
