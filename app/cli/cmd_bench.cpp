@@ -117,7 +117,8 @@ void benchCost(const BenchArgs& a) {
   double total = 0.0;
   for (const double t : measured) total += t;
   r.times = {total};
-  const double bytes = static_cast<double>(statusBytes("VmHWM") - rss0);
+  const std::uint64_t hwm = statusBytes("VmHWM");
+  const double bytes = hwm > rss0 ? static_cast<double>(hwm - rss0) : 0.0;
   r.extra = {{"grid_values", static_cast<double>(est.gridSize)},
              {"plan_s", planS},
              {"estimate_s", est.seconds()},

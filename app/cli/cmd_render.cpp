@@ -86,8 +86,9 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   const auto t0 = std::chrono::steady_clock::now();
   scenes::Workbench bench;
   ProgressMeter meter("sphx render", a.run.quiet);
-  const MemoryLimit limit = a.run.limit();
-  const scenes::Rendered r = scenes::runScene(*scene, p, bench, preset.title, meterControl(meter, limit));
+  const RunOptions run = a.run;
+  const scenes::Rendered r =
+      scenes::runScene(*scene, p, bench, preset.title, meterControl(meter, [run] { return run.limit(); }));
   meter.finish();
   const auto t1 = std::chrono::steady_clock::now();
   const scenes::Image img = scenes::renderFigure(r.figure, w, h);

@@ -137,7 +137,9 @@ void runReproduce(const ReproduceArgs& a) {
     const int totalFigures = 14;
     scenes::Workbench bench;
     ProgressMeter meter("sphx reproduce", a.run.quiet);
-    const scenes::Control control = meterControl(meter, a.run.limit(), [] { return g_interrupted.load(); });
+    const RunOptions run = a.run;
+    const scenes::Control control =
+        meterControl(meter, [run] { return run.limit(); }, [] { return g_interrupted.load(); });
     for (int i = 1; i <= totalFigures; ++i) {
       checkInterrupt();
       const auto tf = std::chrono::steady_clock::now();

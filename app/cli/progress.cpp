@@ -47,7 +47,9 @@ void ProgressMeter::update(std::string_view stage, double fraction) {
   // Within a stage the tracker needs only the latest fraction, when a line is due: every other call
   // returns here, without the lock.
   const double t0 = now();
-  if (stage.data() == m_lastStage.load(std::memory_order_relaxed) && t0 < m_nextDue.load(std::memory_order_relaxed))
+  // A stage's end (1) always reaches the tracker: it tells a repetition from a late report.
+  if (fraction < 1.0 && stage.data() == m_lastStage.load(std::memory_order_relaxed) &&
+      t0 < m_nextDue.load(std::memory_order_relaxed))
     return;
   const std::lock_guard<std::mutex> lock(m_mutex);
   const double t = now();
@@ -99,15 +101,17 @@ void ProgressMeter::finish(bool success) {
   std::fflush(m_out);
 }
 
-scenes::Control meterControl(ProgressMeter& meter, const MemoryLimit& limit, CancelCheck cancelled) {
+scenes::Control meterControl(ProgressMeter& meter, std::function<MemoryLimit()> limit, CancelCheck cancelled) {
   scenes::Control c;
   c.cancelled = std::move(cancelled);
   c.progress = meter.sink();
-  c.memoryLimit = [limit] { return limit; };
+  c.memoryLimit = limit;
   c.started = [&meter, limit](const scenes::WorkEstimate& e) {
     meter.plan(e.plan);
-    if (e.seconds > kAnnounceSeconds)
-      meter.note("estimate " + e.text + " (" + formatBytes(limit.bytes) + " available: " + limit.source + ")");
+    if (e.seconds > kAnnounceSeconds) {
+      const MemoryLimit l = limit();
+      meter.note("estimate " + e.text + " (" + formatBytes(l.bytes) + " available: " + l.source + ")");
+    }
   };
   return c;
 }

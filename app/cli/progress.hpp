@@ -6,6 +6,7 @@
 // Quiet, it prints nothing at all.
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <cstdio>
 #include <mutex>
 #include <string>
@@ -60,7 +61,8 @@ class ProgressMeter {
 };
 
 // A workbench control that reports to `meter`: its plan and estimate line when the work starts (the
-// line for work estimated above kAnnounceSeconds), and `limit` for the memory refusal.
-scenes::Control meterControl(ProgressMeter& meter, const MemoryLimit& limit, CancelCheck cancelled = {});
+// line for work estimated above kAnnounceSeconds), and `limit()` (asked at every check, so memory
+// taken meanwhile counts) for the memory refusal.
+scenes::Control meterControl(ProgressMeter& meter, std::function<MemoryLimit()> limit, CancelCheck cancelled = {});
 
 }  // namespace sphx::cli

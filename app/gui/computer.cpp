@@ -23,7 +23,10 @@ void compute(QPromise<Outcome>& promise, Computer* computer, std::shared_ptr<sce
   out.serial = serial;
   out.preset = preset;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto elapsed = [t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto tracked = t0;  // the tracker's clock starts with the plan, after the estimate
+  const auto elapsed = [&tracked] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - tracked).count();
+  };
   try {
     ProgressTracker tracker;
     scenes::Control control;
@@ -35,6 +38,7 @@ void compute(QPromise<Outcome>& promise, Computer* computer, std::shared_ptr<sce
     };
     control.started = [&](const scenes::WorkEstimate& e) {
       tracker = ProgressTracker(e.plan);
+      tracked = std::chrono::steady_clock::now();
       if (e.seconds > kAnnounceSeconds) emit computer->estimated(serial, QString::fromStdString(e.text));
     };
     control.memoryLimit = [memoryLimit] {

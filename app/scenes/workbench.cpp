@@ -132,6 +132,18 @@ double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
   return (N * (eta ? 12e-6 : 6.5e-6) + N * nn * 9e-9 + N * dir * 4e-9) / std::max(threads, 1);
 }
 
+// Its peak memory: the pair lists of its widest pass (one j-cluster of 8 per entry, about 1.5 times
+// the neighbours' worth per i-cluster of 4 at most every j-cluster; measured: 190 MB at N = 10⁵ with
+// 10⁴ neighbours) and about 200 B per particle of positions, h, ρ, the field and their copies.
+std::uint64_t fieldBytes(const FieldNeed& f, std::size_t n) {
+  const double nn = f.kind == FieldNeed::Kind::Eta ? static_cast<double>(etaNeighbourCount(f.eta, n))
+                                                   : static_cast<double>(neighboursFor(f.neighbourPercent, n));
+  const double widest = f.kind == FieldNeed::Kind::Double ? std::max(1.0, f.ratio * f.ratio * f.ratio) * nn : nn;
+  const double N = static_cast<double>(n);
+  const double entries = std::min(N / 8.0 + 1.0, 1.5 * widest / 8.0 + 16.0);
+  return static_cast<std::uint64_t>(N * 200.0 + N / 4.0 * entries * 4.0);
+}
+
 }  // namespace
 
 WorkEstimate Workbench::estimate(const Needs& needs) {
@@ -155,7 +167,12 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
     Study& base = studyFor(needs.studies.front().params);
     const std::size_t n = base.particles().size();
     double fields = 0.0;
-    for (const FieldNeed& f : needs.fields) fields += repeat * fieldSeconds(f, n, threads);
+    std::uint64_t fieldPeak = 0;  // the runs follow one another: the widest is the peak
+    for (const FieldNeed& f : needs.fields) {
+      fields += repeat * fieldSeconds(f, n, threads);
+      fieldPeak = std::max(fieldPeak, fieldBytes(f, n));
+    }
+    e.bytes += fieldPeak;
     if (!needs.fields.empty()) e.plan.push_back({"whole field", fields});
     e.seconds += fields;
     if (needs.timeOracle) {
@@ -209,8 +226,11 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
     std::vector<double> times;
     for (int i = 0; i < repeat; ++i) {
       times.push_back(seconds([&] {
-        est = f.kind == FieldNeed::Kind::Double ? doubleKernelField(particles, eos, rule, f.ratio)
-                                                : sphPressureField(particles, eos, rule, allParticles(particles.size()));
+        // Cancellable inside each run; no progress (the runs report as one stage, run by run).
+        const WorkControl cancel{control.cancelled};
+        est = f.kind == FieldNeed::Kind::Double
+                  ? doubleKernelField(particles, eos, rule, f.ratio, cancel)
+                  : sphPressureField(particles, eos, rule, allParticles(particles.size()), cancel);
       }));
       ++m_wholeFieldRuns;
       m_wholeFieldPairs += est.pairs;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace sphx {
@@ -185,7 +186,12 @@ std::uint64_t parseByteSize(const std::string& text) {
     const auto power = prefixes.find(static_cast<char>(std::toupper(static_cast<unsigned char>(unit[0])))) + 1;
     scale = std::pow(unit.size() == 3 ? 1024.0 : 1000.0, static_cast<double>(power));
   }
-  const double v = std::stod(m[1]) * scale;
+  double v = 0.0;
+  try {
+    v = std::stod(m[1]) * scale;
+  } catch (const std::out_of_range&) {
+    v = std::numeric_limits<double>::infinity();
+  }
   if (!(v >= 1.0) || !(v < 1.8e19))
     throw std::invalid_argument("a memory size must lie between 1 byte and 18 EB, not '" + text + "'");
   return static_cast<std::uint64_t>(v);

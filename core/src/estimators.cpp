@@ -1,3 +1,4 @@
+#include "sphx/cancel.hpp"
 #include "sphx/estimators.hpp"
 
 #include <stdexcept>
@@ -57,18 +58,23 @@ IdList probesAndNeighbours(const NeighbourIndex& index, const IdList& probes, co
                            double support) {
   std::vector<char> needed(index.size(), 0);
   for (const ParticleId id : probes) needed[id] = 1;
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
     std::vector<ParticleId> found;
 #pragma omp for schedule(dynamic, 16) nowait
     for (std::size_t k = 0; k < probes.size(); ++k) {
-      index.withinRadius(index.points().col(probes[k]), support * h[k], nb);
-      for (const Neighbour& n : nb) found.push_back(n.index);
+      if (errors.failed()) continue;
+      errors.capture([&] {
+        index.withinRadius(index.points().col(probes[k]), support * h[k], nb);
+        for (const Neighbour& n : nb) found.push_back(n.index);
+      });
     }
 #pragma omp critical(sphx_needed_merge)
     for (const ParticleId id : found) needed[id] = 1;
   }
+  errors.rethrow();
   IdList out;
   for (std::size_t i = 0; i < needed.size(); ++i)
     if (needed[i] != 0) out.push_back(static_cast<ParticleId>(i));
@@ -85,17 +91,22 @@ std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which
   const Positions& x = particles.positions();
   const Eigen::VectorXd& m = particles.masses();
   std::vector<double> rho(which.size());
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
 #pragma omp for schedule(dynamic, 64)
     for (std::size_t k = 0; k < which.size(); ++k) {
-      particles.index().withinRadius(x.col(which[k]), K::kSupport * h[k], nb);
-      double sum = 0.0;
-      for (const Neighbour& n : nb) sum += m[n.index] * K::evaluate(std::sqrt(n.dist2), h[k]).w;
-      rho[k] = sum;  // eq. (4); the self term is in nb since its distance is 0
+      if (errors.failed()) continue;
+      errors.capture([&] {
+        particles.index().withinRadius(x.col(which[k]), K::kSupport * h[k], nb);
+        double sum = 0.0;
+        for (const Neighbour& n : nb) sum += m[n.index] * K::evaluate(std::sqrt(n.dist2), h[k]).w;
+        rho[k] = sum;  // eq. (4); the self term is in nb since its distance is 0
+      });
     }
   }
+  errors.rethrow();
   return rho;
 }
 
@@ -141,28 +152,33 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   out.neighbours.resize(probes.size());
   out.rho.resize(probes.size());
   out.field.resize(3, static_cast<Eigen::Index>(probes.size()));
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
 #pragma omp for schedule(dynamic, 16)
     for (std::size_t k = 0; k < probes.size(); ++k) {
-      const ParticleId i = probes[k];
-      const double hi = out.h[k];
-      const Vec3 xi = x.col(i);
-      index.withinRadius(xi, K::kSupport * hi, nb);
-      Vec3 sum = Vec3::Zero();
-      for (const Neighbour& nj : nb) {
-        const double r = std::sqrt(nj.dist2);
-        if (r == 0.0) continue;  // the self term (and coincident particles): ∇W(0) = 0
-        const double dwdr = K::evaluate(r, hi).dwdr;
-        const double coeff = m[nj.index] * (pOverRho2[i] + pOverRho2[nj.index]) * dwdr / r;
-        sum += coeff * (xi - x.col(nj.index));  // eq. (3)
-      }
-      out.field.col(static_cast<Eigen::Index>(k)) = sum;
-      out.neighbours[k] = static_cast<std::uint32_t>(nb.size() - 1);  // N_n excludes the particle itself
-      out.rho[k] = rhoOf[i];
+      if (errors.failed()) continue;
+      errors.capture([&] {
+        const ParticleId i = probes[k];
+        const double hi = out.h[k];
+        const Vec3 xi = x.col(i);
+        index.withinRadius(xi, K::kSupport * hi, nb);
+        Vec3 sum = Vec3::Zero();
+        for (const Neighbour& nj : nb) {
+          const double r = std::sqrt(nj.dist2);
+          if (r == 0.0) continue;  // the self term (and coincident particles): ∇W(0) = 0
+          const double dwdr = K::evaluate(r, hi).dwdr;
+          const double coeff = m[nj.index] * (pOverRho2[i] + pOverRho2[nj.index]) * dwdr / r;
+          sum += coeff * (xi - x.col(nj.index));  // eq. (3)
+        }
+        out.field.col(static_cast<Eigen::Index>(k)) = sum;
+        out.neighbours[k] = static_cast<std::uint32_t>(nb.size() - 1);  // N_n excludes the particle itself
+        out.rho[k] = rhoOf[i];
+      });
     }
   }
+  errors.rethrow();
   out.pairs = neighbourSum(out.neighbours);
   return out;
 }
@@ -174,24 +190,29 @@ Positions monteCarloField(const ParticleSet& particles, const PlummerModel& mode
   const Positions& x = particles.positions();
   const Eigen::VectorXd& m = particles.masses();
   Positions out(3, at.cols());
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
 #pragma omp for schedule(dynamic, 16)
     for (Eigen::Index k = 0; k < at.cols(); ++k) {
-      particles.index().withinRadius(at.col(k), K::kSupport * h, nb);
-      Vec3 sum = Vec3::Zero();
-      for (const Neighbour& nj : nb) {
-        const Vec3 xj = x.col(nj.index);
-        const double rho = model.density(xj.norm());
-        if (!(rho > 0.0)) continue;
-        // ∇P/ρ² = (∇P/ρ)/ρ at the particle, eq. (14)
-        const Vec3 gradPOverRho2 = exactPressureField(model, eos, xj) / rho;
-        sum += (m[nj.index] * K::evaluate(std::sqrt(nj.dist2), h).w) * gradPOverRho2;
-      }
-      out.col(k) = sum;
+      if (errors.failed()) continue;
+      errors.capture([&] {
+        particles.index().withinRadius(at.col(k), K::kSupport * h, nb);
+        Vec3 sum = Vec3::Zero();
+        for (const Neighbour& nj : nb) {
+          const Vec3 xj = x.col(nj.index);
+          const double rho = model.density(xj.norm());
+          if (!(rho > 0.0)) continue;
+          // ∇P/ρ² = (∇P/ρ)/ρ at the particle, eq. (14)
+          const Vec3 gradPOverRho2 = exactPressureField(model, eos, xj) / rho;
+          sum += (m[nj.index] * K::evaluate(std::sqrt(nj.dist2), h).w) * gradPOverRho2;
+        }
+        out.col(k) = sum;
+      });
     }
   }
+  errors.rethrow();
   return out;
 }
 

@@ -244,6 +244,11 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
         }
       });
     }
+  }
+  errors.rethrow();
+  density.finish();
+#pragma omp parallel
+  {
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
       if (force.stop() || errors.failed()) continue;
@@ -265,7 +270,6 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
     }
   }
   errors.rethrow();
-  density.finish();
   force.finish();
 }
 
@@ -340,6 +344,11 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
       a[s] = eos.pressureOverRhoSquared(rho[s]);
       count[s] = static_cast<std::uint32_t>(cnt);
     }
+  }
+  errors.rethrow();
+  density.finish();
+#pragma omp parallel
+  {
 #pragma omp for schedule(dynamic, 1)
     for (std::ptrdiff_t pp = 0; pp < parts; ++pp) {
       if (force.stop() || errors.failed()) continue;
@@ -380,7 +389,6 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
     }
   }
   errors.rethrow();
-  density.finish();
   force.finish();
 }
 

@@ -17,7 +17,8 @@ std::size_t ProgressTracker::find(std::string_view stage, std::size_t from) cons
 
 void ProgressTracker::update(std::string_view stage, double fraction, double elapsed) {
   fraction = std::clamp(fraction, 0.0, 1.0);
-  const bool restarted = stage == m_stage && fraction < m_stageFraction;  // a repetition of the stage
+  // A repetition of a stage that had ended (the reports of one run never fall: CancelPoll).
+  const bool restarted = stage == m_stage && m_stageFraction >= 1.0 && fraction < 1.0;
   if (stage != m_stage || restarted) {
     if (m_cur != npos) m_passed = m_cur + 1;
     m_cur = find(stage, m_passed);

@@ -1,3 +1,4 @@
+#include "sphx/cancel.hpp"
 #include "sphx/smoothing.hpp"
 
 #include "sphx/kernel.hpp"
@@ -67,37 +68,42 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
   const double total = m.sum();
   const Positions& pts = index.points();
   std::atomic<long long> impossible{-1}, coincident{-1};
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
 #pragma omp for schedule(dynamic, 16)
     for (std::size_t k = 0; k < which.size(); ++k) {
-      const double target = std::numbers::pi * m[which[k]] * eta * eta * eta;
-      if (!(target < total)) {  // S(h → ∞) = M
-        impossible.store(static_cast<long long>(which[k]));
-        continue;
-      }
-      const Vec3 centre = pts.col(which[k]);
-      for (double reach = 2.5 * h[k];; reach *= 1.6) {
-        index.withinRadius(centre, reach, nb);
-        const bool everything = nb.size() == index.size();
-        const double root = solveEtaRule(target, h[k], [&](double hh, double& S, double& D) {
-          if (!everything && !(2.0 * hh < reach)) return false;
-          S = D = 0.0;
-          for (const Neighbour& n : nb) addEtaTerm(std::sqrt(n.dist2), m[n.index], hh, S, D);
-          return true;
-        });
-        if (std::isnan(root)) {
-          coincident.store(static_cast<long long>(which[k]));
-          break;
+      if (errors.failed()) continue;
+      errors.capture([&] {
+        const double target = std::numbers::pi * m[which[k]] * eta * eta * eta;
+        if (!(target < total)) {  // S(h → ∞) = M
+          impossible.store(static_cast<long long>(which[k]));
+          return;
         }
-        if (root > 0.0) {
-          h[k] = root;
-          break;
+        const Vec3 centre = pts.col(which[k]);
+        for (double reach = 2.5 * h[k];; reach *= 1.6) {
+          index.withinRadius(centre, reach, nb);
+          const bool everything = nb.size() == index.size();
+          const double root = solveEtaRule(target, h[k], [&](double hh, double& S, double& D) {
+            if (!everything && !(2.0 * hh < reach)) return false;
+            S = D = 0.0;
+            for (const Neighbour& n : nb) addEtaTerm(std::sqrt(n.dist2), m[n.index], hh, S, D);
+            return true;
+          });
+          if (std::isnan(root)) {
+            coincident.store(static_cast<long long>(which[k]));
+            break;
+          }
+          if (root > 0.0) {
+            h[k] = root;
+            break;
+          }
         }
-      }
+      });
     }
   }
+  errors.rethrow();
   if (impossible.load() >= 0)
     throw std::invalid_argument("the eta rule has no h for particle " + std::to_string(impossible.load()) +
                                 ": pi m eta^3 is not below the total mass");
@@ -122,41 +128,46 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
   const std::size_t count = std::get<FixedNeighbours>(rule).count;
   const Positions& pts = index.points();
   std::atomic<long long> degenerate{-1};
+  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<Neighbour> nb;
     std::vector<double> d2;
 #pragma omp for schedule(dynamic, 64)
     for (std::size_t k = 0; k < which.size(); ++k) {
-      const Vec3 centre = pts.col(which[k]);
-      d2.clear();
-      if (count + 2 <= kDirectNearest) {
-        index.nearest(centre, count + 2, nb);
-        for (const Neighbour& n : nb) d2.push_back(n.dist2);
-      } else {
-        // A kd-tree k-nearest search costs O(k) per candidate for large k; a radius search that is
-        // sure to hold count + 2 points, then a partial selection, is O(N_n). The first radius is
-        // scaled from the kDirectNearest-th distance by the cube root of the wanted count.
-        index.nearest(centre, kDirectNearest, nb);
-        double radius = std::sqrt(nb.back().dist2) *
-                        std::cbrt(static_cast<double>(count + 2) / static_cast<double>(kDirectNearest)) * 1.1;
-        if (!(radius > 0.0)) radius = 1e-300;
-        for (;; radius *= 1.5) {
-          index.withinRadius(centre, radius, nb);
-          if (nb.size() >= count + 2) break;
+      if (errors.failed()) continue;
+      errors.capture([&] {
+        const Vec3 centre = pts.col(which[k]);
+        d2.clear();
+        if (count + 2 <= kDirectNearest) {
+          index.nearest(centre, count + 2, nb);
+          for (const Neighbour& n : nb) d2.push_back(n.dist2);
+        } else {
+          // A kd-tree k-nearest search costs O(k) per candidate for large k; a radius search that is
+          // sure to hold count + 2 points, then a partial selection, is O(N_n). The first radius is
+          // scaled from the kDirectNearest-th distance by the cube root of the wanted count.
+          index.nearest(centre, kDirectNearest, nb);
+          double radius = std::sqrt(nb.back().dist2) *
+                          std::cbrt(static_cast<double>(count + 2) / static_cast<double>(kDirectNearest)) * 1.1;
+          if (!(radius > 0.0)) radius = 1e-300;
+          for (;; radius *= 1.5) {
+            index.withinRadius(centre, radius, nb);
+            if (nb.size() >= count + 2) break;
+          }
+          for (const Neighbour& n : nb) d2.push_back(n.dist2);
+          std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(count), d2.end());
+          std::nth_element(d2.begin() + static_cast<std::ptrdiff_t>(count) + 1,
+                           d2.begin() + static_cast<std::ptrdiff_t>(count) + 1, d2.end());
         }
-        for (const Neighbour& n : nb) d2.push_back(n.dist2);
-        std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(count), d2.end());
-        std::nth_element(d2.begin() + static_cast<std::ptrdiff_t>(count) + 1,
-                         d2.begin() + static_cast<std::ptrdiff_t>(count) + 1, d2.end());
-      }
-      // Sorted distances include the particle itself at 0, so entry `count` is the count-th other.
-      const double inner = std::sqrt(d2[count]);
-      const double outer = std::sqrt(d2[count + 1]);
-      h[k] = hForNeighbourCount(inner, outer);
-      if (!(h[k] > 0.0)) degenerate.store(static_cast<long long>(which[k]));
+        // Sorted distances include the particle itself at 0, so entry `count` is the count-th other.
+        const double inner = std::sqrt(d2[count]);
+        const double outer = std::sqrt(d2[count + 1]);
+        h[k] = hForNeighbourCount(inner, outer);
+        if (!(h[k] > 0.0)) degenerate.store(static_cast<long long>(which[k]));
+      });
     }
   }
+  errors.rethrow();
   if (degenerate.load() >= 0)
     throw std::invalid_argument("cannot choose h for " + std::to_string(count) +
                                 " neighbours: more than " + std::to_string(count + 1) +

@@ -228,21 +228,26 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
       [&] {
         const auto& cv = *m_stages->curves.value;
         std::vector<DoubleKernelEstimate> out(cv.size());
+        LoopErrors errors;  // the η rule's refusals (coincident particles), allocation failures
 #pragma omp parallel for schedule(dynamic, 1)
         for (std::size_t p = 0; p < cv.size(); ++p) {
-          double hMod = 0.0;
-          if (fromEmod) {
-            hMod = (*m_stages->optima.value)[p].byEmod.h;
-          } else if (const auto* e = std::get_if<ModulusFromEta>(&m_params.modulus)) {
-            hMod = etaRuleAtProbe(c, p, e->eta);
-          } else {
-            const auto& nb = c.geometry.probes[p];
-            const std::size_t want = std::get<ModulusFromCount>(m_params.modulus).neighbours;
-            const std::size_t q = std::min(want, nb.r.size() - 1);
-            hMod = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
-          }
-          out[p] = doubleKernelAt(c, p, cv[p].exact, hMod, m_params.ratio * hMod);
+          if (errors.failed()) continue;
+          errors.capture([&] {
+            double hMod = 0.0;
+            if (fromEmod) {
+              hMod = (*m_stages->optima.value)[p].byEmod.h;
+            } else if (const auto* e = std::get_if<ModulusFromEta>(&m_params.modulus)) {
+              hMod = etaRuleAtProbe(c, p, e->eta);
+            } else {
+              const auto& nb = c.geometry.probes[p];
+              const std::size_t want = std::get<ModulusFromCount>(m_params.modulus).neighbours;
+              const std::size_t q = std::min(want, nb.r.size() - 1);
+              hMod = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
+            }
+            out[p] = doubleKernelAt(c, p, cv[p].exact, hMod, m_params.ratio * hMod);
+          });
         }
+        errors.rethrow();
         return out;
       });
 }

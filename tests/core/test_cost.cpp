@@ -179,6 +179,11 @@ TEST(Progress, TheTrackerWeighsStagesByTheirEstimates) {
   rep.update("run", 1.0, 5.0);
   rep.update("run", 0.2, 6.0);
   EXPECT_DOUBLE_EQ(rep.fraction(), 6.0 / 10.0);
+  // A report that falls back before the stage ended is late, not a repetition.
+  ProgressTracker late({{"run", 5.0}, {"run", 5.0}});
+  late.update("run", 0.5, 1.0);
+  late.update("run", 0.4, 1.1);
+  EXPECT_DOUBLE_EQ(late.fraction(), 2.0 / 10.0);
 }
 
 // An exception inside an OpenMP loop reaches the caller (instead of the runtime's abort).
@@ -205,6 +210,7 @@ TEST(Cost, ByteSizesParse) {
   EXPECT_THROW(parseByteSize("12 parsecs"), std::invalid_argument);
   EXPECT_THROW(parseByteSize("-5G"), std::invalid_argument);
   EXPECT_THROW(parseByteSize("0"), std::invalid_argument);
+  EXPECT_THROW(parseByteSize("1e400"), std::invalid_argument);
 }
 
 // MemAvailable bounds the limit; an address-space limit (ulimit -v) set in a child process lowers it
@@ -241,6 +247,28 @@ TEST(Cost, TheMemoryLimitIsRead) {
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+}  // namespace
+}  // namespace sphx
+
+namespace sphx {
+namespace {
+
+// A refusal thrown inside a parallel stage reaches the caller as the exception it is (before, the η
+// rule's refusal inside the double-kernel stage ended the process).
+TEST(Progress, ARefusalInsideAParallelStageReachesTheCaller) {
+  Positions x = samplePlummer(PlummerModel(0.25), 2000, 5);
+  Positions withPile(3, x.cols() + 9);
+  withPile << x, Positions::Zero(3, 9);  // ten particles on one point with the one nearest the centre
+  withPile.rightCols(10).colwise() = Vec3(1e-6, 0.0, 0.0);
+  StudyParams p;
+  p.n = static_cast<std::size_t>(withPile.cols());
+  p.hValues = 40;
+  p.modulus = ModulusFromEta{1.2};  // π η³ ≈ 5.4 particle masses: less than the pile
+  Study study(p);
+  study.setParticles(withPile);
+  EXPECT_THROW((void)study.doubleKernel(), std::invalid_argument);
 }
 
 }  // namespace

@@ -28,9 +28,20 @@ struct WorkControl {
   WorkControl() = default;
   WorkControl(CancelCheck check) : cancelled(std::move(check)) {}  // NOLINT: a bare check is a control
   WorkControl(CancelCheck check, ProgressSink sink) : cancelled(std::move(check)), progress(std::move(sink)) {}
-  bool cancelRequested() const { return cancelled && cancelled(); }
-  void report(std::string_view stage, double fraction) const {
-    if (progress) progress(stage, fraction);
+  // A check that throws counts as a request to cancel; a sink that throws is ignored (progress is
+  // advice): neither may leave an OpenMP region.
+  bool cancelRequested() const noexcept {
+    try {
+      return cancelled && cancelled();
+    } catch (...) {
+      return true;
+    }
+  }
+  void report(std::string_view stage, double fraction) const noexcept {
+    try {
+      if (progress) progress(stage, fraction);
+    } catch (...) {
+    }
   }
 };
 
@@ -43,19 +54,24 @@ class CancelPoll {
   CancelPoll(const WorkControl& control, std::string_view stage, std::size_t total)
       : m_control(control), m_stage(stage), m_total(total == 0 ? 1 : total),
         m_stride((m_total + 2047) / 2048) {}
-  bool stop() {
+  bool stop() noexcept {
     if (m_stop.load(std::memory_order_relaxed)) return true;
     if (m_control.cancelRequested()) m_stop.store(true, std::memory_order_relaxed);
     advance(1);
     return m_stop.load(std::memory_order_relaxed);
   }
   // `units` iterations that will not run counted as done (a probe whose curve ended early).
-  void advance(std::size_t units) {
+  void advance(std::size_t units) noexcept {
     const std::size_t before = m_done.fetch_add(units, std::memory_order_relaxed);
     if (m_control.progress && (before + units) / m_stride != before / m_stride &&
         !m_busy.test_and_set(std::memory_order_acquire)) {
-      const double f = static_cast<double>(before + units) / static_cast<double>(m_total);
-      m_control.progress(m_stage, f < 1.0 ? f : 1.0);
+      // The count as it is now, and never below what was reported: threads reach here out of order.
+      const std::size_t done = m_done.load(std::memory_order_relaxed);
+      if (done > m_reported) {
+        m_reported = done;
+        const double f = static_cast<double>(done) / static_cast<double>(m_total);
+        m_control.report(m_stage, f < 1.0 ? f : 1.0);
+      }
       m_busy.clear(std::memory_order_release);
     }
   }
@@ -70,6 +86,7 @@ class CancelPoll {
   std::string_view m_stage;
   std::size_t m_total, m_stride;
   std::atomic<std::size_t> m_done{0};
+  std::size_t m_reported = 0;  // guarded by m_busy
   std::atomic<bool> m_stop{false};
   std::atomic_flag m_busy = ATOMIC_FLAG_INIT;
 };

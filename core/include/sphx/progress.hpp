@@ -21,7 +21,8 @@ class ProgressTracker {
   explicit ProgressTracker(std::vector<PlannedStage> plan);
   // A report of `stage` at `fraction` (0 … 1), `elapsed` seconds after the work began. A stage found
   // later in the plan ends every stage before it (stages that were cached never report); a stage not in
-  // the plan is followed by its own rate alone.
+  // the plan is followed by its own rate alone; a stage that reports again after it reached 1 is its
+  // next entry in the plan (a repetition).
   void update(std::string_view stage, double fraction, double elapsed);
   const std::string& stage() const noexcept { return m_stage; }
   double stageFraction() const noexcept { return m_stageFraction; }
