@@ -98,3 +98,10 @@ add_test(NAME gui.session-option
                  --screenshot ${CMAKE_CURRENT_BINARY_DIR}/no-such-session.png)
 set_tests_properties(gui.session-option PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=xcb"
                      PASS_REGULAR_EXPRESSION "no-such-session.json cannot be read")
+
+# Install and package (issue 17): the installed files alone, and the Debian package.
+add_test(NAME install.prefix COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR})
+add_test(NAME install.deb COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_deb.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install.prefix install.deb PROPERTIES LABELS "install" TIMEOUT 300)
+# Both run the install step of the whole build tree: one at a time.
+set_tests_properties(install.prefix install.deb PROPERTIES RESOURCE_LOCK sphx_install)

@@ -39,6 +39,7 @@ std::pair<int, int> parseSize(const std::string& s) {
 
 void runRender(const RenderArgs& a, const CLI::App& cmd) {
   if (a.list) {
+    std::cout << "presets from " << scenes::presetDirectory().string() << '\n';
     for (const std::string& s : scenes::sceneNames()) std::cout << "scene  " << s << "  " << scenes::makeScene(s)->description() << '\n';
     for (const std::string& p : scenes::presetNames()) std::cout << "preset " << p << "  " << scenes::loadPreset(p).title << '\n';
     return;

@@ -2,6 +2,7 @@
 // The `sphx` subcommands. Each registers itself on the top-level app; its callback does the work and
 // throws UsageError (exit 2), InputError or OutputError (exit 1) on bad input.
 #include <CLI/CLI.hpp>
+#include <string>
 
 namespace sphx::cli {
 
@@ -12,5 +13,13 @@ void addSweepCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addReproduceCommand(CLI::App& app);
+
+inline constexpr const char* kDescription =
+    "sphx: how well SPH approximates the pressure force grad P/rho on a Plummer sphere (Capuzzo-Dolcetta & Di Lisio)";
+// "sphx 0.1.0 (whole-field kernels: avx512)": the version and the instruction set this build runs.
+std::string versionText(const std::string& program);
+// The whole command line: every subcommand, and --version. sphx and the man page generator build the
+// same app, so the man page cannot drift from --help.
+void buildApp(CLI::App& app);
 
 }  // namespace sphx::cli

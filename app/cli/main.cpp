@@ -9,17 +9,8 @@
 #include "options.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"sphx: how well SPH approximates the pressure force grad P/rho on a Plummer sphere "
-               "(Capuzzo-Dolcetta & Di Lisio)", "sphx"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "sphx 0.1.0");
-  sphx::cli::addSampleCommand(app);
-  sphx::cli::addFieldCommand(app);
-  sphx::cli::addSummaryCommand(app);
-  sphx::cli::addSweepCommand(app);
-  sphx::cli::addBenchCommand(app);
-  sphx::cli::addRenderCommand(app);
-  sphx::cli::addReproduceCommand(app);
+  CLI::App app{sphx::cli::kDescription, "sphx"};
+  sphx::cli::buildApp(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];

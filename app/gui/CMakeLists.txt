@@ -19,3 +19,8 @@ vtk_module_autoinit(TARGETS sphx_gui_lib MODULES ${VTK_LIBRARIES})
 add_executable(sphx-gui main.cpp)
 target_link_libraries(sphx-gui PRIVATE sphx_gui_lib)
 sphx_set_warnings(sphx-gui)
+target_compile_definitions(sphx-gui PRIVATE SPHX_VERSION="${PROJECT_VERSION}")
+
+install(TARGETS sphx-gui RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/resources/sphx-gui.desktop DESTINATION ${CMAKE_INSTALL_DATADIR}/applications)
+install(FILES ${PROJECT_SOURCE_DIR}/resources/sphx.svg DESTINATION ${CMAKE_INSTALL_DATADIR}/icons/hicolor/scalable/apps)

@@ -13,9 +13,16 @@
 #include "main_window.hpp"
 #include "presets.hpp"
 #include "sphx/cost.hpp"
+#include "sphx/field_engine.hpp"
 #include "vtk_view.hpp"
 
 int main(int argc, char** argv) {
+  // The version needs no display (QApplication would need one first).
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--version" || std::string(argv[i]) == "-v") {
+      std::printf("sphx-gui %s (whole-field kernels: %s)\n", SPHX_VERSION, sphx::wholeFieldIsa());
+      return 0;
+    }
   sphx::gui::prepareQtForVtk();
   // QApplication's constructor takes "-session ID" and "--session ID" out of argv for X11 session
   // management, so --session FILE would never reach the parser: it is read here first.
@@ -36,7 +43,7 @@ int main(int argc, char** argv) {
   QApplication app(qtArgc, args.data());
   QApplication::setOrganizationName("sphx");
   QApplication::setApplicationName("sphx-gui");
-  QApplication::setApplicationVersion("0.1.0");
+  QApplication::setApplicationVersion(QString("%1 (whole-field kernels: %2)").arg(SPHX_VERSION, sphx::wholeFieldIsa()));
   QCommandLineParser cli;
   cli.setApplicationDescription("sphx explorer: how well SPH approximates the pressure force on a Plummer sphere");
   cli.addHelpOption();

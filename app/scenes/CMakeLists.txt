@@ -21,6 +21,10 @@ target_include_directories(sphx_scenes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sphx_scenes
   PUBLIC sphx_core
   PRIVATE ${VTK_LIBRARIES} nlohmann_json::nlohmann_json X11::X11 OpenMP::OpenMP_CXX)
-target_compile_definitions(sphx_scenes PRIVATE SPHX_PRESET_DIR="${PROJECT_SOURCE_DIR}/resources/presets")
+target_compile_definitions(sphx_scenes PRIVATE SPHX_PRESET_DIR="${PROJECT_SOURCE_DIR}/resources/presets"
+                                               SPHX_INSTALLED_PRESETS="${CMAKE_INSTALL_DATADIR}/sphx/presets")
 sphx_set_warnings(sphx_scenes)
 vtk_module_autoinit(TARGETS sphx_scenes MODULES ${VTK_LIBRARIES})
+
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/presets DESTINATION ${CMAKE_INSTALL_DATADIR}/sphx
+        FILES_MATCHING PATTERN "*.json")

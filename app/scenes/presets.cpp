@@ -103,7 +103,14 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
 
 std::filesystem::path presetDirectory() {
   if (const char* d = std::getenv("SPHX_PRESETS"); d != nullptr && *d != '\0') return d;
-  return SPHX_PRESET_DIR;
+  // Installed: <prefix>/bin/sphx finds <prefix>/share/sphx/presets, wherever the prefix was moved.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / SPHX_INSTALLED_PRESETS;
+    if (std::filesystem::is_directory(installed, ec)) return installed;
+  }
+  return SPHX_PRESET_DIR;  // the build tree: the source's presets
 }
 
 std::vector<std::string> presetNames() {
