@@ -76,21 +76,12 @@ struct BenchArgs {
   bool quiet = false;
 };
 
-std::uint64_t statusBytes(const char* key) {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  const std::string k = std::string(key) + ":";
-  while (std::getline(f, line))
-    if (line.rfind(k, 0) == 0) return std::stoull(line.substr(k.size())) * 1024ULL;
-  return 0;
-}
-
 // The cost estimate (sphx/cost.hpp) against one measured sweep of a fresh sample, stage by stage:
 // time from the clock, memory from the growth of the peak resident set (VmHWM) over the resident set
 // before the sample was drawn. One sweep per process, as the peak only grows.
 void benchCost(const BenchArgs& a) {
   const auto n = static_cast<std::size_t>(a.n);
-  const std::uint64_t rss0 = statusBytes("VmRSS");
+  const std::uint64_t rss0 = processStatusBytes("VmRSS");
   StudyParams p;
   p.n = n;
   p.rc = a.rc;
@@ -117,7 +108,7 @@ void benchCost(const BenchArgs& a) {
   double total = 0.0;
   for (const double t : measured) total += t;
   r.times = {total};
-  const std::uint64_t hwm = statusBytes("VmHWM");
+  const std::uint64_t hwm = processStatusBytes("VmHWM");
   const double bytes = hwm > rss0 ? static_cast<double>(hwm - rss0) : 0.0;
   r.extra = {{"grid_values", static_cast<double>(est.gridSize)},
              {"plan_s", planS},

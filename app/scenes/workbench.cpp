@@ -54,8 +54,10 @@ bool needsOptima(const StudyNeed& need) {
 Workbench::Workbench() = default;
 Workbench::~Workbench() = default;
 
+Workbench::SampleKey Workbench::keyOf(const StudyParams& p) { return {p.n, p.rc, p.seed, p.probes, p.hValues}; }
+
 Study& Workbench::studyFor(const StudyParams& p) {
-  const SampleKey key{p.n, p.rc, p.seed, p.probes, p.hValues};
+  const SampleKey key = keyOf(p);
   auto it = m_studies.find(key);
   if (it == m_studies.end()) {
     if (m_studies.size() >= kMaxCachedStudies) {
@@ -150,13 +152,14 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
   WorkEstimate e;
   const int threads = omp_get_max_threads();
   const int repeat = std::max(needs.repeat, 1);
-  std::vector<const Study*> counted;
+  std::vector<SampleKey> counted;  // by key: a study evicted and remade within one estimate is still one
   std::ostringstream text;
   for (const StudyNeed& need : needs.studies) {
     Study& s = studyFor(need.params);
-    const bool again = std::find(counted.begin(), counted.end(), &s) != counted.end();
+    const SampleKey key = keyOf(need.params);
+    const bool again = std::find(counted.begin(), counted.end(), key) != counted.end();
     const SweepCost c = s.pendingCost(needsOptima(need), again);
-    if (!again) counted.push_back(&s);
+    if (!again) counted.push_back(key);
     for (const StageCost& st : c.stages)
       if (st.seconds > 0.0) e.plan.push_back({st.stage, st.seconds});
     e.seconds += c.seconds();

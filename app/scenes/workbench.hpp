@@ -118,6 +118,7 @@ class Workbench {
 
  private:
   using SampleKey = std::tuple<std::size_t, double, std::uint64_t, ProbeSpec, std::size_t>;
+  static SampleKey keyOf(const StudyParams& p);
   Study& studyFor(const StudyParams& p);
   StudyResult runStudy(const StudyNeed& need, const Control& control);
   std::map<SampleKey, std::unique_ptr<Study>> m_studies;

@@ -123,7 +123,9 @@ void cgroupRoom(MemoryLimit& l, const std::string& root, std::string dir, const 
   }
 }
 
-std::uint64_t statusKb(const char* key) {
+}  // namespace
+
+std::uint64_t processStatusBytes(const char* key) {
   std::ifstream f("/proc/self/status");
   std::string line;
   const std::string k = std::string(key) + ":";
@@ -131,8 +133,6 @@ std::uint64_t statusKb(const char* key) {
     if (line.rfind(k, 0) == 0) return std::stoull(line.substr(k.size())) * 1024ULL;
   return 0;
 }
-
-}  // namespace
 
 MemoryLimit availableMemory(int threads) {
   MemoryLimit l;
@@ -165,7 +165,7 @@ MemoryLimit availableMemory(int threads) {
   const auto rlimitRoom = [&](int resource, const char* statusKey, const char* name) {
     rlimit r{};
     if (getrlimit(resource, &r) != 0 || r.rlim_cur == RLIM_INFINITY) return;
-    const std::uint64_t used = statusKb(statusKey) + reserve;
+    const std::uint64_t used = processStatusBytes(statusKey) + reserve;
     lower(l, r.rlim_cur > used ? r.rlim_cur - used : 0, name);
   };
   rlimitRoom(RLIMIT_AS, "VmSize", "address-space limit (ulimit -v)");

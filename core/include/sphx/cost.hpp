@@ -56,6 +56,8 @@ struct MemoryLimit {
   std::string source = "no limit";
 };
 MemoryLimit availableMemory(int threads);
+// A size line of /proc/self/status ("VmRSS", "VmHWM", "VmSize", …) in bytes; 0 if absent.
+std::uint64_t processStatusBytes(const char* key);
 
 // "2000000000", "1.5G", "800M", "64k" (powers of 1000) or "2GiB", "512MiB" (powers of 1024); throws
 // std::invalid_argument saying what is accepted.
