@@ -62,13 +62,14 @@ void runSweep(const SweepArgs& a) {
   std::unique_ptr<AtomicOutput> opt = a.optima.empty() ? nullptr : std::make_unique<AtomicOutput>(a.optima);
   std::unique_ptr<AtomicOutput> cross = a.crossings.empty() ? nullptr : std::make_unique<AtomicOutput>(a.crossings);
 
-  // The grid is planned in O(N) memory; the estimate is held to the limit before anything large exists.
+  // The grid is planned in O(N) memory; the study holds the estimate to the limit before anything large
+  // exists (MemoryRefused: exit 2).
+  const RunOptions run = a.run;
+  const MemoryLimit limit = run.limit();  // a bad --memory-limit is refused here, before any work
   study.setControl(WorkControl{{}, meter.sink()});
+  study.setMemoryLimit([run] { return run.limit(); });
   const SweepCost cost = study.cost();
-  const MemoryLimit limit = a.run.limit();
-  requireMemory("the sweep of " + describeSweep(cost), cost.peakBytes, limit);
-  study.setMemoryLimit([limit] { return limit; });
-  if (cost.seconds() > kAnnounceSeconds)
+  if (cost.seconds() > kLongWorkSeconds)
     meter.note("estimate " + describeCost(cost) + " (" + formatBytes(limit.bytes) + " available: " + limit.source + ")");
   std::vector<PlannedStage> plan;
   for (const StageCost& st : cost.stages) plan.push_back({st.stage, st.seconds});

@@ -108,7 +108,7 @@ scenes::Control meterControl(ProgressMeter& meter, std::function<MemoryLimit()> 
   c.memoryLimit = limit;
   c.started = [&meter, limit](const scenes::WorkEstimate& e) {
     meter.plan(e.plan);
-    if (e.seconds > kAnnounceSeconds) {
+    if (e.seconds > kLongWorkSeconds) {
       const MemoryLimit l = limit();
       meter.note("estimate " + e.text + " (" + formatBytes(l.bytes) + " available: " + l.source + ")");
     }

@@ -19,9 +19,6 @@
 
 namespace sphx::cli {
 
-// Work estimated above this many seconds gets a line with its estimate before it starts.
-inline constexpr double kAnnounceSeconds = 2.0;
-
 class ProgressMeter {
  public:
   // `command` prefixes every line ("sphx sweep"); `out` is stderr but for tests.
@@ -61,7 +58,7 @@ class ProgressMeter {
 };
 
 // A workbench control that reports to `meter`: its plan and estimate line when the work starts (the
-// line for work estimated above kAnnounceSeconds), and `limit()` (asked at every check, so memory
+// line for work estimated above kLongWorkSeconds), and `limit()` (asked at every check, so memory
 // taken meanwhile counts) for the memory refusal.
 scenes::Control meterControl(ProgressMeter& meter, std::function<MemoryLimit()> limit, CancelCheck cancelled = {});
 

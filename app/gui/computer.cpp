@@ -14,9 +14,6 @@ namespace sphx::gui {
 
 namespace {
 
-// Work estimated above this many seconds is announced in the status bar as it starts.
-constexpr double kAnnounceSeconds = 2.0;
-
 void compute(QPromise<Outcome>& promise, Computer* computer, std::shared_ptr<scenes::Workbench> bench,
              quint64 serial, scenes::Preset preset, std::uint64_t memoryLimit) {
   Outcome out;
@@ -39,7 +36,7 @@ void compute(QPromise<Outcome>& promise, Computer* computer, std::shared_ptr<sce
     control.started = [&](const scenes::WorkEstimate& e) {
       tracker = ProgressTracker(e.plan);
       tracked = std::chrono::steady_clock::now();
-      if (e.seconds > kAnnounceSeconds) emit computer->estimated(serial, QString::fromStdString(e.text));
+      if (e.seconds > kLongWorkSeconds) emit computer->estimated(serial, QString::fromStdString(e.text));
     };
     control.memoryLimit = [memoryLimit] {
       return memoryLimit > 0 ? MemoryLimit{memoryLimit, "--memory-limit"} : availableMemory(omp_get_max_threads());

@@ -125,10 +125,15 @@ namespace {
 // iterations) and per neighbour pair (ρ and ∇P/ρ; the double kernel's direction pass at h_dir = k·h_mod
 // has k³ times the neighbours, in the cheaper symmetric form where h_dir is uniform). Measured on the
 // reference machine (README "Cost estimates") per thread.
+// The neighbours of each particle a field need's h gives (for the η rule, those of a uniform density).
+double fieldNeighbours(const FieldNeed& f, std::size_t n) {
+  return static_cast<double>(f.kind == FieldNeed::Kind::Eta ? etaNeighbourCount(f.eta, n)
+                                                            : neighboursFor(f.neighbourPercent, n));
+}
+
 double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
   const bool eta = f.kind == FieldNeed::Kind::Eta;
-  const double nn = eta ? static_cast<double>(etaNeighbourCount(f.eta, n))
-                        : static_cast<double>(neighboursFor(f.neighbourPercent, n));
+  const double nn = fieldNeighbours(f, n);
   const double N = static_cast<double>(n);
   const double dir = f.kind == FieldNeed::Kind::Double ? f.ratio * f.ratio * f.ratio * nn : 0.0;
   return (N * (eta ? 12e-6 : 6.5e-6) + N * nn * 9e-9 + N * dir * 4e-9) / std::max(threads, 1);
@@ -138,8 +143,7 @@ double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
 // the neighbours' worth per i-cluster of 4 at most every j-cluster; measured: 190 MB at N = 10⁵ with
 // 10⁴ neighbours) and about 200 B per particle of positions, h, ρ, the field and their copies.
 std::uint64_t fieldBytes(const FieldNeed& f, std::size_t n) {
-  const double nn = f.kind == FieldNeed::Kind::Eta ? static_cast<double>(etaNeighbourCount(f.eta, n))
-                                                   : static_cast<double>(neighboursFor(f.neighbourPercent, n));
+  const double nn = fieldNeighbours(f, n);
   const double widest = f.kind == FieldNeed::Kind::Double ? std::max(1.0, f.ratio * f.ratio * f.ratio) * nn : nn;
   const double N = static_cast<double>(n);
   const double entries = std::min(N / 8.0 + 1.0, 1.5 * widest / 8.0 + 16.0);

@@ -223,13 +223,11 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
   const auto chunks = static_cast<std::ptrdiff_t>(lists.chunks());
   const double invPi = std::numbers::inv_pi;
   CancelPoll density(control, "density", lists.chunks()), force(control, "force", lists.chunks());
-  LoopErrors errors;
 #pragma omp parallel
   {
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
-      if (density.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      density.run([&] {
         const ChunkRange cr = chunkRange(static_cast<std::size_t>(q), nc);
         for (std::size_t c = cr.lo; c < cr.hi; ++c) {
           double sum[kI], cnt[kI];
@@ -245,14 +243,12 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
       });
     }
   }
-  errors.rethrow();
   density.finish();
 #pragma omp parallel
   {
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
-      if (force.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      force.run([&] {
         const ChunkRange cr = chunkRange(static_cast<std::size_t>(q), nc);
         for (std::size_t c = cr.lo; c < cr.hi; ++c) {
           double g[kI][3];
@@ -269,7 +265,6 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
       });
     }
   }
-  errors.rethrow();
   force.finish();
 }
 
@@ -310,13 +305,11 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
   const double ih = arrays.ih[0];
   const auto parts = static_cast<std::ptrdiff_t>(kParts);
   CancelPoll density(control, "density", kParts), force(control, "force", kParts);
-  LoopErrors errors;
 #pragma omp parallel
   {
 #pragma omp for schedule(dynamic, 1)
     for (std::ptrdiff_t pp = 0; pp < parts; ++pp) {
-      if (density.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      density.run([&] {
         const auto p = static_cast<std::size_t>(pp);
         double* jr = part(p, 0);  // zero from the allocation
         double* jc = part(p, 1);
@@ -345,14 +338,12 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
       count[s] = static_cast<std::uint32_t>(cnt);
     }
   }
-  errors.rethrow();
   density.finish();
 #pragma omp parallel
   {
 #pragma omp for schedule(dynamic, 1)
     for (std::ptrdiff_t pp = 0; pp < parts; ++pp) {
-      if (force.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      force.run([&] {
         const auto p = static_cast<std::size_t>(pp);
         double* fx = part(p, 0);
         double* fy = part(p, 1);
@@ -388,7 +379,6 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
       gz[s] = sz * scale;
     }
   }
-  errors.rethrow();
   force.finish();
 }
 

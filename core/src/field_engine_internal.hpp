@@ -43,14 +43,12 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   out.count.resize(nc);
   const auto nChunks = static_cast<std::ptrdiff_t>(chunks);
   CancelPoll poll(control, "pair lists", chunks);
-  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<std::uint32_t> ranges, near, clipped;
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
-      if (poll.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      poll.run([&] {
         auto& dst = out.js[static_cast<std::size_t>(q)];
         const std::size_t c0 = static_cast<std::size_t>(q) * PairLists::kChunk, c1 = std::min(nc, c0 + PairLists::kChunk);
         BucketTree::Box box = tree.iBox(c0);
@@ -88,7 +86,6 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
       });
     }
   }
-  errors.rethrow();
   poll.finish();
   return out;
 }

@@ -67,7 +67,6 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkCo
   const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
   CancelPoll poll(control, "neighbour search", static_cast<std::size_t>(chunks));
-  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<std::uint32_t> ranges, near;
@@ -76,8 +75,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkCo
     double guess2 = 0.0, lastMax2 = 0.0;
 #pragma omp for schedule(dynamic, 16)  // runs of consecutive chunks: each reach is carried over from the one before
     for (std::ptrdiff_t q = 0; q < chunks; ++q) {
-      if (poll.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      poll.run([&] {
         const std::size_t c0 = static_cast<std::size_t>(q) * kKnnChunk;
         const std::size_t c1 = std::min(nc, c0 + kKnnChunk);
         BucketTree::Box chunkBox = tree.iBox(c0);
@@ -159,7 +157,6 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkCo
       });
     }
   }
-  errors.rethrow();
   poll.finish();
   if (degenerate.load() >= 0)
     throw std::invalid_argument("cannot choose h for " + std::to_string(count) + " neighbours: more than " +
@@ -194,14 +191,12 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
   std::atomic<long long> coincident{-1};
   const auto nClusters = static_cast<std::ptrdiff_t>(nc);
   CancelPoll poll(control, "eta rule", nc);
-  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<std::uint32_t> ranges, wide;
 #pragma omp for schedule(dynamic, 16)
     for (std::ptrdiff_t q = 0; q < nClusters; ++q) {
-      if (poll.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      poll.run([&] {
         const auto c = static_cast<std::size_t>(q);
         const std::size_t lo = c * kI, hi = std::min(n, lo + kI);
         EtaNewton lane[kI];
@@ -251,7 +246,6 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
       });
     }
   }
-  errors.rethrow();
   poll.finish();
   if (coincident.load() >= 0) throw std::invalid_argument(noEtaRootMessage(coincident.load()));
   return hSorted;

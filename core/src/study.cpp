@@ -149,7 +149,10 @@ SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
 const SweepGeometry& Study::geometry() {
   const HGrid& g = grid();
   return m_stages->geometry.get(m_stages->grid.generation, m_counts.geometry, [&] {
-    if (m_memoryLimit) requireMemory("the sweep of " + describeSweep(cost()), cost().peakBytes, m_memoryLimit());
+    if (m_memoryLimit) {
+      const SweepCost c = cost();
+      requireMemory("the sweep of " + describeSweep(c), c.peakBytes, m_memoryLimit());
+    }
     return buildSweepGeometry(*m_stages->particles.value, m_stages->probes.value->ids, g, m_control);
   });
 }

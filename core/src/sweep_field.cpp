@@ -298,14 +298,13 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
   std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0);
   std::vector<HInterval> win(probes);
   std::vector<char> done(probes, 0);
-  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<double> powR;
     std::size_t powFor = probes;  // the probe powR holds
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < probes; ++p) {
-      errors.capture([&] {
+      poll.capture([&] {
         out[p].exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
         win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry.probes[p], n, window);
         ErrorCurve& cv = out[p].curve;
@@ -322,8 +321,8 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
       const std::size_t count = std::min(kSweepBlock, total - k0);
 #pragma omp for schedule(static, 1) nowait
       for (std::size_t p = 0; p < probes; ++p) {
-        if (done[p] != 0 || poll.stop() || errors.failed()) continue;
-        errors.capture([&] {
+        if (done[p] != 0) continue;
+        poll.run([&] {
           Vec3 fields[kSweepBlock];
           fieldsOnGridBlock(c, p, k0, 0, count, fields);
           ErrorCurve& cv = out[p].curve;
@@ -381,7 +380,6 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
       }
     }
   }
-  errors.rethrow();
   poll.finish();
   return out;
 }

@@ -74,14 +74,12 @@ HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::siz
   // below it). Order statistics, so O(N) per probe and no neighbourhood is kept.
   std::vector<double> hLow(probes.size()), hHalf(probes.size()), hAll(probes.size());
   const std::size_t count = std::clamp<std::size_t>(n / 2, 1, n - 2);  // as hForCount's clamp to N − 1 others
-  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<double> d2;
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t p = 0; p < probes.size(); ++p) {
-      if (poll.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      poll.run([&] {
         d2.reserve(n - 1);
         distancesToOthers(particles.positions(), probes[p], d2);
         double nearest = std::numeric_limits<double>::infinity(), farthest = 0.0;
@@ -98,7 +96,6 @@ HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::siz
       });
     }
   }
-  errors.rethrow();
   poll.finish();
   const double h0 = *std::min_element(hLow.begin(), hLow.end());
   const double hHi = std::max(*std::max_element(hHalf.begin(), hHalf.end()), h0 * 1.0001);
@@ -125,14 +122,12 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
   SweepGeometry g;
   g.grid = grid;
   g.probes.resize(probes.size());
-  LoopErrors errors;
 #pragma omp parallel
   {
     std::vector<double> d2;
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t p = 0; p < probes.size(); ++p) {
-      if (poll.stop() || errors.failed()) continue;
-      errors.capture([&] {
+      poll.run([&] {
         ProbeNeighbourhood& nb = g.probes[p];
         nb.id = probes[p];
         distancesToOthers(x, nb.id, d2);
@@ -180,7 +175,6 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
       });
     }
   }
-  errors.rethrow();
   poll.finish();
   return g;
 }

@@ -324,14 +324,12 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
                                     const OptimumOptions& options, const WorkControl& control) {
   CancelPoll poll(control, "optima", curves.size());
   std::vector<ProbeOptima> out(curves.size());
-  LoopErrors errors;
 #pragma omp parallel
   {
   detail::CellTerms cells[2];  // reused by each of this thread's probes
 #pragma omp for schedule(dynamic, 1)
   for (std::size_t p = 0; p < curves.size(); ++p) {
-    if (poll.stop() || errors.failed()) continue;
-    errors.capture([&] {
+    poll.run([&] {
       const ProbeCurves& pc = curves[p];
       ProbeOptima& o = out[p];
       const ErrorCurve& cv = pc.curve;
@@ -375,7 +373,6 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
     });
   }
   }
-  errors.rethrow();
   poll.finish();
   return out;
 }

@@ -339,8 +339,19 @@ TEST_F(Cli, ASweepThatCannotFitIsRefusedBeforeItAllocates) {
   const auto t0 = std::chrono::steady_clock::now();
   const CliRun r = sphx(base + " --memory-limit 500M");
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The core's estimate of the sweep the command runs (its cost model is held to the arrays' real sizes
+  // in Cost.TheMemoryEstimateIsWhatTheStagesHold): about 1.6 GB here.
+  StudyParams sp;
+  sp.rc = 0.25;
+  sp.gamma = 5.0 / 3.0;
+  sp.probes = ShellProbes{30};
+  Study study(sp);
+  study.setParticles(readParticlesCsv(file("p.csv")));
+  const std::string need = formatBytes(study.cost().peakBytes);
+  ASSERT_GT(study.cost().peakBytes, 1000000000U);
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_NE(r.err.find("needs about 1.6 GB, more than the 500 MB available (--memory-limit)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs about " + need + ", more than the 500 MB available (--memory-limit)"), std::string::npos)
+      << r.err;
   EXPECT_NE(r.err.find("fewer --h-values"), std::string::npos) << r.err;
   EXPECT_LT(s, 5.0);  // the sweep itself takes about 20 s
   EXPECT_EQ(listing(), std::vector<std::string>{"p.csv"});

@@ -21,6 +21,13 @@
 namespace sphx {
 namespace {
 
+StudyParams smallStudy(std::size_t n, std::size_t hValues) {
+  StudyParams p;
+  p.n = n;
+  p.hValues = hValues;
+  return p;
+}
+
 template <class V>
 double bytesOf(const V& v) {
   return static_cast<double>(v.capacity() * sizeof(typename V::value_type));
@@ -51,9 +58,7 @@ TEST(Cost, ThePlannedGridIsTheSweepsGrid) {
 
 // The estimate of each stage's memory is the size of the arrays it holds once computed.
 TEST(Cost, TheMemoryEstimateIsWhatTheStagesHold) {
-  StudyParams p;
-  p.n = 4000;
-  p.hValues = 80;
+  StudyParams p = smallStudy(4000, 80);
   Study study(p);
   const SweepCost c = study.cost();
   (void)study.optima();
@@ -81,9 +86,7 @@ TEST(Cost, TheMemoryEstimateIsWhatTheStagesHold) {
 
 // What is cached costs nothing; a new γ costs the pressure, curves and optima but no new memory.
 TEST(Cost, PendingCostCountsOnlyWhatWillRun) {
-  StudyParams p;
-  p.n = 2000;
-  p.hValues = 40;
+  StudyParams p = smallStudy(2000, 40);
   Study study(p);
   const SweepCost all = study.cost();
   const SweepCost first = study.pendingCost();
@@ -107,9 +110,7 @@ TEST(Cost, PendingCostCountsOnlyWhatWillRun) {
 
 // A limit below the estimate refuses before any stage past the plan runs; the message gives both sizes.
 TEST(Cost, ARefusalComesBeforeAnyStageRuns) {
-  StudyParams p;
-  p.n = 3000;
-  p.hValues = 40;
+  StudyParams p = smallStudy(3000, 40);
   Study study(p);
   study.setMemoryLimit([] { return MemoryLimit{1000000, "a test limit"}; });
   try {
@@ -129,9 +130,7 @@ TEST(Cost, ARefusalComesBeforeAnyStageRuns) {
 
 // Every stage reports fractions that never fall and end at exactly 1; the stages come in order.
 TEST(Progress, EveryStageReportsToItsEnd) {
-  StudyParams p;
-  p.n = 3000;
-  p.hValues = 40;
+  StudyParams p = smallStudy(3000, 40);
   Study study(p);
   std::mutex m;
   std::vector<std::string> order;

@@ -45,8 +45,31 @@ struct WorkControl {
   }
 };
 
-// One loop's view of a WorkControl: stop() begins an iteration and may be called from every thread of
-// an OpenMP team. The sink hears at most about 2000 fractions per stage, the first once the loop has
+// Exceptions cannot leave an OpenMP region (the runtime would abort): a loop body runs inside
+// capture(), which keeps the first exception and stops the loop; rethrow() after the region.
+class LoopErrors {
+ public:
+  template <class F>
+  void capture(F&& body) {
+    if (m_failed.load(std::memory_order_relaxed)) return;
+    try {
+      body();
+    } catch (...) {
+      if (!m_failed.exchange(true)) m_error = std::current_exception();
+    }
+  }
+  bool failed() const { return m_failed.load(std::memory_order_relaxed); }
+  void rethrow() const {
+    if (m_error) std::rethrow_exception(m_error);
+  }
+
+ private:
+  std::atomic<bool> m_failed{false};
+  std::exception_ptr m_error;
+};
+
+// One loop's view of a WorkControl: stop() (or run(body)) begins an iteration and may be called from
+// every thread of an OpenMP team. The sink hears at most about 2000 fractions per stage, the first once the loop has
 // begun (so polls made ahead of their loops stay silent until then), and 1 from finish(); the cost per
 // iteration is one relaxed atomic increment and the check.
 class CancelPoll {
@@ -75,8 +98,22 @@ class CancelPoll {
       m_busy.clear(std::memory_order_release);
     }
   }
-  // Throws Cancelled if the loop was stopped; else tells the sink the stage has ended.
+  // One iteration's body: skipped once the loop is stopped or an iteration has failed; the first
+  // exception a body throws is kept and rethrown by finish() (LoopErrors).
+  template <class F>
+  void run(F&& body) {
+    if (stop() || m_errors.failed()) return;
+    m_errors.capture(std::forward<F>(body));
+  }
+  // The same for a loop of the stage that does not count as its progress.
+  template <class F>
+  void capture(F&& body) {
+    m_errors.capture(std::forward<F>(body));
+  }
+  // Rethrows what an iteration threw, throws Cancelled if the loop was stopped, else tells the sink
+  // the stage has ended.
   void finish() const {
+    m_errors.rethrow();
     if (m_stop.load()) throw Cancelled();
     m_control.report(m_stage, 1.0);
   }
@@ -89,29 +126,7 @@ class CancelPoll {
   std::size_t m_reported = 0;  // guarded by m_busy
   std::atomic<bool> m_stop{false};
   std::atomic_flag m_busy = ATOMIC_FLAG_INIT;
-};
-
-// Exceptions cannot leave an OpenMP region (the runtime would abort): a loop body runs inside
-// capture(), which keeps the first exception and stops the loop; rethrow() after the region.
-class LoopErrors {
- public:
-  template <class F>
-  void capture(F&& body) {
-    if (m_failed.load(std::memory_order_relaxed)) return;
-    try {
-      body();
-    } catch (...) {
-      if (!m_failed.exchange(true)) m_error = std::current_exception();
-    }
-  }
-  bool failed() const { return m_failed.load(std::memory_order_relaxed); }
-  void rethrow() const {
-    if (m_error) std::rethrow_exception(m_error);
-  }
-
- private:
-  std::atomic<bool> m_failed{false};
-  std::exception_ptr m_error;
+  LoopErrors m_errors;
 };
 
 }  // namespace sphx

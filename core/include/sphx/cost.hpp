@@ -22,6 +22,9 @@
 
 namespace sphx {
 
+// Work estimated above this many seconds is announced with its estimate (CLI line, explorer status bar).
+inline constexpr double kLongWorkSeconds = 2.0;
+
 struct StageCost {
   const char* stage = "";  // the name the stage reports progress under (sphx/cancel.hpp)
   double seconds = 0.0;
