@@ -13,6 +13,7 @@ endif()
 option(SPHX_WERROR "Treat compiler warnings as errors" OFF)
 option(SPHX_BUILD_TESTS "Build the test suite" ON)
 option(SPHX_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(SPHX_BUILD_PYTHON "Build the Python module (pybind11, for Debian's python3)" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -34,6 +35,9 @@ find_package(Qt6 6.4 REQUIRED COMPONENTS Widgets OpenGL OpenGLWidgets Concurrent
 
 add_subdirectory(core)
 add_subdirectory(app)
+if(SPHX_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(SPHX_BUILD_TESTS)
   enable_testing()

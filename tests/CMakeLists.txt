@@ -105,3 +105,11 @@ add_test(NAME install.deb COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_deb.s
 set_tests_properties(install.prefix install.deb PROPERTIES LABELS "install" TIMEOUT 300)
 # Both run the install step of the whole build tree: one at a time.
 set_tests_properties(install.prefix install.deb PROPERTIES RESOURCE_LOCK sphx_install)
+
+# The Python module (issue 17): pytest on Debian's python3 against the built package and the built sphx.
+if(SPHX_BUILD_PYTHON)
+  add_test(NAME python.pytest
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.pytest PROPERTIES LABELS "python" TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${SPHX_PYTHON_BUILD_DIR};SPHX_CLI=$<TARGET_FILE:sphx>;OMP_NUM_THREADS=2")
+endif()

@@ -96,7 +96,7 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   const HGrid& grid = s.geometry().grid;
   r.h.resize(grid.size());
   for (std::size_t k = 0; k < grid.size(); ++k) r.h[k] = grid.h(k);
-  const Positions& x = s.particles().positions();
+  const PositionsView x = s.particles().positions();
   for (const ParticleId id : r.probes.ids) r.radius.push_back(x.col(static_cast<Eigen::Index>(id)).norm());
   if (needsOptima(need)) r.optima = s.optima();
   if (need.depth == Depth::DoubleKernel) r.doubleKernel = s.doubleKernel();

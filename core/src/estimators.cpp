@@ -8,6 +8,9 @@
 namespace sphx {
 
 ParticleSet::ParticleSet(Positions positions, Eigen::VectorXd masses)
+    : ParticleSet(SharedPositions::own(std::move(positions)), std::move(masses)) {}
+
+ParticleSet::ParticleSet(SharedPositions positions, Eigen::VectorXd masses)
     : m_index(std::move(positions)), m_masses(std::move(masses)) {
   if (m_index.size() == 0) throw std::invalid_argument("there are no particles");
   if (static_cast<std::size_t>(m_masses.size()) != m_index.size())
@@ -23,7 +26,11 @@ const BucketTree& ParticleSet::buckets() const {
 }
 
 ParticleSet ParticleSet::equalMass(Positions positions, double totalMass) {
-  const auto n = positions.cols();
+  return equalMass(SharedPositions::own(std::move(positions)), totalMass);
+}
+
+ParticleSet ParticleSet::equalMass(SharedPositions positions, double totalMass) {
+  const auto n = static_cast<Eigen::Index>(positions.size());
   if (n == 0) throw std::invalid_argument("there are no particles");
   return {std::move(positions), Eigen::VectorXd::Constant(n, totalMass / static_cast<double>(n))};
 }
@@ -88,7 +95,7 @@ std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which
                                const std::vector<double>& h) {
   checkIds(which, particles.size());
   if (h.size() != which.size()) throw std::invalid_argument("sphDensity: one h per particle is needed");
-  const Positions& x = particles.positions();
+  const PositionsView x = particles.positions();
   const Eigen::VectorXd& m = particles.masses();
   std::vector<double> rho(which.size());
   LoopErrors errors;
@@ -115,7 +122,7 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
                                const SmoothingRule& rule, const IdList& probes, const WorkControl& control) {
   checkIds(probes, particles.size());
   const NeighbourIndex& index = particles.index();
-  const Positions& x = particles.positions();
+  const PositionsView x = particles.positions();
   const Eigen::VectorXd& m = particles.masses();
   const std::size_t n = particles.size();
 
@@ -187,7 +194,7 @@ template <SmoothingKernel K>
 Positions monteCarloField(const ParticleSet& particles, const PlummerModel& model, const Polytrope& eos,
                           double h, const Positions& at) {
   checkSmoothingRule(UniformH{h}, particles.size());
-  const Positions& x = particles.positions();
+  const PositionsView x = particles.positions();
   const Eigen::VectorXd& m = particles.masses();
   Positions out(3, at.cols());
   LoopErrors errors;

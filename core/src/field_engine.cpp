@@ -70,7 +70,7 @@ BucketTree::Box BucketTree::merged(const Box& a, const Box& b) {
 }
 
 
-BucketTree::BucketTree(const Positions& x, const Eigen::VectorXd& m) {
+BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::VectorXd& m) {
   const auto n = static_cast<std::size_t>(x.cols());
   if (n == 0) throw std::invalid_argument("there are no particles");
   if (!x.allFinite()) throw std::invalid_argument("particle positions must be finite");

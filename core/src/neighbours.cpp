@@ -7,13 +7,12 @@ namespace sphx {
 
 namespace {
 
-// nanoflann's dataset concept over the owned columns.
+// nanoflann's dataset concept over the kept columns.
 struct ColumnCloud {
-  Positions pts;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(pts.cols()); }
-  double kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return pts(static_cast<Eigen::Index>(dim), static_cast<Eigen::Index>(i));
-  }
+  SharedPositions held;
+  const double* pts = held.data();
+  std::size_t kdtree_get_point_count() const { return held.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t dim) const { return pts[3 * i + dim]; }
   template <class Box>
   bool kdtree_get_bbox(Box& /*unused*/) const {
     return false;
@@ -51,7 +50,7 @@ struct NeighbourIndex::Impl {
   ColumnCloud cloud;
   std::once_flag once;
   std::unique_ptr<Tree> built;
-  explicit Impl(Positions p) : cloud{std::move(p)} {}
+  explicit Impl(SharedPositions p) : cloud{std::move(p)} {}
   const Tree& tree() {
     std::call_once(once, [this] {
       built = std::make_unique<Tree>(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
@@ -60,12 +59,12 @@ struct NeighbourIndex::Impl {
   }
 };
 
-NeighbourIndex::NeighbourIndex(Positions points) : m_impl(std::make_unique<Impl>(std::move(points))) {}
+NeighbourIndex::NeighbourIndex(SharedPositions points) : m_impl(std::make_unique<Impl>(std::move(points))) {}
 NeighbourIndex::~NeighbourIndex() = default;
 NeighbourIndex::NeighbourIndex(NeighbourIndex&&) noexcept = default;
 NeighbourIndex& NeighbourIndex::operator=(NeighbourIndex&&) noexcept = default;
 
-const Positions& NeighbourIndex::points() const noexcept { return m_impl->cloud.pts; }
+PositionsView NeighbourIndex::points() const noexcept { return m_impl->cloud.held.view(); }
 std::size_t NeighbourIndex::size() const noexcept { return m_impl->cloud.kdtree_get_point_count(); }
 
 void NeighbourIndex::withinRadius(const Vec3& centre, double radius, std::vector<Neighbour>& out) const {

@@ -8,7 +8,7 @@
 
 namespace sphx {
 
-ProbeSet selectProbes(const Positions& x, double rc, const ProbeSpec& spec) {
+ProbeSet selectProbes(const Eigen::Ref<const Positions>& x, double rc, const ProbeSpec& spec) {
   const auto n = static_cast<std::size_t>(x.cols());
   ProbeSet out;
   std::vector<double> r(n);

@@ -66,7 +66,7 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
                                const IdList& which) {
   std::vector<double> h = smoothingLengths(index, FixedNeighbours{etaNeighbourCount(eta, index.size())}, which);
   const double total = m.sum();
-  const Positions& pts = index.points();
+  const PositionsView pts = index.points();
   std::atomic<long long> impossible{-1}, coincident{-1};
   LoopErrors errors;
 #pragma omp parallel
@@ -126,7 +126,7 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
     return etaLengths(index, e->eta, *masses, which);
   }
   const std::size_t count = std::get<FixedNeighbours>(rule).count;
-  const Positions& pts = index.points();
+  const PositionsView pts = index.points();
   std::atomic<long long> degenerate{-1};
   LoopErrors errors;
 #pragma omp parallel

@@ -33,7 +33,7 @@ struct Densities {
   long double l;
 };
 Densities densityAt(const ParticleSet& ps, ParticleId j, double h, std::vector<Neighbour>& nb) {
-  const Positions& x = ps.positions();
+  const PositionsView x = ps.positions();
   const Vec3 xj = x.col(static_cast<Eigen::Index>(j));
   ps.index().withinRadius(xj, CubicSpline::kSupport * h, nb);
   Densities rho{0.0, 0.0L};
@@ -61,7 +61,7 @@ PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const
                               ParticleId id) {
   if (id >= ps.size()) throw std::invalid_argument("checkPrecision: particle id out of range");
   if (!(h > 0.0) || !std::isfinite(h)) throw std::invalid_argument("checkPrecision: h must be > 0");
-  const Positions& x = ps.positions();
+  const PositionsView x = ps.positions();
   const Vec3 xi = x.col(static_cast<Eigen::Index>(id));
   std::vector<Neighbour> nb, scratch;
   ps.index().withinRadius(xi, CubicSpline::kSupport * h, nb);

@@ -46,8 +46,10 @@ void requirePositive(double v, const char* what) {
 }  // namespace
 
 struct Study::Stages {
-  std::optional<Positions> external;
+  std::optional<SharedPositions> external;
   std::uint64_t externalGeneration = 0;
+  ExactField exact;
+  std::uint64_t exactGeneration = 0;
   PlummerModel model{0.25};
   Stage<std::tuple<std::size_t, double, std::uint64_t, double, std::uint64_t>, ParticleSet> particles;
   Stage<std::tuple<std::uint64_t, double, ProbeSpec>, ProbeSet> probes;
@@ -55,7 +57,7 @@ struct Study::Stages {
   Stage<std::uint64_t, SweepGeometry> geometry;
   Stage<std::uint64_t, DensityTable> densities;
   Stage<std::tuple<std::uint64_t, double, double>, PressureTable> pressure;
-  Stage<std::tuple<std::uint64_t, double, double, NeighbourWindow>, std::vector<ProbeCurves>> curves;
+  Stage<std::tuple<std::uint64_t, double, double, NeighbourWindow, std::uint64_t>, std::vector<ProbeCurves>> curves;
   Stage<std::tuple<std::uint64_t, OptimumOptions>, std::vector<ProbeOptima>> optima;
   Stage<std::tuple<std::uint64_t, double, ModulusRule>, std::vector<DoubleKernelEstimate>> doubleKernel;
 };
@@ -80,9 +82,16 @@ void Study::setParams(const StudyParams& p) {
   m_stages->model = PlummerModel(p.rc, p.mass);
 }
 
-void Study::setParticles(Positions positions) {
+void Study::setParticles(Positions positions) { setParticles(SharedPositions::own(std::move(positions))); }
+
+void Study::setParticles(SharedPositions positions) {
   m_stages->external = std::move(positions);
   ++m_stages->externalGeneration;
+}
+
+void Study::setExactField(ExactField exact) {
+  m_stages->exact = std::move(exact);
+  ++m_stages->exactGeneration;
 }
 
 const PlummerModel& Study::model() const noexcept { return m_stages->model; }
@@ -93,7 +102,7 @@ const ParticleSet& Study::particles() {
   const auto key = std::make_tuple(ext ? 0 : m_params.n, ext ? 0.0 : m_params.rc, ext ? 0 : m_params.seed,
                                    m_params.mass, s.externalGeneration);
   return s.particles.get(key, m_counts.particles, [&] {
-    return ParticleSet::equalMass(ext ? *s.external : samplePlummer(s.model, m_params.n, m_params.seed),
+    return ParticleSet::equalMass(ext ? *s.external : SharedPositions::own(samplePlummer(s.model, m_params.n, m_params.seed)),
                                   m_params.mass);
   });
 }
@@ -124,7 +133,8 @@ SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
   const bool fresh[] = {
       s.geometry.fresh(s.grid.generation), s.densities.fresh(s.geometry.generation),
       s.pressure.fresh(std::make_tuple(s.densities.generation, m_params.gamma, m_params.K)),
-      s.curves.fresh(std::make_tuple(s.pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window)),
+      s.curves.fresh(std::make_tuple(s.pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window,
+                                     s.exactGeneration)),
       s.optima.fresh(std::make_tuple(s.curves.generation, m_params.optimum))};
   const bool held[] = {s.geometry.value.has_value(), s.densities.value.has_value(), s.pressure.value.has_value(),
                        s.curves.value.has_value(), s.optima.value.has_value()};
@@ -181,9 +191,20 @@ Vec3 Study::fieldAt(std::size_t p, double h) { return sweepFieldAt(context(), p,
 
 const std::vector<ProbeCurves>& Study::curves() {
   const SweepContext c = context();
-  return m_stages->curves.get(
-      std::make_tuple(m_stages->pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window),
-      m_counts.curves, [&] { return computeCurves(c, m_stages->model, m_params.optimum.window, m_control); });
+  Stages& s = *m_stages;
+  return s.curves.get(
+      std::make_tuple(s.pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window, s.exactGeneration),
+      m_counts.curves, [&] {
+        if (!s.exact) return computeCurves(c, s.model, m_params.optimum.window, m_control);
+        const IdList& ids = s.probes.value->ids;
+        Positions at(3, static_cast<Eigen::Index>(ids.size()));
+        for (std::size_t p = 0; p < ids.size(); ++p) at.col(static_cast<Eigen::Index>(p)) = c.particles.positions().col(ids[p]);
+        std::vector<Vec3> exact = s.exact(at, c.eos);
+        if (exact.size() != ids.size())
+          throw std::invalid_argument("the exact field gave " + std::to_string(exact.size()) + " vectors for " +
+                                      std::to_string(ids.size()) + " probes");
+        return computeCurves(c, exact, m_params.optimum.window, m_control);
+      });
 }
 
 const std::vector<ProbeOptima>& Study::optima() {

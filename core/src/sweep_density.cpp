@@ -112,7 +112,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
   std::vector<double> upper(static_cast<std::size_t>(nb) + 1);
   for (std::size_t i = 0; i <= static_cast<std::size_t>(nb); ++i) upper[i] = i == static_cast<std::size_t>(nb) ? kInf : b2[i];
   const auto nbi = static_cast<std::int32_t>(nb);
-  const Positions& x = particles.positions();
+  const PositionsView x = particles.positions();
   const Eigen::VectorXd& mass = particles.masses();
   // Structure of arrays, so the distance loop streams three contiguous arrays.
   const Eigen::VectorXd px = x.row(0).transpose(), py = x.row(1).transpose(), pz = x.row(2).transpose();

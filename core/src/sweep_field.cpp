@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 #include <tuple>
 
 #include "sphx/kernel.hpp"
@@ -285,7 +287,20 @@ double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const Ta
 
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const NeighbourWindow& window,
                                        const WorkControl& control) {
+  std::vector<Vec3> exact(c.geometry.probes.size());
+  for (std::size_t p = 0; p < exact.size(); ++p)
+    exact[p] = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
+  return computeCurves(c, exact, window, control);
+}
+
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<Vec3>& exact,
+                                       const NeighbourWindow& window, const WorkControl& control) {
   const std::size_t probes = c.geometry.probes.size();
+  if (exact.size() != probes)
+    throw std::invalid_argument("the exact field needs one vector per probe (" + std::to_string(probes) + "), not " +
+                                std::to_string(exact.size()));
+  for (const Vec3& e : exact)
+    if (!e.allFinite()) throw std::invalid_argument("the exact field must be finite at every probe");
   const std::size_t total = c.geometry.grid.size();
   const std::size_t blocks = (total + kSweepBlock - 1) / kSweepBlock;
   // One unit per probe and block; a probe whose curve ends counts its remaining blocks at once.
@@ -305,7 +320,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < probes; ++p) {
       poll.capture([&] {
-        out[p].exact = exactPressureField(model, c.eos, c.particles.positions().col(c.geometry.probes[p].id));
+        out[p].exact = exact[p];
         win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry.probes[p], n, window);
         ErrorCurve& cv = out[p].curve;
         for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);

@@ -51,7 +51,7 @@ void checkSweepInput(std::size_t n, const IdList& probes, std::size_t hValues) {
 }
 
 // |x_i − x_j|² for every j ≠ i, in particle order.
-void distancesToOthers(const Positions& x, ParticleId i, std::vector<double>& d2) {
+void distancesToOthers(const PositionsView& x, ParticleId i, std::vector<double>& d2) {
   const Vec3 xi = x.col(i);
   d2.clear();
   for (Eigen::Index j = 0; j < x.cols(); ++j) {
@@ -112,7 +112,7 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
   const std::size_t n = particles.size();
   checkSweepInput(n, probes, grid.mainSize());
   CancelPoll poll(control, "neighbourhoods", probes.size());
-  const Positions& x = particles.positions();
+  const PositionsView x = particles.positions();
   const std::size_t total = grid.size();
   const auto m = static_cast<std::size_t>(grid.perOctave());
   const std::vector<double>& b2 = grid.bounds2();

@@ -43,7 +43,7 @@ TEST(Limits, SmallHLeavesNoNeighbours) {
 // The neglected terms are O(v), so at R/h ~ 1e-6 the match is to ~1e-5.
 TEST(Limits, LargeHFollowsTheAnalyticAsymptote) {
   const ParticleSet ps = sample(300);
-  const Positions& x = ps.positions();
+  const PositionsView x = ps.positions();
   const double extent = (x.colwise() - x.rowwise().mean()).colwise().norm().maxCoeff();
   const Vec3 rcm = x.rowwise().mean();  // equal masses
   const double mass = 1.0;

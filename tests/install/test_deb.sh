@@ -14,8 +14,12 @@ for f in ./usr/bin/sphx ./usr/bin/sphx-gui ./usr/share/sphx/presets/fig3.json ./
          ./usr/share/man/man1/sphx.1 ./usr/share/applications/sphx-gui.desktop; do
   grep -qx -- "$f" <<<"$files" || fail "the package lacks $f"
 done
+# The Python module where Debian's python3 finds it (/usr/lib/python3.X/dist-packages).
+for f in '__init__\.py' '_core\.cpython-3[0-9]*-[^/]*\.so'; do
+  grep -Eqx -- "\./usr/lib/python3\.[0-9]+/dist-packages/sphx/$f" <<<"$files" || fail "the package lacks sphx/$f"
+done
 depends=$(dpkg-deb -f "$deb" Depends)
-for d in xvfb fonts-dejavu-core libvtk9.1 libqt6widgets6; do
+for d in xvfb fonts-dejavu-core libvtk9.1 libqt6widgets6 python3-numpy; do
   grep -q "$d" <<<"$depends" || fail "Depends lacks $d: $depends"
 done
 echo "test_deb: ok ($(basename "$deb"), $(wc -l <<<"$files") entries)"

@@ -23,11 +23,14 @@ class ParticleSet {
   // Throws std::invalid_argument for an empty set, a size mismatch, non-finite positions or
   // masses that are not finite and > 0.
   ParticleSet(Positions positions, Eigen::VectorXd masses);
+  // The same over positions kept alive elsewhere (SharedPositions::borrow): nothing is copied.
+  ParticleSet(SharedPositions positions, Eigen::VectorXd masses);
   // Every particle gets totalMass / N.
   static ParticleSet equalMass(Positions positions, double totalMass = 1.0);
+  static ParticleSet equalMass(SharedPositions positions, double totalMass = 1.0);
 
   std::size_t size() const noexcept { return m_index.size(); }
-  const Positions& positions() const noexcept { return m_index.points(); }
+  PositionsView positions() const noexcept { return m_index.points(); }
   const Eigen::VectorXd& masses() const noexcept { return m_masses; }
   const NeighbourIndex& index() const noexcept { return m_index; }
   // The Morton-ordered buckets of the whole-field engine, built on first use (thread-safe), so a set

@@ -20,7 +20,7 @@ namespace sphx {
 class BucketTree {
  public:
   // Throws std::invalid_argument for no particles or non-finite positions.
-  BucketTree(const Positions& x, const Eigen::VectorXd& m);
+  BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::VectorXd& m);
 
   std::size_t size() const noexcept { return m_order.size(); }
   // Padded to whole j-clusters (8): lanes past size() sit at 10³⁰⁰ with zero mass.

@@ -15,15 +15,17 @@ struct Neighbour {
 
 class NeighbourIndex {
  public:
-  // Takes the points (one per column) and builds the tree; the index owns them.
-  explicit NeighbourIndex(Positions points);
+  // Takes the points (one per column) and builds the tree on the first search; the index keeps them
+  // alive (own or borrowed, never copied).
+  explicit NeighbourIndex(SharedPositions points);
+  explicit NeighbourIndex(Positions points) : NeighbourIndex(SharedPositions::own(std::move(points))) {}
   ~NeighbourIndex();
   NeighbourIndex(NeighbourIndex&&) noexcept;
   NeighbourIndex& operator=(NeighbourIndex&&) noexcept;
   NeighbourIndex(const NeighbourIndex&) = delete;
   NeighbourIndex& operator=(const NeighbourIndex&) = delete;
 
-  const Positions& points() const noexcept;
+  PositionsView points() const noexcept;
   std::size_t size() const noexcept;
 
   // Every point with |p − centre| < radius (strictly), in tree order; `out` is cleared first.

@@ -35,6 +35,6 @@ struct ProbeSet {
 // Throws std::invalid_argument for ids ≥ N, or more probes per shell (or in the spread) than particles.
 // Shell probes are ordered by shell, then by distance to the shell; a particle nearest to two shells is
 // given to both.
-ProbeSet selectProbes(const Positions& x, double rc, const ProbeSpec& spec);
+ProbeSet selectProbes(const Eigen::Ref<const Positions>& x, double rc, const ProbeSpec& spec);
 
 }  // namespace sphx

@@ -63,6 +63,13 @@ class Study {
   const StudyParams& params() const noexcept { return m_params; }
   // Study these particles instead of a sample (params().n and seed are then not used).
   void setParticles(Positions positions);
+  // The same without a copy: positions kept alive elsewhere (SharedPositions::borrow).
+  void setParticles(SharedPositions positions);
+  // The exact ∇P/ρ at points `at` (one per column) for an equation of state: the field E_r is measured
+  // against. By default the Plummer sphere's (exactPressureField of model()); a user's own profile here.
+  using ExactField = std::function<std::vector<Vec3>(const Positions& at, const Polytrope& eos)>;
+  // Replaces the exact field (an empty function restores Plummer's); the curves and what follows rerun.
+  void setExactField(ExactField exact);
 
   const PlummerModel& model() const noexcept;
   const ParticleSet& particles();

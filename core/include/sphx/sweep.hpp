@@ -219,6 +219,10 @@ std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
 // lowest E_r so far, globally and (if the window ends later) within the window.
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model,
                                        const NeighbourWindow& window = {}, const WorkControl& control = {});
+// The same against any exact field: exact[p] is the exact ∇P/ρ at probe p (a user's own profile).
+// Throws std::invalid_argument unless there is one finite vector per probe.
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<Vec3>& exact,
+                                       const NeighbourWindow& window = {}, const WorkControl& control = {});
 
 // A crossing of |a(h)| = |e|: E_mod = 0 there and E_r = E_dir.
 struct Crossing {

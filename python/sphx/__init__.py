@@ -1,0 +1,243 @@
+"""sphx: how well SPH approximates the pressure force, and how to choose h, on NumPy arrays.
+
+The same core as the ``sphx`` command line and the ``sphx-gui`` explorer (Capuzzo-Dolcetta & Di Lisio's
+study of the SPH estimate of grad P / rho, eq. (3), on a Plummer sphere with P = K rho^gamma):
+
+    import sphx
+    x = sphx.sample(10000, rc=0.25, seed=1)              # (n, 3) positions, eq. (13)
+    f = sphx.field(x, rc=0.25, gamma=5/3, neighbours=64)  # rho, grad, exact, E_r, E_mod, E_dir, ...
+    s = sphx.sweep(x, rc=0.25, gamma=5/3)                 # E_r(h) per probe and the optimal h
+    st = sphx.Study(x, rc=0.25, gamma=5/3)                # cached stages: a new gamma reruns only
+    st.set(gamma=2.0); st.optima()                        # the pressure table, the curves and optima
+
+Positions are (n, 3) arrays, one particle per row. A C-contiguous float64 array is read where it lies
+(no copy); anything else NumPy can turn into one is converted once. Every result is a dict of NumPy
+arrays named like the command line's CSV columns, so ``pandas.DataFrame(result)`` is the CSV's table.
+Computation releases the GIL; Ctrl-C (or a notebook's interrupt) stops a long stage and raises
+KeyboardInterrupt. Bad input raises ValueError or TypeError with the command line's messages; a sweep
+that cannot fit in memory raises sphx.MemoryRefused (a MemoryError) before it allocates.
+
+A custom exact field: pass ``exact=f`` where ``f(x, gamma)`` returns the exact grad P / rho (m, 3) at
+the points x (m, 3); E_r, E_mod and E_dir are then measured against it (any density profile, any
+particles, not only a Plummer sample).
+"""
+
+import numpy as _np
+
+from . import _core
+
+__version__ = _core.__version__
+#: The instruction set of the whole-field kernels this machine runs (avx512, avx2 or sse2).
+isa = _core.isa
+
+Cancelled = _core.Cancelled
+MemoryRefused = _core.MemoryRefused
+
+#: The kernels sphx computes with (the paper's cubic spline M4, eq. (2)).
+KERNELS = ("m4",)
+
+__all__ = ["sample", "field", "sweep", "Study", "flag_names", "Cancelled", "MemoryRefused", "KERNELS", "isa"]
+
+
+def _check_kernel(kernel):
+    if kernel not in KERNELS:
+        raise ValueError(f"unknown kernel {kernel!r}; the kernels are: {', '.join(KERNELS)}")
+
+
+def _progress(progress):
+    if progress is not None and not callable(progress):
+        raise TypeError("progress must be a callable progress(stage, fraction) or None")
+    return progress
+
+
+def flag_names(flags, optimum=False):
+    """The names of error flags (or, with optimum=True, of optimum flags) as the CSVs write them.
+
+    flags: one integer or an array of them; returns a str or a list of str ("ok", "exact_zero", ...).
+    """
+    name = _core.optimum_flag_names if optimum else _core.error_flag_names
+    if _np.ndim(flags) == 0:
+        return name(int(flags))
+    return [name(int(f)) for f in _np.asarray(flags).ravel()]
+
+
+def sample(n, rc, seed=1, mass=1.0, truncation=None):
+    """n positions sampling the Plummer sphere of radius rc (eq. (13)), as an (n, 3) float64 array.
+
+    The same seed gives the same bits as ``sphx sample`` on any machine. truncation: an optional
+    truncation radius (the paper's sphere is untruncated); mass only sets the model's normalisation.
+    """
+    return _core.sample(int(n), float(rc), int(seed), float(mass), 0.0 if truncation is None else float(truncation))
+
+
+def field(positions, rc, gamma, h=None, neighbours=None, eta=None, kernel="m4", probes=None, mass=1.0,
+          masses=None, K=1.0, truncation=None, exact=None, progress=None):
+    """The SPH grad P / rho of eq. (3) at particles, against the exact field, with eqs. (9)-(11).
+
+    Give one of h (one kernel size for every particle), neighbours (each particle's h holds this many
+    others within 2h: usual SPH) or eta (h = eta (m/rho)^(1/3), the rule of GADGET, SWIFT and Phantom).
+    probes: the particle indices to evaluate (default: every particle, through the whole-field engine).
+    masses: per-particle masses (default: mass / n each). exact: f(x, gamma) -> (m, 3), the exact field
+    to measure against (default: the Plummer sphere's).
+
+    Returns a dict of arrays, one entry per probe: id, x (m, 3), r, h, n_ngb, rho, rho_exact (Plummer
+    only), grad (m, 3, the SPH estimate), exact (m, 3), E_r, E_mod, E_dir, cos_theta, flags (see
+    flag_names), and pairs (the pair interactions, an int). The columns of ``sphx field``.
+    """
+    _check_kernel(kernel)
+    given = [(k, v) for k, v in (("h", h), ("neighbours", neighbours), ("eta", eta)) if v is not None]
+    if len(given) != 1:
+        raise ValueError("field: give exactly one of h, neighbours or eta")
+    if exact is not None and not callable(exact):
+        raise TypeError("exact must be a callable f(x, gamma) or None")
+    rule, value = given[0]
+    return _core.field(positions, float(rc), float(gamma), float(K), float(mass), masses,
+                       0.0 if truncation is None else float(truncation), rule, float(value),
+                       probes, exact, _progress(progress))
+
+
+class Study:
+    """A study of one particle set that keeps its stages, as the explorer does.
+
+    Study(positions=None, **params): the particles (an (n, 3) array, kept without a copy when it is
+    C-contiguous float64: do not change it in place while the study uses it), or else a Plummer sample
+    of n particles with this seed. The parameters (all optional, set again with set()):
+
+      n, seed          the sample (when no positions are given); default 10000 and 1
+      rc, mass         the Plummer sphere's radius and total mass (every particle gets mass / n)
+      gamma, K         the polytrope P = K rho^gamma; default 5/3 and 1
+      per_shell        probes nearest each shell r/rc = 0, 1, 2 (default 30), or
+      probes           explicit particle indices
+      h_values         the h grid's main values (default 200), as ``sphx sweep --h-values``
+      nn_window        "LO:HI" in % of N: the optima are taken over this window of N_n (default "0:100")
+      emod_choice      which crossing |a| = |e| is the E_mod optimum: "nearest-er", "lowest-er",
+                       "smallest-h"
+      ratio, modulus   the double kernel: h_dir = ratio * h_mod, h_mod from ("emod", None),
+                       ("neighbours", N) or ("eta", ETA)
+      exact            f(x, gamma) -> (m, 3): the exact field at the probes (default: Plummer's)
+      memory_limit     bytes (or "4G") a sweep may use; default: what this machine has free
+      progress         progress(stage, fraction), called during long stages
+
+    Each accessor computes only the stages its answer needs; counts() says what ran. Changing gamma
+    reruns the pressure table, the curves and the optima, never the neighbours or the densities.
+    """
+
+    _SPECIAL = ("exact", "memory_limit", "progress", "kernel")
+
+    def __init__(self, positions=None, **params):
+        self._s = _core.Study()
+        if positions is not None:
+            self._s.set_particles(positions)
+        self.set(**params)
+
+    def set(self, **params):
+        """Changes parameters (see the class); the next accessor recomputes what they invalidate."""
+        p = self._s.params()
+        names = [a for a in dir(p) if not a.startswith("_")]
+        for key, value in params.items():
+            if key in self._SPECIAL:
+                continue
+            if key not in names:
+                raise TypeError(f"unknown parameter {key!r}; the parameters are: "
+                                f"{', '.join(sorted(names + list(self._SPECIAL)))}")
+            if key in ("rc", "mass", "gamma", "K", "ratio"):
+                value = float(value)
+            setattr(p, key, value)
+        if "kernel" in params:
+            _check_kernel(params["kernel"])
+        self._s.set_params(p)
+        if "exact" in params:
+            if params["exact"] is not None and not callable(params["exact"]):
+                raise TypeError("exact must be a callable f(x, gamma) or None")
+            self._s.set_exact(params["exact"])
+        if "memory_limit" in params:
+            self._s.set_memory_limit(params["memory_limit"])
+        if "progress" in params:
+            self._s.set_progress(_progress(params["progress"]))
+        return self
+
+    def set_particles(self, positions):
+        """Studies these particles from now on (n and seed are then not used)."""
+        self._s.set_particles(positions)
+        return self
+
+    @property
+    def params(self):
+        """The current parameters as a dict."""
+        p = self._s.params()
+        return {a: getattr(p, a) for a in dir(p) if not a.startswith("_")}
+
+    @property
+    def positions(self):
+        """The particles studied: a read-only view of the array given (no copy), else the sample."""
+        return self._s.positions()
+
+    def probes(self):
+        """The probes: dict of id (particle index) and shell (index into r/rc = 0, 1, 2, or -1)."""
+        return self._s.probes()
+
+    def grid(self):
+        """Every h of the sweep's grid (the main values and their extension)."""
+        return self._s.grid()
+
+    def cost(self):
+        """What the next optima() would cost: dict of seconds, peak_bytes and a sentence."""
+        return self._s.cost()
+
+    def curves(self):
+        """E_r, E_mod, E_dir, cos_theta and N_n against h: one row per (probe, h), the columns of
+        ``sphx sweep --out`` (id, shell, h, n_ngb, E_r, E_mod, E_dir, cos_theta, flags) and grad (rows, 3)."""
+        return self._s.curves()
+
+    def optima(self):
+        """The optimal h per probe: the columns of ``sphx sweep --optima`` (flags as integers)."""
+        out = self._s.optima()
+        p = self._s.params()
+        m = len(out["id"])
+        out["nn_window"] = _np.full(m, p.nn_window)
+        out["emod_choice"] = _np.full(m, p.emod_choice)
+        order = ["id", "shell", "r", "r_over_rc"]
+        for s in ("Er", "Emod"):
+            order += [f"h_{s}", f"n_ngb_{s}", f"E_r_at_{s}", f"E_mod_at_{s}", f"E_dir_at_{s}", f"cos_theta_at_{s}",
+                      f"flags_{s}"]
+        order += ["nn_window", "emod_choice", "h_Er_global", "n_ngb_Er_global", "E_r_at_Er_global", "h_Emod_global",
+                  "n_ngb_Emod_global", "crossings"]
+        return {k: out[k] for k in order}
+
+    def crossings(self):
+        """Every crossing |a| = |e| (E_mod = 0) of each probe: id, h, n_ngb, E_r, E_dir."""
+        return self._s.crossings()
+
+    def double_kernel(self):
+        """The double-kernel estimate per probe (modulus at h_mod, direction at h_dir = ratio * h_mod)."""
+        return self._s.double_kernel()
+
+    def field_at(self, probe, h):
+        """eq. (3) at probe number `probe` (an index into probes()) for any h inside the grid."""
+        return self._s.field_at(int(probe), float(h))
+
+    def counts(self):
+        """How many times each stage has run."""
+        return self._s.counts()
+
+    def sweep(self):
+        """The whole sweep: dict of grid, curves, optima and crossings (as sphx.sweep returns)."""
+        return {"grid": self.grid(), "curves": self.curves(), "optima": self.optima(), "crossings": self.crossings()}
+
+
+def sweep(positions, rc, gamma, probes=None, per_shell=30, h_values=200, mass=1.0, K=1.0, nn_window="0:100",
+          emod_choice="nearest-er", kernel="m4", exact=None, memory_limit=None, progress=None):
+    """E_r, E_mod, E_dir and N_n against one h shared by all particles, and the optimal h per probe.
+
+    The options and columns of ``sphx sweep``: probes (explicit indices) or per_shell probes nearest each
+    shell r/rc = 0, 1, 2; h_values; nn_window; emod_choice. Returns a dict: grid (every h), curves (one
+    row per probe and h), optima (one row per probe) and crossings, each a dict of arrays.
+    """
+    _check_kernel(kernel)
+    params = dict(rc=rc, gamma=gamma, mass=mass, K=K, h_values=h_values, nn_window=nn_window,
+                  emod_choice=emod_choice, exact=exact, memory_limit=memory_limit, progress=progress)
+    if probes is not None:
+        params["probes"] = [int(i) for i in _np.asarray(probes).ravel()]
+    else:
+        params["per_shell"] = per_shell
+    return Study(positions, **params).sweep()
