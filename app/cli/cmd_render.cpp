@@ -22,7 +22,7 @@ namespace {
 struct RenderArgs {
   std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice;
   std::size_t n = 0, perShell = 0, hValues = 0, seed = 0;
-  double rc = 0, gamma = 0, ratio = 0, percent = 0, eta = 0;
+  double rc = 0, gamma = 0, ratio = 0, kernelRatio = 0, percent = 0, eta = 0;
   int repeat = 0;
   bool list = false;
   RunOptions run;
@@ -59,7 +59,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   if (given("--rc")) p.rc = a.rc;
   if (given("--gamma")) p.gamma = a.gamma;
   if (given("--seed")) p.seed = a.seed;
-  if (given("--h-ratio")) p.ratio = a.ratio;
+  if (given("--kernel-ratio")) p.ratio = a.kernelRatio;
   if (given("--neighbour-percent")) p.neighbourPercent = a.percent;
   if (given("--eta")) p.eta = a.eta;
   if (given("--per-shell")) p.perShell = a.perShell;
@@ -75,6 +75,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   std::unique_ptr<scenes::Scene> scene;
   try {
     if (given("--method")) p.method = scenes::parseMethod(a.method);
+    if (given("--h-ratio")) scenes::setHOverHopt(p, a.ratio);  // its meaning depends on the method
     scene = scenes::makeScene(preset.scene);
     scenes::validate(p);
   } catch (const std::invalid_argument& e) {
@@ -118,7 +119,14 @@ void addRenderCommand(CLI::App& app) {
       ->transform(positiveReal());
   cmd->add_option("--seed", args->seed, "Sampler seed");
   cmd->add_option("--method", args->method, "er-optimal, double-kernel, fixed-count or eta-rule");
-  cmd->add_option("--h-ratio", args->ratio, "Kernel ratio k = h_dir/h_mod (the paper's 2 or 2^(1/3))")
+  cmd->add_option("--h-ratio", args->ratio,
+                  "h/h_opt, the explorer's slider: er-optimal evaluates eq. (3) at h/h_opt times each probe's "
+                  "optimum, fixed-count and eta-rule at that times their h; for double-kernel it is k = h_dir/h_mod "
+                  "(the paper's 2 or 2^(1/3))")
+      ->transform(positiveReal());
+  cmd->add_option("--kernel-ratio", args->kernelRatio,
+                  "k = h_dir/h_mod of every method that has a direction kernel (fixed-count and eta-rule: 1 is a "
+                  "single kernel)")
       ->transform(positiveReal());
   cmd->add_option("--neighbour-percent", args->percent, "N_n as % of N for --method fixed-count")
       ->transform(positiveReal());

@@ -4,6 +4,7 @@
 #include <QDoubleSpinBox>
 #include <QFormLayout>
 #include <QHBoxLayout>
+#include <QLabel>
 #include <QSignalBlocker>
 #include <QSlider>
 #include <QSpinBox>
@@ -65,12 +66,22 @@ void SliderSpin::setToolTips(const QString& tip) {
   m_spin->setToolTip(tip);
 }
 
+namespace {
+// The widget's value, unless it still shows `exact` rounded to its decimals: a preset's γ = 5/3 stays
+// 5/3, not the 1.667 the spin box displays.
+double shownOr(const SliderSpin* s, double exact) {
+  const QDoubleSpinBox* spin = s->spin();
+  return spin->value() == spin->valueFromText(spin->textFromValue(exact)) ? exact : spin->value();
+}
+}  // namespace
+
 ParamPanel::ParamPanel(QWidget* parent)
     : QWidget(parent),
       m_rc(new SliderSpin(0.02, 5.0, 3, true)),
       m_gamma(new SliderSpin(0.1, 5.0, 3, false)),
       m_n(new SliderSpin(1000, 200000, 0, true)),
-      m_ratio(new SliderSpin(0.5, 4.0, 3, true)),
+      m_ratio(new SliderSpin(0.25, 4.0, 3, true)),
+      m_ratioLabel(new QLabel),
       m_seed(new QSpinBox),
       m_perShell(new QSpinBox),
       m_method(new QComboBox),
@@ -85,8 +96,10 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_gamma->setToolTips(tr("Polytropic exponent γ of the state law P = K ρ^γ (Sect. 2); the exact field is "
                           "∇P/ρ = Kγ ρ^(γ−2) ∇ρ"));
   m_n->setToolTips(tr("Number of particles N sampling the Plummer sphere, eq. (13); each has mass M/N"));
-  m_ratio->setToolTips(tr("Kernel ratio k = h_dir / h_mod (the paper's h/h_opt, Sect. 3.1): the direction of ∇P/ρ "
-                          "comes from h_dir = k·h_mod, its modulus from h_mod; the paper uses 2 and ∛2"));
+  m_ratio->setToolTips(tr("h/h_opt. E_r-optimal h: eq. (3) at h/h_opt times each probe's own optimum. Fixed "
+                          "count and η rule: at h/h_opt times their h. Double kernel: k = h_dir / h_mod (the "
+                          "paper's h/h_opt, Sect. 3.1): the direction of ∇P/ρ comes from h_dir = k·h_mod, its "
+                          "modulus from h_mod; the paper uses 2 and ∛2"));
   m_seed->setRange(0, 1000000);
   m_seed->setToolTip(tr("Seed of the sampler (SplitMix64); one seed gives the same particles everywhere"));
   m_method->addItem(tr("E_r-optimal h"), static_cast<int>(scenes::Method::ErOptimal));
@@ -130,7 +143,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   form->addRow(tr("r_c"), m_rc);
   form->addRow(tr("γ"), m_gamma);
   form->addRow(tr("N"), m_n);
-  form->addRow(tr("k = h/h_opt"), m_ratio);
+  form->addRow(m_ratioLabel, m_ratio);
   form->addRow(tr("Seed"), m_seed);
   form->addRow(tr("Method"), m_method);
   form->addRow(tr("N_n (fixed count)"), m_percent);
@@ -157,6 +170,13 @@ ParamPanel::ParamPanel(QWidget* parent)
   connect(m_method, &QComboBox::currentIndexChanged, this, [this] {
     m_percent->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::FixedCount));
     m_eta->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::EtaRule));
+    // The slider's value stays with the method it was set for; it shows the new method's own.
+    scenes::SceneParams shown = m_base;
+    shown.method = m_shownMethod;
+    scenes::setHOverHopt(shown, shownOr(m_ratio, scenes::hOverHopt(shown)));
+    m_base.ratio = shown.ratio;
+    m_base.hRatio = shown.hRatio;
+    showMethod(static_cast<scenes::Method>(m_method->currentData().toInt()));
     emit parametersChanged();
   });
   setParams(m_base);
@@ -168,7 +188,7 @@ void ParamPanel::setParams(const scenes::SceneParams& p) {
   m_rc->setValue(p.rc);
   m_gamma->setValue(p.gamma);
   m_n->setValue(static_cast<double>(p.n));
-  m_ratio->setValue(p.ratio);
+  showMethod(p.method);
   m_seed->setValue(static_cast<int>(p.seed));
   m_perShell->setValue(static_cast<int>(p.perShell));
   m_percent->setValue(p.neighbourPercent);
@@ -184,21 +204,23 @@ void ParamPanel::setParams(const scenes::SceneParams& p) {
   m_emodChoice->setCurrentIndex(m_emodChoice->findData(static_cast<int>(p.emodChoice)));
 }
 
-namespace {
-// The widget's value, unless it still shows `exact` rounded to its decimals: a preset's γ = 5/3 stays
-// 5/3, not the 1.667 the spin box displays.
-double shownOr(const SliderSpin* s, double exact) {
-  const QDoubleSpinBox* spin = s->spin();
-  return spin->value() == spin->valueFromText(spin->textFromValue(exact)) ? exact : spin->value();
+
+void ParamPanel::showMethod(scenes::Method m) {
+  m_shownMethod = m;
+  scenes::SceneParams p = m_base;
+  p.method = m;
+  const QSignalBlocker b(m_ratio);
+  m_ratio->setValue(scenes::hOverHopt(p));
+  m_ratioLabel->setText(QString::fromStdString(scenes::hOverHoptLabel(m)));
 }
-}  // namespace
 
 scenes::SceneParams ParamPanel::params() const {
   scenes::SceneParams p = m_base;
   p.rc = shownOr(m_rc, m_base.rc);
   p.gamma = shownOr(m_gamma, m_base.gamma);
   p.n = static_cast<std::size_t>(std::llround(m_n->value()));
-  p.ratio = shownOr(m_ratio, m_base.ratio);
+  p.method = static_cast<scenes::Method>(m_method->currentData().toInt());
+  scenes::setHOverHopt(p, shownOr(m_ratio, scenes::hOverHopt(p)));
   p.seed = static_cast<std::uint64_t>(m_seed->value());
   p.perShell = static_cast<std::size_t>(m_perShell->value());
   p.neighbourPercent = m_percent->value();

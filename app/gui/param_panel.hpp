@@ -1,5 +1,5 @@
 #pragma once
-// The parameter panel: a slider with a spin box for r_c, γ, N and k = h/h_opt, and the seed, method,
+// The parameter panel: a slider with a spin box for r_c, γ, N and h/h_opt, and the seed, method,
 // neighbour percentage and probe set. It only edits SceneParams; it computes nothing.
 #include <QWidget>
 
@@ -7,6 +7,7 @@
 
 class QComboBox;
 class QDoubleSpinBox;
+class QLabel;
 class QSlider;
 class QSpinBox;
 
@@ -55,7 +56,10 @@ class ParamPanel : public QWidget {
 
  private:
   scenes::SceneParams m_base;  // the values the panel has no control for (γ lists, grids, …)
-  SliderSpin *m_rc, *m_gamma, *m_n, *m_ratio;
+  SliderSpin *m_rc, *m_gamma, *m_n, *m_ratio;  // m_ratio: h/h_opt (scenes::hOverHopt)
+  QLabel* m_ratioLabel;
+  scenes::Method m_shownMethod = scenes::Method::ErOptimal;  // the method the slider's value belongs to
+  void showMethod(scenes::Method m);
   QSpinBox *m_seed, *m_perShell;
   QComboBox* m_method;
   QDoubleSpinBox* m_percent;

@@ -75,6 +75,7 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
     else if (key == "seed") p.seed = count(v, origin, key);
     else if (key == "method") p.method = parsedString(v, origin, key, parseMethod);
     else if (key == "ratio") p.ratio = number(v, origin, key);
+    else if (key == "h_ratio") p.hRatio = number(v, origin, key);
     else if (key == "neighbour_percent") p.neighbourPercent = number(v, origin, key);
     else if (key == "eta") p.eta = number(v, origin, key);
     else if (key == "per_shell") p.perShell = count(v, origin, key);
@@ -176,6 +177,7 @@ std::string toJson(const Preset& preset) {
                  {"seed", p.seed},
                  {"method", methodName(p.method)},
                  {"ratio", p.ratio},
+                 {"h_ratio", p.hRatio},
                  {"neighbour_percent", p.neighbourPercent},
                  {"eta", p.eta},
                  {"per_shell", p.perShell},

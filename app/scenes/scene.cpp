@@ -36,6 +36,7 @@ void validate(const SceneParams& p) {
   require(positive(p.rc) && p.rc <= 100.0, "r_c must lie in (0, 100]");
   require(positive(p.gamma) && p.gamma <= 10.0, "gamma must lie in (0, 10]");
   require(positive(p.ratio) && p.ratio <= 16.0, "the kernel ratio k = h_dir/h_mod must lie in (0, 16]");
+  require(positive(p.hRatio) && p.hRatio <= 16.0, "h/h_opt must lie in (0, 16]");
   require(positive(p.neighbourPercent) && p.neighbourPercent < 100.0, "the neighbour percentage must lie in (0, 100)");
   require(std::isfinite(p.eta) && p.eta > 0.69 && p.eta <= 10.0, "eta must lie in (0.69, 10] (the eta rule has no h below pi^(-1/3))");
   require(p.perShell >= 1 && p.perShell * 3 <= p.n, "probes per shell must lie in [1, N/3]");
@@ -50,6 +51,12 @@ void validate(const SceneParams& p) {
   require(p.window.lo >= 0.0 && p.window.lo < p.window.hi && p.window.hi <= 100.0,
           "the neighbour window must satisfy 0 <= LO < HI <= 100 (% of N)");
 }
+
+double hOverHopt(const SceneParams& p) { return p.method == Method::DoubleKernel ? p.ratio : p.hRatio; }
+
+void setHOverHopt(SceneParams& p, double value) { (p.method == Method::DoubleKernel ? p.ratio : p.hRatio) = value; }
+
+std::string hOverHoptLabel(Method m) { return m == Method::DoubleKernel ? "k = h_dir/h_mod" : "h/h_opt"; }
 
 std::vector<std::string> sceneNames() {
   return {"overlay", "min-error-profile", "shell-stats", "error-vs-h", "direction-vs-ratio", "double-kernel",

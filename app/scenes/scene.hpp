@@ -28,7 +28,10 @@ struct SceneParams {
   double gamma = 5.0 / 3.0;
   std::uint64_t seed = 1;
   Method method = Method::ErOptimal;
-  double ratio = 2.0;             // k = h_dir / h_mod (the GUI's h/h_opt)
+  double ratio = 2.0;             // k = h_dir / h_mod (the GUI's h/h_opt for the double kernel)
+  // t = h/h_opt for every other method: the E_r-optimal method evaluates eq. (3) at t·h_opt(E_r), the
+  // fixed-count and η rules at t times their h (h_dir = k times that). 1: the method's own h.
+  double hRatio = 1.0;
   double neighbourPercent = 10.0;  // N_n as % of N for Method::FixedCount
   double eta = 1.2;               // η for Method::EtaRule
   std::size_t perShell = 30;      // probes per shell r/r_c = 0, 1, 2
@@ -47,6 +50,12 @@ struct SceneParams {
 
 // Throws std::invalid_argument naming the first value out of range.
 void validate(const SceneParams& p);
+
+// The explorer's h/h_opt slider and `sphx render --h-ratio`: for the double kernel it is k = h_dir/h_mod
+// (the paper's h/h_opt of the direction), for every other method t = hRatio.
+double hOverHopt(const SceneParams& p);
+void setHOverHopt(SceneParams& p, double value);
+std::string hOverHoptLabel(Method m);  // "k = h_dir/h_mod" or "h/h_opt"
 
 // One probe as the explorer shows it when it is hovered or selected: its numbers at the scene's h and
 // its E(h) curves.

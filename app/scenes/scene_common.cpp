@@ -17,6 +17,9 @@ StudyParams shellStudy(const SceneParams& p) {
   s.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
   s.hValues = p.hValues;
   s.ratio = p.ratio;
+  // h/h_opt scales the modulus rule's h where the method's h comes from a rule (the double kernel's
+  // slider is k itself).
+  if (p.method == Method::FixedCount || p.method == Method::EtaRule) s.modulusScale = p.hRatio;
   s.optimum = OptimumOptions{p.window, p.emodChoice};
   if (p.method == Method::FixedCount) {
     const auto count = static_cast<std::size_t>(std::llround(p.neighbourPercent / 100.0 * static_cast<double>(p.n)));
@@ -35,6 +38,7 @@ StudyNeed methodNeed(const SceneParams& p) {
   if (p.method == Method::ErOptimal) {
     need.depth = Depth::Optima;
     need.fieldAtErOptimum = true;
+    need.erScale = p.hRatio;
   } else {
     need.depth = Depth::DoubleKernel;
   }
@@ -44,8 +48,8 @@ StudyNeed methodNeed(const SceneParams& p) {
 ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::size_t q) {
   ProbeEstimate e;
   if (p.method == Method::ErOptimal) {
-    const Optimum& o = r.optima[q].byEr;
-    e.field = r.erField[q];
+    const Optimum& o = r.erAt[q];
+    e.field = o.field;
     e.errors = o.errors;
     e.h = o.h;
     e.nNgb = o.nNgb;
@@ -61,17 +65,23 @@ ProbeEstimate methodEstimate(const SceneParams& p, const StudyResult& r, std::si
   return e;
 }
 
+namespace {
+// ", h × 1.5" when h/h_opt scales a rule's h.
+std::string scaledText(const SceneParams& p) { return p.hRatio == 1.0 ? std::string() : ", h × " + fixed(p.hRatio, 3); }
+}  // namespace
+
 std::string methodLabel(const SceneParams& p) {
   switch (p.method) {
-    case Method::ErOptimal: return "SPH at the E_r-optimal h";
+    case Method::ErOptimal:
+      return p.hRatio == 1.0 ? std::string("SPH at the E_r-optimal h") : "SPH at h = " + fixed(p.hRatio, 3) + " h_opt(E_r)";
     case Method::DoubleKernel:
       return "double kernel: h_mod at |a| = |e| (" + modulusChoiceName(p.emodChoice) + "), h_dir = " + fixed(p.ratio, 3) +
              " h_mod";
     case Method::FixedCount:
-      return "N_n = " + fixed(p.neighbourPercent, 2) + " % of N" +
+      return "N_n = " + fixed(p.neighbourPercent, 2) + " % of N" + scaledText(p) +
              (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
     case Method::EtaRule:
-      return "η rule: h = " + fixed(p.eta, 2) + " (m/ρ)^(1/3)" +
+      return "η rule: h = " + fixed(p.eta, 2) + " (m/ρ)^(1/3)" + scaledText(p) +
              (p.ratio == 1.0 ? std::string(" (single kernel)") : ", h_dir = " + fixed(p.ratio, 3) + " h_mod");
   }
   return "";

@@ -102,9 +102,18 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   if (need.depth == Depth::DoubleKernel) r.doubleKernel = s.doubleKernel();
   const std::size_t np = r.curves.size();
   if (need.fieldAtErOptimum) {
-    r.erField.resize(np);
+    r.erAt.resize(np);
+    const SweepGeometry& g = s.geometry();
     for (std::size_t p = 0; p < np; ++p) {
-      r.erField[p] = r.optima[p].byEr.field;  // NaN where the optimum is undefined
+      const Optimum& o = r.optima[p].byEr;  // NaN where the optimum is undefined
+      Optimum& at = r.erAt[p];
+      at = o;
+      if (need.erScale == 1.0 || !std::isfinite(o.h)) continue;
+      // eq. (3) at t·h_opt; below the grid no probe has a neighbour (the estimate is 0).
+      at.h = need.erScale * o.h;
+      at.field = at.h < grid.h(0) ? Vec3(Vec3::Zero()) : s.fieldAt(p, at.h);
+      at.errors = decomposeError(r.curves[p].exact, at.field);
+      at.nNgb = sweepNeighbours(g, p, at.h);
     }
   }
   for (const double t : need.modRatios) {

@@ -25,6 +25,7 @@ struct StudyNeed {
   StudyParams params;
   Depth depth = Depth::Optima;
   bool fieldAtErOptimum = false;    // the SPH vector at each probe's E_r-optimal h (the overlay)
+  double erScale = 1.0;             // … at erScale × that h instead (the explorer's h/h_opt)
   std::vector<double> modRatios;    // errors at h = t·h_opt(E_mod) for each t (fig. 10's E_dir(h/h_opt))
 };
 
@@ -52,7 +53,9 @@ struct StudyResult {
   std::vector<double> h;           // the grid values the curves use
   std::vector<ProbeOptima> optima;                    // Depth ≥ Optima
   std::vector<DoubleKernelEstimate> doubleKernel;     // Depth = DoubleKernel
-  std::vector<Vec3> erField;                          // fieldAtErOptimum
+  // fieldAtErOptimum: the estimate at erScale · h_opt(E_r) of each probe (h, field, errors, N_n; the
+  // optimum's own flags). At erScale = 1 it is the optimum itself.
+  std::vector<Optimum> erAt;
   std::vector<std::vector<ErrorTerms>> modRatio;      // [t][probe]
 };
 

@@ -59,7 +59,7 @@ struct Study::Stages {
   Stage<std::tuple<std::uint64_t, double, double>, PressureTable> pressure;
   Stage<std::tuple<std::uint64_t, double, double, NeighbourWindow, std::uint64_t>, std::vector<ProbeCurves>> curves;
   Stage<std::tuple<std::uint64_t, OptimumOptions>, std::vector<ProbeOptima>> optima;
-  Stage<std::tuple<std::uint64_t, double, ModulusRule>, std::vector<DoubleKernelEstimate>> doubleKernel;
+  Stage<std::tuple<std::uint64_t, double, ModulusRule, double>, std::vector<DoubleKernelEstimate>> doubleKernel;
 };
 
 Study::Study(StudyParams params) : m_stages(std::make_unique<Stages>()) { setParams(params); }
@@ -71,6 +71,7 @@ void Study::setParams(const StudyParams& p) {
   requirePositive(p.gamma, "gamma");
   requirePositive(p.K, "K");
   requirePositive(p.ratio, "the kernel ratio k");
+  requirePositive(p.modulusScale, "the modulus scale h/h_opt");
   if (p.n < 3) throw std::invalid_argument("a study needs N >= 3");
   if (p.hValues < 2) throw std::invalid_argument("a study needs at least 2 values of h");
   if (!(p.optimum.window.lo >= 0.0 && p.optimum.window.lo < p.optimum.window.hi && p.optimum.window.hi <= 100.0))
@@ -248,7 +249,7 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
   const std::uint64_t upstream = fromEmod ? (optima(), m_stages->optima.generation) : (curves(), m_stages->curves.generation);
   const SweepContext c = context();
   return m_stages->doubleKernel.get(
-      std::make_tuple(upstream, m_params.ratio, m_params.modulus), m_counts.doubleKernel,
+      std::make_tuple(upstream, m_params.ratio, m_params.modulus, m_params.modulusScale), m_counts.doubleKernel,
       [&] {
         const auto& cv = *m_stages->curves.value;
         std::vector<DoubleKernelEstimate> out(cv.size());
@@ -268,6 +269,7 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
               const std::size_t q = std::min(want, nb.r.size() - 1);
               hMod = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
             }
+            hMod *= m_params.modulusScale;
             out[p] = doubleKernelAt(c, p, cv[p].exact, hMod, m_params.ratio * hMod);
           });
         }

@@ -12,6 +12,7 @@
 #include "scene.hpp"
 #include "scene_common.hpp"
 #include "sphx/estimators.hpp"
+#include "sphx/sampler.hpp"
 
 namespace sphx::scenes {
 namespace {
@@ -108,6 +109,58 @@ TEST(SceneNeeds, ErrorVsTimePairCountsFollowTheNeighbourDefinition) {
 
 // The overlay draws, for every probe, the exact vector straight down with length ∝ |e| and the SPH
 // vector turned clockwise by Θ with length ∝ |a|; check the drawing against the study's numbers.
+// h/h_opt = t acts in every method (issue 15): each probe's estimate is eq. (3) at t times the method's
+// own h, held to sphPressureField at that uniform h (the neighbour-list path, not the sweep's table).
+TEST(SceneNeeds, HOverHoptMovesTheEstimateInEveryMethod) {
+  for (const Method m : {Method::ErOptimal, Method::FixedCount, Method::EtaRule}) {
+    Workbench bench;
+    SceneParams p = small();
+    p.method = m;
+    p.ratio = 1.0;  // single kernel for the rules
+    const Rendered base = run("overlay", p, bench);
+    const WorkCounts before = bench.counts();
+    EXPECT_DOUBLE_EQ(hOverHopt(p), 1.0);
+    setHOverHopt(p, 1.5);
+    EXPECT_EQ(p.hRatio, 1.5);
+    const Rendered moved = run("overlay", p, bench);
+    const WorkCounts after = bench.counts();
+    // Nothing upstream reruns; the rules redo only their 90-probe double-kernel stage.
+    EXPECT_EQ(after.stages.densities, before.stages.densities);
+    EXPECT_EQ(after.stages.curves, before.stages.curves);
+    EXPECT_EQ(after.stages.optima, before.stages.optima);
+    EXPECT_EQ(after.stages.doubleKernel, before.stages.doubleKernel + (m == Method::ErOptimal ? 0 : 1));
+    const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(p.rc), p.n, p.seed));
+    ASSERT_EQ(moved.table.values.size(), base.table.values.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < moved.table.values.size(); ++i) {
+      const std::vector<double>& a = base.table.values[i];
+      const std::vector<double>& b = moved.table.values[i];
+      ASSERT_EQ(a[1], b[1]);           // the same probe
+      EXPECT_EQ(b[3], 1.5 * a[3]);     // h = t · the method's h
+      const auto id = static_cast<ParticleId>(b[1]);
+      const FieldEstimate f = sphPressureField(ps, Polytrope{p.gamma}, UniformH{b[3]}, IdList{id});
+      const Vec3 x = ps.positions().col(id);
+      const ErrorTerms t = decomposeError(exactPressureField(PlummerModel(p.rc), Polytrope{p.gamma}, x), f.field.col(0));
+      EXPECT_EQ(b[4], static_cast<double>(f.neighbours[0]));
+      worst = std::max(worst, std::abs(b[8] - t.eR));
+    }
+    // Between grid values P/ρ² is Hermite-interpolated: the field within 1e-6 of Σ|terms|, which at the η
+    // rule's few neighbours can be several |e| (2.4e-6 seen); a wrong h would move E_r by ~0.1.
+    EXPECT_LT(worst, 1e-5) << methodName(m);
+    EXPECT_NE(moved.figure.panels[0].series[1].name, base.figure.panels[0].series[1].name);
+  }
+}
+
+TEST(SceneNeeds, HOverHoptIsTheKernelRatioForTheDoubleKernel) {
+  SceneParams p = small();
+  p.method = Method::DoubleKernel;
+  setHOverHopt(p, 1.25);
+  EXPECT_EQ(p.ratio, 1.25);
+  EXPECT_EQ(p.hRatio, 1.0);
+  EXPECT_EQ(hOverHoptLabel(Method::DoubleKernel), "k = h_dir/h_mod");
+  EXPECT_EQ(hOverHoptLabel(Method::ErOptimal), "h/h_opt");
+}
+
 TEST(Overlay, ArrowsHaveTheModuliAndTheClockwiseAngleOfTheEstimate) {
   Workbench bench;
   const SceneParams p = small();

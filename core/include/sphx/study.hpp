@@ -41,6 +41,8 @@ struct StudyParams {
   ProbeSpec probes = ShellProbes{};
   std::size_t hValues = 200;
   double ratio = 2.0;  // k = h_dir / h_mod
+  // h_mod = modulusScale × the modulus rule's h (the explorer's h/h_opt for the fixed-count and η rules).
+  double modulusScale = 1.0;
   ModulusRule modulus = ModulusFromEmod{};
   OptimumOptions optimum;  // the window of neighbour counts and which crossing is the E_mod optimum
 };
