@@ -188,27 +188,35 @@ class Interrupts {
   std::optional<py::error_already_set> m_error;
 };
 
-// The exact field of a Python callable f(x, gamma) → (m, 3), at the columns of `at`.
+// The exact field of a Python callable f(x, gamma, K) → (m, 3), at the columns of `at`.
 std::vector<Vec3> callExact(const py::object& fn, const Positions& at, const Polytrope& eos) {
   py::gil_scoped_acquire gil;
-  const py::object r = fn(rowsOf(Positions(at)), eos.gamma);
+  const py::object r = fn(rowsOf(Positions(at)), eos.gamma, eos.K);
   InputArray a = asDoubles(r, "the exact field");
   if (a.ndim() != 2 || a.shape(0) != at.cols() || a.shape(1) != 3)
     throw py::value_error("the exact field must return an (m, 3) array for m = " + std::to_string(at.cols()) +
                           " points, not shape " + shapeText(a));
   std::vector<Vec3> out(static_cast<std::size_t>(at.cols()));
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vec3(a.at(k, 0), a.at(k, 1), a.at(k, 2));
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out[k] = Vec3(a.at(k, 0), a.at(k, 1), a.at(k, 2));
+    if (!out[k].allFinite()) throw py::value_error("the exact field must be finite at every point (row " + std::to_string(k) + ")");
+  }
   return out;
 }
 
 MemoryLimit detectedLimit() { return availableMemory(omp_get_max_threads()); }
+
+PlummerModel modelOf(double rc, double mass, double truncation) {
+  if (truncation < 0.0 || std::isnan(truncation)) throw py::value_error("truncation must be a radius > 0, or None");
+  return PlummerModel(rc, mass, truncation > 0.0 ? truncation : PlummerModel::kNoTruncation);
+}
 
 py::dict field(const py::handle& pos, double rc, double gamma, double K, double mass, const py::object& masses,
                double truncation, const std::string& rule, double ruleValue, const py::object& probes,
                const py::object& exact, const py::object& progress) {
   requirePositive(gamma, "gamma");
   requirePositive(K, "K");
-  const PlummerModel model(rc, mass, truncation > 0.0 ? truncation : PlummerModel::kNoTruncation);
+  const PlummerModel model = modelOf(rc, mass, truncation);
   const Polytrope eos{gamma, K};
   SharedPositions x = positionsFrom(pos);
   const std::size_t n = x.size();
@@ -270,7 +278,7 @@ py::dict field(const py::handle& pos, double rc, double gamma, double K, double 
 
 py::array_t<double> sample(std::size_t n, double rc, std::uint64_t seed, double mass, double truncation) {
   if (n == 0) throw py::value_error("n must be >= 1");
-  const PlummerModel model(rc, mass, truncation > 0.0 ? truncation : PlummerModel::kNoTruncation);
+  const PlummerModel model = modelOf(rc, mass, truncation);
   Positions x;
   {
     py::gil_scoped_release nogil;
@@ -287,23 +295,29 @@ class PyStudy {
   }
 
   StudyParams params() const { return m_study.params(); }
-  void setParams(const StudyParams& p) { m_study.setParams(p); }
+  void setParams(const StudyParams& p) {
+    requireIdle();
+    m_study.setParams(p);
+  }
 
   void setParticles(const py::handle& pos) {
+    requireIdle();
     auto [x, array] = positionsArray(pos);
     m_sourceArray = std::move(array);  // the array given (the caller's own unless it was converted)
     m_study.setParticles(std::move(x));
   }
   void setExact(const py::object& fn) {
+    requireIdle();
     if (fn.is_none()) {
       m_study.setExactField({});
       return;
     }
-    if (!PyCallable_Check(fn.ptr())) throw py::type_error("exact must be a callable f(x, gamma) or None");
+    if (!PyCallable_Check(fn.ptr())) throw py::type_error("exact must be a callable f(x, gamma, K) or None");
     auto held = std::make_shared<py::object>(fn);
     m_study.setExactField([held](const Positions& at, const Polytrope& eos) { return callExact(*held, at, eos); });
   }
   void setMemoryLimit(const py::object& bytes) {
+    requireIdle();
     if (bytes.is_none()) {
       m_limit.reset();
     } else if (py::isinstance<py::str>(bytes)) {
@@ -314,30 +328,45 @@ class PyStudy {
       m_limit = MemoryLimit{static_cast<std::uint64_t>(b), "memory_limit"};
     }
   }
-  void setProgress(const py::object& fn) { m_progress = fn; }
+  void setProgress(const py::object& fn) {
+    requireIdle();
+    m_progress = fn;
+  }
+
+  // One computation at a time: the stages are not for two threads at once, nor for the study's own
+  // callbacks (the flag is read and set with the GIL held).
+  void requireIdle() const {
+    if (m_busy)
+      throw std::runtime_error("this Study is computing (in another thread, or this is its own callback): use one "
+                               "Study per thread, and do not use a Study from its own callbacks");
+  }
+  template <class F>
+  auto compute(F&& f) {
+    requireIdle();
+    Interrupts interrupts(m_progress);
+    m_study.setControl(interrupts.control());
+    m_busy = true;
+    struct Reset {
+      PyStudy& s;
+      ~Reset() {
+        s.m_study.setControl({});
+        s.m_busy = false;
+      }
+    } reset{*this};
+    auto r = interrupts.run(std::forward<F>(f));
+    interrupts.raise();
+    return r;
+  }
 
   // The particles the study reads: the caller's array itself where it was borrowed, else a copy.
   py::array positions() {
-    const ParticleSet& ps = m_study.particles();
+    const ParticleSet& ps = *compute([&] { return &m_study.particles(); });
     if (m_sourceArray && ps.positions().data() == m_sourceArray->data()) {
       py::array view = m_sourceArray->attr("view")();
       view.attr("flags").attr("writeable") = false;
       return view;
     }
     return rowsOf(Positions(ps.positions()));
-  }
-
-  template <class F>
-  auto compute(F&& f) {
-    Interrupts interrupts(m_progress);
-    m_study.setControl(interrupts.control());
-    struct Reset {
-      Study& s;
-      ~Reset() { s.setControl({}); }
-    } reset{m_study};
-    auto r = interrupts.run(std::forward<F>(f));
-    interrupts.raise();
-    return r;
   }
 
   py::dict probes() {
@@ -543,6 +572,7 @@ class PyStudy {
   std::optional<MemoryLimit> m_limit;
   py::object m_progress = py::none();
   std::optional<InputArray> m_sourceArray;
+  bool m_busy = false;
 };
 
 }  // namespace

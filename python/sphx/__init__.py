@@ -17,9 +17,12 @@ Computation releases the GIL; Ctrl-C (or a notebook's interrupt) stops a long st
 KeyboardInterrupt. Bad input raises ValueError or TypeError with the command line's messages; a sweep
 that cannot fit in memory raises sphx.MemoryRefused (a MemoryError) before it allocates.
 
-A custom exact field: pass ``exact=f`` where ``f(x, gamma)`` returns the exact grad P / rho (m, 3) at
-the points x (m, 3); E_r, E_mod and E_dir are then measured against it (any density profile, any
+A custom exact field: pass ``exact=f`` where ``f(x, gamma, K)`` returns the exact grad P / rho (m, 3)
+at the points x (m, 3); E_r, E_mod and E_dir are then measured against it (any density profile, any
 particles, not only a Plummer sample).
+
+A Study computes in one thread at a time: use one Study per thread, and do not call a Study from its
+own progress or exact callbacks (either raises RuntimeError rather than corrupting its stages).
 """
 
 import numpy as _np
@@ -42,6 +45,27 @@ __all__ = ["sample", "field", "sweep", "Study", "flag_names", "Cancelled", "Memo
 def _check_kernel(kernel):
     if kernel not in KERNELS:
         raise ValueError(f"unknown kernel {kernel!r}; the kernels are: {', '.join(KERNELS)}")
+
+
+def _indices(probes, what="probes"):
+    """Particle indices as int64, refusing what is not a whole number >= 0 (no silent truncation)."""
+    a = _np.asarray(probes)
+    if a.ndim != 1:
+        raise ValueError(f"{what} must be a 1-D sequence of particle indices")
+    if a.size and (a.dtype == bool or not (_np.issubdtype(a.dtype, _np.integer) or
+                                           (_np.issubdtype(a.dtype, _np.floating) and _np.all(a == _np.floor(a))))):
+        raise ValueError(f"{what} must be whole particle indices, not {a.dtype} values like {a.ravel()[0]!r}")
+    if a.size and a.min() < 0:
+        raise ValueError(f"probe {int(a.min())} is not a particle index (they start at 0)")
+    if a.size and a.max() >= 2 ** 32:
+        raise ValueError(f"probe {int(a.max())} is not a particle index")
+    return a.astype(_np.int64)
+
+
+def _whole(name, value, minimum):
+    if isinstance(value, bool) or not float(value).is_integer() or value < minimum:
+        raise ValueError(f"{name} must be a whole number >= {minimum}, not {value!r}")
+    return int(value)
 
 
 def _progress(progress):
@@ -70,15 +94,16 @@ def sample(n, rc, seed=1, mass=1.0, truncation=None):
     return _core.sample(int(n), float(rc), int(seed), float(mass), 0.0 if truncation is None else float(truncation))
 
 
-def field(positions, rc, gamma, h=None, neighbours=None, eta=None, kernel="m4", probes=None, mass=1.0,
+def field(positions, rc, gamma, h=None, neighbours=None, eta=None, kernel="m4", probes=None, mass=None,
           masses=None, K=1.0, truncation=None, exact=None, progress=None):
     """The SPH grad P / rho of eq. (3) at particles, against the exact field, with eqs. (9)-(11).
 
     Give one of h (one kernel size for every particle), neighbours (each particle's h holds this many
     others within 2h: usual SPH) or eta (h = eta (m/rho)^(1/3), the rule of GADGET, SWIFT and Phantom).
     probes: the particle indices to evaluate (default: every particle, through the whole-field engine).
-    masses: per-particle masses (default: mass / n each). exact: f(x, gamma) -> (m, 3), the exact field
-    to measure against (default: the Plummer sphere's).
+    masses: per-particle masses (default: mass / n each); mass: the Plummer sphere's total mass behind
+    the exact field (default: the sum of masses, else 1). exact: f(x, gamma, K) -> (m, 3), the exact
+    field to measure against (default: the Plummer sphere's).
 
     Returns a dict of arrays, one entry per probe: id, x (m, 3), r, h, n_ngb, rho, rho_exact (Plummer
     only), grad (m, 3, the SPH estimate), exact (m, 3), E_r, E_mod, E_dir, cos_theta, flags (see
@@ -89,11 +114,15 @@ def field(positions, rc, gamma, h=None, neighbours=None, eta=None, kernel="m4", 
     if len(given) != 1:
         raise ValueError("field: give exactly one of h, neighbours or eta")
     if exact is not None and not callable(exact):
-        raise TypeError("exact must be a callable f(x, gamma) or None")
+        raise TypeError("exact must be a callable f(x, gamma, K) or None")
+    if mass is None:
+        mass = 1.0 if masses is None else float(_np.sum(masses))
     rule, value = given[0]
+    if rule == "neighbours":
+        value = _whole("neighbours", value, 1)
     return _core.field(positions, float(rc), float(gamma), float(K), float(mass), masses,
                        0.0 if truncation is None else float(truncation), rule, float(value),
-                       probes, exact, _progress(progress))
+                       None if probes is None else _indices(probes), exact, _progress(progress))
 
 
 class Study:
@@ -114,7 +143,7 @@ class Study:
                        "smallest-h"
       ratio, modulus   the double kernel: h_dir = ratio * h_mod, h_mod from ("emod", None),
                        ("neighbours", N) or ("eta", ETA)
-      exact            f(x, gamma) -> (m, 3): the exact field at the probes (default: Plummer's)
+      exact            f(x, gamma, K) -> (m, 3): the exact field at the probes (default: Plummer's)
       memory_limit     bytes (or "4G") a sweep may use; default: what this machine has free
       progress         progress(stage, fraction), called during long stages
 
@@ -123,17 +152,33 @@ class Study:
     """
 
     _SPECIAL = ("exact", "memory_limit", "progress", "kernel")
+    _WHOLE = {"n": 3, "seed": 0, "per_shell": 1, "h_values": 2}
 
     def __init__(self, positions=None, **params):
         self._s = _core.Study()
-        if positions is not None:
+        self._own = positions is not None
+        if self._own:
+            given = [k for k in ("n", "seed") if k in params]
+            if given:
+                raise ValueError(f"{' and '.join(given)} choose a Plummer sample; this Study studies the positions given")
             self._s.set_particles(positions)
         self.set(**params)
 
     def set(self, **params):
-        """Changes parameters (see the class); the next accessor recomputes what they invalidate."""
+        """Changes parameters (see the class); the next accessor recomputes what they invalidate.
+        Nothing changes unless every value is valid."""
         p = self._s.params()
         names = [a for a in dir(p) if not a.startswith("_")]
+        if "probes" in params and "per_shell" in params:
+            raise TypeError("give probes or per_shell, not both")
+        if getattr(self, "_own", False) and ("n" in params or "seed" in params):
+            raise ValueError("n and seed choose a Plummer sample; this Study studies the positions given")
+        if "kernel" in params:
+            _check_kernel(params["kernel"])
+        if params.get("exact") is not None and not callable(params["exact"]):
+            raise TypeError("exact must be a callable f(x, gamma, K) or None")
+        if "progress" in params:
+            _progress(params["progress"])
         for key, value in params.items():
             if key in self._SPECIAL:
                 continue
@@ -142,13 +187,21 @@ class Study:
                                 f"{', '.join(sorted(names + list(self._SPECIAL)))}")
             if key in ("rc", "mass", "gamma", "K", "ratio"):
                 value = float(value)
+            elif key in self._WHOLE:
+                value = _whole(key, value, self._WHOLE[key])
+            elif key == "probes":
+                value = [int(i) for i in _indices(value)]
+            elif key == "modulus":
+                kind = value[0] if isinstance(value, (tuple, list)) and len(value) == 2 else None
+                if kind == "neighbours":
+                    value = (kind, _whole("the modulus neighbour count", value[1], 1))
+                elif kind == "eta":
+                    value = (kind, float(value[1]))
+                elif kind != "emod":
+                    raise ValueError(f"modulus must be ('emod', None), ('neighbours', N) or ('eta', ETA), not {value!r}")
             setattr(p, key, value)
-        if "kernel" in params:
-            _check_kernel(params["kernel"])
         self._s.set_params(p)
         if "exact" in params:
-            if params["exact"] is not None and not callable(params["exact"]):
-                raise TypeError("exact must be a callable f(x, gamma) or None")
             self._s.set_exact(params["exact"])
         if "memory_limit" in params:
             self._s.set_memory_limit(params["memory_limit"])
@@ -159,6 +212,7 @@ class Study:
     def set_particles(self, positions):
         """Studies these particles from now on (n and seed are then not used)."""
         self._s.set_particles(positions)
+        self._own = True
         return self
 
     @property
@@ -213,7 +267,8 @@ class Study:
         return self._s.double_kernel()
 
     def field_at(self, probe, h):
-        """eq. (3) at probe number `probe` (an index into probes()) for any h inside the grid."""
+        """eq. (3) at probe number `probe` (an index into probes()) for any h inside the grid (NaN
+        outside it: below the grid no probe has a neighbour, so the estimate there is 0)."""
         return self._s.field_at(int(probe), float(h))
 
     def counts(self):
@@ -237,7 +292,7 @@ def sweep(positions, rc, gamma, probes=None, per_shell=30, h_values=200, mass=1.
     params = dict(rc=rc, gamma=gamma, mass=mass, K=K, h_values=h_values, nn_window=nn_window,
                   emod_choice=emod_choice, exact=exact, memory_limit=memory_limit, progress=progress)
     if probes is not None:
-        params["probes"] = [int(i) for i in _np.asarray(probes).ravel()]
+        params["probes"] = probes
     else:
         params["per_shell"] = per_shell
     return Study(positions, **params).sweep()

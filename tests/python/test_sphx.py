@@ -177,13 +177,13 @@ def test_mass_scaling_is_exact():
 # ---- a user's own exact field -------------------------------------------------------------------------
 
 
-def plummer_exact(x, gamma, rc=RC):
+def plummer_exact(x, gamma, K=1.0, rc=RC, mass=1.0):
     """grad P / rho = K gamma rho^(gamma-2) grad rho of eq. (12), written here in NumPy."""
     r2 = (x ** 2).sum(axis=1)
-    rho0 = 3.0 / (4 * np.pi * rc ** 3)
+    rho0 = 3.0 * mass / (4 * np.pi * rc ** 3)
     rho = rho0 * (1 + r2 / rc ** 2) ** -2.5
     grad_rho = (-5 * rho / (rc ** 2 + r2))[:, None] * x
-    return (gamma * rho ** (gamma - 2))[:, None] * grad_rho
+    return (K * gamma * rho ** (gamma - 2))[:, None] * grad_rho
 
 
 def test_exact_callback_measures_against_any_profile():
@@ -194,7 +194,7 @@ def test_exact_callback_measures_against_any_profile():
     assert np.allclose(mine["exact"], plain["exact"], rtol=1e-12, atol=0)
     assert np.allclose(mine["E_r"], plain["E_r"], rtol=1e-9, atol=0)
     # Twice the field: E_dir is unchanged, E_r and E_mod follow from their definitions, eqs. (9)-(11).
-    twice = sphx.field(x, RC, GAMMA, neighbours=60, exact=lambda p, g: 2 * plummer_exact(p, g))
+    twice = sphx.field(x, RC, GAMMA, neighbours=60, exact=lambda p, g, k: 2 * plummer_exact(p, g, k))
     e, a = twice["exact"], twice["grad"]
     ne = np.linalg.norm(e, axis=1)
     assert np.allclose(twice["E_r"], np.linalg.norm(e - a, axis=1) / ne, rtol=1e-12)
@@ -206,16 +206,17 @@ def test_study_exact_callback_gets_gamma_and_reruns_the_curves():
     x = sphx.sample(2000, RC, seed=5)
     seen = []
 
-    def exact(p, gamma):
-        seen.append(gamma)
-        return plummer_exact(p, gamma)
+    def exact(p, gamma, K):
+        seen.append((gamma, K))
+        return plummer_exact(p, gamma, K)
 
     st = sphx.Study(x, rc=RC, gamma=GAMMA, per_shell=5, h_values=60, exact=exact)
     ref = sphx.Study(x, rc=RC, gamma=GAMMA, per_shell=5, h_values=60)
     assert np.allclose(st.optima()["h_Er"], ref.optima()["h_Er"], rtol=1e-6)
-    st.set(gamma=2.0)
-    st.optima()
-    assert seen == [GAMMA, 2.0]
+    st.set(gamma=2.0, K=3.0)
+    ref.set(gamma=2.0, K=3.0)
+    assert np.allclose(st.optima()["h_Er"], ref.optima()["h_Er"], rtol=1e-6)
+    assert seen == [(GAMMA, 1.0), (2.0, 3.0)]
 
 
 # ---- stages, copies and the GIL -----------------------------------------------------------------------
@@ -328,8 +329,21 @@ def test_progress_callback_hears_stages_and_can_stop():
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, probes=[0, 1000]), ValueError, "probe 1000"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, kernel="gauss"), ValueError, "the kernels are: m4"),
     (lambda x: sphx.field(np.where(x > 0.3, np.nan, x), RC, GAMMA, h=0.1), ValueError, "finite"),
-    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g: p[:, :2]), ValueError, "(m, 3)"),
-    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g: 1 / 0), ZeroDivisionError, "division"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: p[:, :2]), ValueError, "(m, 3)"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: 1 / 0), ZeroDivisionError, "division"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: np.full_like(p, np.inf)), ValueError, "finite"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, probes=[1.9, 2.5]), ValueError, "whole particle indices"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, probes=[True, False]), ValueError, "whole particle indices"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, probes=[-1]), ValueError, "probe -1"),
+    (lambda x: sphx.field(x, RC, GAMMA, neighbours=2.5), ValueError, "whole number"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, truncation=-1), ValueError, "truncation"),
+    (lambda x: sphx.sweep(x, RC, GAMMA, probes=[-1]), ValueError, "probe -1"),
+    (lambda x: sphx.sweep(x, RC, GAMMA, probes=[1.7]), ValueError, "whole particle indices"),
+    (lambda x: sphx.sweep(x, RC, GAMMA, per_shell=-1), ValueError, "per_shell"),
+    (lambda x: sphx.sweep(x, RC, GAMMA, h_values=2.5), ValueError, "h_values"),
+    (lambda x: sphx.Study(x, modulus=("neighbours", -3)), ValueError, "modulus neighbour count"),
+    (lambda x: sphx.Study(x, probes=[1, 2], per_shell=4), TypeError, "not both"),
+    (lambda x: sphx.Study(x, n=50), ValueError, "positions given"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, masses=np.ones(5)), ValueError, "masses"),
     (lambda x: sphx.field("not numbers", RC, GAMMA, h=0.1), (TypeError, ValueError), ""),
     (lambda x: sphx.sweep(x, RC, GAMMA, per_shell=2000), ValueError, "per shell"),
@@ -389,3 +403,49 @@ def test_field_at_and_double_kernel_agree_with_field():
         expected = np.linalg.norm(mod) * dirn / np.linalg.norm(dirn)
         # Off the grid P/rho^2 is Hermite-interpolated: within 1e-6 (the core's bound, relative to sum |terms|).
         assert np.linalg.norm(dk["grad"][p] - expected) <= 1e-6 * np.linalg.norm(expected), p
+
+
+def test_masses_set_the_exact_fields_mass():
+    x = sphx.sample(2000, RC, seed=16)
+    m = np.full(2000, 2.0 / 2000)
+    a = sphx.field(x, RC, GAMMA, neighbours=40, masses=m)
+    b = sphx.field(x, RC, GAMMA, neighbours=40, mass=2.0)
+    assert np.allclose(a["exact"], b["exact"], rtol=1e-13, atol=0) and np.allclose(a["E_r"], b["E_r"], rtol=1e-12)
+
+
+def test_a_failed_set_changes_nothing():
+    st = sphx.Study(sphx.sample(1000, RC, seed=17), rc=RC, gamma=GAMMA)
+    with pytest.raises(TypeError):
+        st.set(gamma=2.0, exact=5)
+    assert st.params["gamma"] == GAMMA
+
+
+def test_one_study_computes_in_one_thread_at_a_time():
+    x = sphx.sample(20000, RC, seed=18)
+    st = sphx.Study(x, rc=RC, gamma=GAMMA)
+    errors, results = [], []
+
+    def work():
+        try:
+            results.append(st.optima()["h_Er"])
+        except RuntimeError as e:
+            errors.append(str(e))
+
+    threads = [threading.Thread(target=work) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(results) >= 1 and len(results) + len(errors) == 3
+    assert all("one Study per thread" in e for e in errors)
+    fresh = sphx.Study(x, rc=RC, gamma=GAMMA).optima()["h_Er"]
+    assert all(np.array_equal(r, fresh) for r in results)
+
+
+def test_a_callback_cannot_use_its_own_study():
+    st = sphx.Study(sphx.sample(5000, RC, seed=19), rc=RC, gamma=GAMMA, per_shell=5)
+    st.set(progress=lambda stage, f: st.cost())
+    with pytest.raises(RuntimeError, match="its own callbacks"):
+        st.optima()
+    st.set(progress=None)
+    assert len(st.optima()["id"]) == 15
