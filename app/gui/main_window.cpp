@@ -294,6 +294,12 @@ void MainWindow::onParamsChanged() {
     return;
   }
   showMessage(QString());
+  if (p.rc != m_current.params.rc && !m_rcNoted) {
+    m_rcNoted = true;  // said once per window
+    statusBar()->showMessage(tr("r_c rescales the figure exactly: at a fixed N and seed every relative error (E_r, "
+                                "E_mod, E_dir, cos Θ) and N_n is the same for any r_c; only h, r and |∇P/ρ| scale"),
+                             10000);
+  }
   m_current.params = p;
   m_computer->request(m_current);
 }

@@ -82,6 +82,7 @@ class MainWindow : public QMainWindow {
   QComboBox* m_scene;
   QLabel* m_message;
   QLabel* m_status;
+  bool m_rcNoted = false;  // the status bar has said that relative errors do not depend on r_c
   QProgressBar* m_progress;
   QPushButton* m_cancel;
   QTimer m_busyDelay;

@@ -105,7 +105,7 @@ void ProbePanel::showProbe(const scenes::ProbeInfo* p, std::size_t n) {
                          .arg(pct, 0, 'g', 3)
                          .arg(100.0 * p->errors.eR, 0, 'g', 3)
                          .arg(p->errors.eMod < scenes::kEmodRoundingFloor
-                                  ? QString("< %1").arg(100.0 * scenes::kEmodRoundingFloor, 0, 'g', 1)
+                                  ? QString("&lt; %1").arg(100.0 * scenes::kEmodRoundingFloor, 0, 'g', 1)  // rich text: a bare "<" opens a tag and hides the rest
                                   : QString::number(100.0 * p->errors.eMod, 'g', 3))
                          .arg(p->errors.eDir, 0, 'g', 3) +
                      globalText(*p, n));

@@ -97,10 +97,23 @@ class Overlay final : public Scene {
       }
       panel.title = shellLabel(shells[s]) + ":  median E_r = " + fixed(100.0 * median(eR), 3) +
                     " %,  median cos Θ = " + fixed(median(cosT), 3);
+      // No arrow leaves its panel: an SPH vector turned by more than 90° points up, one turned left of
+      // the first probe reaches past the axis.
+      double top = panel.y.range->at(1), left = panel.x.range->at(0);
+      for (const Series* ser : {&exact, &sph}) {
+        for (const double y : ser->y) top = std::max(top, y + 0.3);
+        for (const double x : ser->x) left = std::min(left, x - 0.3);
+      }
+      panel.y.range->at(1) = top;
+      panel.x.range->at(0) = left;
       panel.legend = s == 0;
       panel.series = {std::move(exact), std::move(sph)};
       fig.panels.push_back(std::move(panel));
     }
+    // The same x range in every panel, so the probes line up.
+    double left = 0.0;
+    for (const Panel& panel : fig.panels) left = std::min(left, panel.x.range->at(0));
+    for (Panel& panel : fig.panels) panel.x.range->at(0) = left;
   }
 };
 

@@ -54,7 +54,9 @@ bool needsOptima(const StudyNeed& need) {
 Workbench::Workbench() = default;
 Workbench::~Workbench() = default;
 
-Workbench::SampleKey Workbench::keyOf(const StudyParams& p) { return {p.n, p.rc, p.seed, p.probes, p.hValues}; }
+// r_c is not part of the key: a sample at another r_c is this one scaled (Rescaling), so the study stays
+// at the r_c it was made with and its results are rescaled to the one asked for.
+Workbench::SampleKey Workbench::keyOf(const StudyParams& p) { return {p.n, p.seed, p.probes, p.hValues}; }
 
 Study& Workbench::studyFor(const StudyParams& p) {
   const SampleKey key = keyOf(p);
@@ -66,7 +68,9 @@ Study& Workbench::studyFor(const StudyParams& p) {
     }
     it = m_studies.emplace(key, std::make_unique<Study>(p)).first;
   }
-  it->second->setParams(p);
+  StudyParams own = p;
+  own.rc = it->second->params().rc;
+  it->second->setParams(own);
   return *it->second;
 }
 
@@ -93,11 +97,13 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   r.curves = s.curves();
   step();
   if (s.counts().curves != curvesBefore) m_probeCurves += r.curves.size();
+  // Everything below is computed at the study's own r_c, then rescaled to the one asked for.
+  const Rescaling scale{need.params.rc / s.params().rc, 1.0, 1.0, need.params.gamma};
   const HGrid& grid = s.geometry().grid;
   r.h.resize(grid.size());
-  for (std::size_t k = 0; k < grid.size(); ++k) r.h[k] = grid.h(k);
+  for (std::size_t k = 0; k < grid.size(); ++k) r.h[k] = scale.length * grid.h(k);
   const PositionsView x = s.particles().positions();
-  for (const ParticleId id : r.probes.ids) r.radius.push_back(x.col(static_cast<Eigen::Index>(id)).norm());
+  for (const ParticleId id : r.probes.ids) r.radius.push_back(scale.length * x.col(static_cast<Eigen::Index>(id)).norm());
   if (needsOptima(need)) r.optima = s.optima();
   if (need.depth == Depth::DoubleKernel) r.doubleKernel = s.doubleKernel();
   const std::size_t np = r.curves.size();
@@ -124,6 +130,12 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
                                                                    : Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
     }
     r.modRatio.push_back(std::move(row));
+  }
+  if (!scale.identity()) {
+    rescale(r.curves, scale);
+    rescale(r.optima, scale);
+    rescale(r.doubleKernel, scale);
+    for (Optimum& o : r.erAt) rescale(o, scale);
   }
   return r;
 }
@@ -269,7 +281,7 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   if (needs.timeOracle) {
     std::vector<double> times;
     for (int i = 0; i < repeat; ++i) {
-      Study fresh(base);
+      Study fresh(s.params());  // at the study's own r_c, whose particles these are
       fresh.setParticles(particles.positions());
       fresh.setCancelCheck(control.cancelled);
       times.push_back(seconds([&] { (void)fresh.optima(); }));

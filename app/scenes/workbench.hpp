@@ -120,7 +120,7 @@ class Workbench {
   WorkCounts counts() const;
 
  private:
-  using SampleKey = std::tuple<std::size_t, double, std::uint64_t, ProbeSpec, std::size_t>;
+  using SampleKey = std::tuple<std::size_t, std::uint64_t, ProbeSpec, std::size_t>;  // N, seed, probes, h values
   static SampleKey keyOf(const StudyParams& p);
   Study& studyFor(const StudyParams& p);
   StudyResult runStudy(const StudyNeed& need, const Control& control);

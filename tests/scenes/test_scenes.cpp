@@ -151,6 +151,62 @@ TEST(SceneNeeds, HOverHoptMovesTheEstimateInEveryMethod) {
   }
 }
 
+// r_c is an exact rescaling (issue 15): moving it reruns no stage, and the figure's numbers equal a
+// full recomputation at the new r_c (a new sample, search, sweep and optimum search) to rounding.
+TEST(SceneNeeds, RcIsARescalingThatRerunsNothing) {
+  for (const Method m : {Method::ErOptimal, Method::DoubleKernel, Method::FixedCount}) {
+    Workbench bench;
+    SceneParams p = small();
+    p.method = m;
+    run("overlay", p, bench);
+    const WorkCounts before = bench.counts();
+    p.rc = 0.8;
+    const Rendered moved = run("overlay", p, bench);
+    const WorkCounts after = bench.counts();
+    for (const auto& [a, b] : {std::pair{before.stages.particles, after.stages.particles},
+                               {before.stages.geometry, after.stages.geometry},
+                               {before.stages.densities, after.stages.densities},
+                               {before.stages.pressure, after.stages.pressure},
+                               {before.stages.curves, after.stages.curves},
+                               {before.stages.optima, after.stages.optima},
+                               {before.stages.doubleKernel, after.stages.doubleKernel}})
+      EXPECT_EQ(a, b) << methodName(m);
+    Workbench fresh;
+    const Rendered full = run("overlay", p, fresh);
+    // The curves on the grid are functions of the sample alone: equal to rounding.
+    const Needs needs = makeScene("overlay")->needs(p);
+    const Results rescaled = bench.fulfil(needs), recomputed = fresh.fulfil(needs);
+    const StudyResult &a = rescaled.studies.front(), &b = recomputed.studies.front();
+    ASSERT_EQ(a.curves.size(), b.curves.size());
+    double worstCurve = 0.0;
+    for (std::size_t q = 0; q < a.curves.size(); ++q) {
+      const ErrorCurve &ca = a.curves[q].curve, &cb = b.curves[q].curve;
+      EXPECT_LT((a.curves[q].exact - b.curves[q].exact).norm(), 1e-14 * b.curves[q].exact.norm() + 1e-300);
+      for (std::size_t k = 0; k < std::min(ca.computed, cb.computed); ++k) {
+        EXPECT_EQ(ca.nNgb[k], cb.nNgb[k]);
+        EXPECT_NEAR(a.h[k], b.h[k], 4e-16 * b.h[k]);
+        worstCurve = std::max({worstCurve, std::abs(ca.eR[k] - cb.eR[k]), (ca.field[k] - cb.field[k]).norm() / cb.field[k].norm()});
+      }
+    }
+    EXPECT_LT(worstCurve, 1e-12) << methodName(m);
+    // The figure's numbers at each method's h: that h is found by Brent's method to 1e-6 relative, so the
+    // two runs agree to what the search resolves, not to rounding.
+    ASSERT_EQ(full.table.values.size(), moved.table.values.size());
+    double worstRel = 0.0, worstErr = 0.0;
+    for (std::size_t i = 0; i < full.table.values.size(); ++i) {
+      const std::vector<double>& x = moved.table.values[i];
+      const std::vector<double>& y = full.table.values[i];
+      ASSERT_EQ(x[1], y[1]);  // the same probe
+      EXPECT_EQ(x[4], y[4]);  // N_n
+      for (const std::size_t c : {2U, 3U, 5U, 6U}) worstRel = std::max(worstRel, std::abs(x[c] - y[c]) / std::abs(y[c]));
+      for (const std::size_t c : {7U, 8U, 9U, 10U, 11U}) worstErr = std::max(worstErr, std::abs(x[c] - y[c]));
+    }
+    EXPECT_LT(worstRel, 1e-6) << methodName(m);
+    EXPECT_LT(worstErr, 1e-6) << methodName(m);
+    EXPECT_EQ(moved.figure.panels.size(), full.figure.panels.size());
+  }
+}
+
 TEST(SceneNeeds, HOverHoptIsTheKernelRatioForTheDoubleKernel) {
   SceneParams p = small();
   p.method = Method::DoubleKernel;

@@ -52,6 +52,22 @@ struct StageCounts {
       doubleKernel = 0;
 };
 
+// A study's results at another r_c, total mass M or K, without recomputing them (README "Scaling").
+// At a fixed N and seed the sample scales with r_c (eq. (13): x ∝ r_c), so with s = r_c'/r_c,
+// μ = M'/M and κ = K'/K every length (h, r) scales by s, every density by μ/s³, and the exact and the
+// SPH ∇P/ρ alike by κ μ^(γ−1) s^(2−3γ) (eqs. (3), (4) and (12): ρ^(γ−2) ∇ρ and Σ m ρ^(γ−2) ∇W scale
+// the same way); E_r, E_mod, E_dir, cos Θ and N_n do not change.
+struct Rescaling {
+  double length = 1.0, mass = 1.0, K = 1.0, gamma = 5.0 / 3.0;
+  bool identity() const noexcept { return length == 1.0 && mass == 1.0 && K == 1.0; }
+  double field() const noexcept;    // the factor of ∇P/ρ
+  double density() const noexcept;  // μ / s³
+};
+void rescale(Optimum& o, const Rescaling& s) noexcept;
+void rescale(std::vector<ProbeCurves>& curves, const Rescaling& s);
+void rescale(std::vector<ProbeOptima>& optima, const Rescaling& s);
+void rescale(std::vector<DoubleKernelEstimate>& estimates, const Rescaling& s);
+
 class Study {
  public:
   explicit Study(StudyParams params = {});
