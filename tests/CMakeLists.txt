@@ -99,6 +99,10 @@ add_test(NAME gui.session-option
 set_tests_properties(gui.session-option PROPERTIES LABELS "gui" TIMEOUT 120 ENVIRONMENT "QT_QPA_PLATFORM=xcb"
                      PASS_REGULAR_EXPRESSION "no-such-session.json cannot be read")
 
+# sphx study (issue 16): 1 and 2 MPI ranks give the same bytes, kill and --resume, bad configs, failing tasks.
+add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.sh $<TARGET_FILE:sphx> ${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.study PROPERTIES LABELS "cli" TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
+
 # Install and package (issue 17): the installed files alone, and the Debian package.
 add_test(NAME install.prefix COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR})
 add_test(NAME install.deb COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_deb.sh ${CMAKE_BINARY_DIR})

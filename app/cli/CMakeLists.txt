@@ -3,6 +3,8 @@ add_library(sphx_cli_lib STATIC
   csv.cpp
   atomic_output.cpp
   options.cpp
+  optima_csv.cpp
+  cmd_study.cpp
   cmd_sample.cpp
   cmd_field.cpp
   cmd_summary.cpp
@@ -16,7 +18,7 @@ add_library(sphx_cli_lib STATIC
   app.cpp
 )
 target_include_directories(sphx_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sphx_cli_lib PUBLIC sphx_core sphx_scenes CLI11::CLI11)
+target_link_libraries(sphx_cli_lib PUBLIC sphx_core sphx_scenes CLI11::CLI11 MPI::MPI_C)
 target_compile_definitions(sphx_cli_lib PUBLIC SPHX_VERSION="${PROJECT_VERSION}")
 sphx_set_warnings(sphx_cli_lib)
 

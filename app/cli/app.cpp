@@ -17,6 +17,7 @@ void buildApp(CLI::App& app) {
   addBenchCommand(app);
   addRenderCommand(app);
   addReproduceCommand(app);
+  addStudyCommand(app);
 }
 
 }  // namespace sphx::cli

@@ -6,6 +6,7 @@
 #include "atomic_output.hpp"
 #include "commands.hpp"
 #include "csv.hpp"
+#include "optima_csv.hpp"
 #include "options.hpp"
 #include "progress.hpp"
 #include "sphx/study.hpp"
@@ -28,12 +29,6 @@ struct SweepArgs {
   std::string emodChoice = "nearest-er";
   RunOptions run;
 };
-
-void writeOptimum(std::ostream& os, const Optimum& o) {
-  os << ',' << formatNumber(o.h) << ',' << o.nNgb;
-  for (const double v : {o.errors.eR, o.errors.eMod, o.errors.eDir, o.errors.cosTheta}) os << ',' << formatNumber(v);
-  os << ',' << optimumFlagNames(o.flags);
-}
 
 void runSweep(const SweepArgs& a) {
   ProgressMeter meter("sphx sweep", a.run.quiet);
@@ -91,19 +86,10 @@ void runSweep(const SweepArgs& a) {
   }
   if (opt) {
     std::ostream& o = opt->stream();
-    o << "id,shell,r,r_over_rc,h_Er,n_ngb_Er,E_r_at_Er,E_mod_at_Er,E_dir_at_Er,cos_theta_at_Er,flags_Er,"
-         "h_Emod,n_ngb_Emod,E_r_at_Emod,E_mod_at_Emod,E_dir_at_Emod,cos_theta_at_Emod,flags_Emod,"
-         "nn_window,emod_choice,h_Er_global,n_ngb_Er_global,E_r_at_Er_global,h_Emod_global,n_ngb_Emod_global,"
-         "crossings\n";
+    o << optimaHeader() << '\n';
     for (std::size_t q = 0; q < optima.size(); ++q) {
-      const double r = study.particles().positions().col(probes.ids[q]).norm();
-      o << probes.ids[q] << ',' << probes.shell[q] << ',' << formatNumber(r) << ',' << formatNumber(r / a.rc);
-      writeOptimum(o, optima[q].byEr);
-      writeOptimum(o, optima[q].byEmod);
-      const ProbeOptima& po = optima[q];
-      o << ',' << windowText(p.optimum.window) << ',' << modulusChoiceName(p.optimum.modulus) << ','
-        << formatNumber(po.globalEr.h) << ',' << po.globalEr.nNgb << ',' << formatNumber(po.globalEr.errors.eR) << ','
-        << formatNumber(po.globalEmod.h) << ',' << po.globalEmod.nNgb << ',' << po.crossings.size() << '\n';
+      writeOptimaRow(o, study, q);
+      o << '\n';
     }
   }
   if (cross) {

@@ -13,6 +13,7 @@ void addSweepCommand(CLI::App& app);
 void addBenchCommand(CLI::App& app);
 void addRenderCommand(CLI::App& app);
 void addReproduceCommand(CLI::App& app);
+void addStudyCommand(CLI::App& app);
 
 inline constexpr const char* kDescription =
     "sphx: how well SPH approximates the pressure force grad P/rho on a Plummer sphere (Capuzzo-Dolcetta & Di Lisio)";

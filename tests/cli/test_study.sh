@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# sphx study end to end (issue 16): the same results.csv bytes on 1 and 2 MPI ranks and after a SIGKILL
+# and --resume; a bad config exits 2 naming its key before any work; a task that cannot write ends the
+# run with a clear message and no results.csv.
+#   tests/cli/test_study.sh SPHX [MPIRUN]
+set -euo pipefail
+sphx=$1
+mpirun=${2:-mpirun}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "test_study: $*" >&2; exit 1; }
+# OpenMPI refuses root without these (CI runs as root).
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+cat >"$tmp/c.json" <<'JSON'
+{"N": [1000, 2000], "seeds": [1, 2, 3], "rc": [0.25, 1], "gamma": ["5/3"], "probes_per_shell": 5, "h_values": 60}
+JSON
+
+# One rank (no launcher: no MPI at all).
+"$sphx" study --config "$tmp/c.json" --out "$tmp/one" --quiet
+[ "$(tail -n +2 "$tmp/one/results.csv" | wc -l)" -eq $((12 * 15)) ] || fail "expected 12 tasks × 15 probes"
+for f in summary.csv report.md report.html scaling.png; do [ -s "$tmp/one/$f" ] || fail "no $f"; done
+grep -q "Does the paper's" "$tmp/one/report.md" || fail "the report does not answer the 10 % question"
+
+# Two ranks: the same bytes.
+"$mpirun" -np 2 "$sphx" study --config "$tmp/c.json" --out "$tmp/two" --quiet
+cmp "$tmp/one/results.csv" "$tmp/two/results.csv" || fail "2 ranks gave other results.csv bytes"
+cmp "$tmp/one/summary.csv" "$tmp/two/summary.csv" || fail "2 ranks gave other summary.csv bytes"
+
+# SIGKILL part-way, then --resume: the same bytes, and the finished tasks are not redone.
+cat >"$tmp/big.json" <<'JSON'
+{"N": [1000, 2000, 4000, 8000], "seeds": 4, "rc": 0.25, "gamma": "5/3", "probes_per_shell": 5, "h_values": 60}
+JSON
+"$sphx" study --config "$tmp/big.json" --out "$tmp/ref" --quiet
+"$sphx" study --config "$tmp/big.json" --out "$tmp/killed" --quiet &
+pid=$!
+for _ in $(seq 1 200); do
+  [ "$(ls "$tmp/killed/tasks" 2>/dev/null | grep -c '^task-[0-9]*\.csv$')" -ge 3 ] && break
+  sleep 0.05
+done
+kill -9 "$pid" 2>/dev/null || true
+wait "$pid" 2>/dev/null || true
+done_before=$(ls "$tmp/killed/tasks" | grep -c '^task-[0-9]*\.csv$' || true)
+[ "$done_before" -ge 1 ] && [ "$done_before" -lt 16 ] || fail "the kill came at a bad time ($done_before of 16 tasks done)"
+[ ! -e "$tmp/killed/results.csv" ] || fail "a killed study left a results.csv"
+"$sphx" study --config "$tmp/big.json" --out "$tmp/killed" --quiet 2>/dev/null && fail "a second run without --resume was accepted"
+out=$("$sphx" study --config "$tmp/big.json" --out "$tmp/killed" --resume 2>&1)
+grep -q "$((16 - done_before)) of 16 tasks to run here" <<<"$out" || fail "resume redid finished tasks: $out"
+cmp "$tmp/ref/results.csv" "$tmp/killed/results.csv" || fail "kill + --resume gave other results.csv bytes"
+"$sphx" study --config "$tmp/c.json" --out "$tmp/killed" --resume --quiet 2>/dev/null && fail "resume with another config"
+
+# A bad config: exit 2 naming the key, nothing created.
+echo '{"N": [1000], "seeds": 1, "rc": 0.25, "gamma": 1.4, "probes": 5}' >"$tmp/bad.json"
+set +e
+msg=$("$sphx" study --config "$tmp/bad.json" --out "$tmp/bad" 2>&1); rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "bad key: exit $rc, not 2"
+grep -q "'probes'" <<<"$msg" || fail "bad key not named: $msg"
+[ ! -e "$tmp/bad" ] || fail "a bad config created its --out"
+echo '{"N": [1000], "seeds": 1, "rc": 0.25, "gamma": "5/0"}' >"$tmp/bad2.json"
+set +e
+msg=$("$sphx" study --config "$tmp/bad2.json" --out "$tmp/bad" 2>&1); rc=$?
+set -e
+[ "$rc" -eq 2 ] && grep -q "'gamma'" <<<"$msg" || fail "bad gamma: exit $rc: $msg"
+
+# A task that cannot write: a clear message, non-zero, no results.csv (1 and 2 ranks).
+mkdir -p "$tmp/ro/tasks"
+cp "$tmp/one/config.json" "$tmp/ro/config.json"
+chmod 555 "$tmp/ro/tasks"
+if [ "$(id -u)" -ne 0 ]; then
+  for launch in "" "$mpirun -np 2"; do
+    set +e
+    msg=$($launch "$sphx" study --config "$tmp/c.json" --out "$tmp/ro" --resume 2>&1); rc=$?
+    set -e
+    [ "$rc" -ne 0 ] || fail "an unwritable task directory was accepted ($launch)"
+    grep -q "$tmp/ro/tasks" <<<"$msg" || fail "the message does not name the directory: $msg"
+    [ ! -e "$tmp/ro/results.csv" ] || fail "a failed study left results.csv"
+  done
+else
+  # root writes anywhere: make the task path a directory so that its rename fails.
+  chmod 755 "$tmp/ro/tasks"
+  mkdir -p "$tmp/ro/tasks/task-000004.csv/x"
+  for launch in "" "$mpirun -np 2"; do
+    set +e
+    msg=$($launch "$sphx" study --config "$tmp/c.json" --out "$tmp/ro" --resume 2>&1); rc=$?
+    set -e
+    [ "$rc" -ne 0 ] || fail "a task that cannot write was accepted ($launch)"
+    grep -q "task-000004.csv" <<<"$msg" || fail "the message does not name the file: $msg"
+    [ ! -e "$tmp/ro/results.csv" ] || fail "a failed study left results.csv"
+  done
+fi
+echo "test_study: ok"
