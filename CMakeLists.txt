@@ -30,7 +30,7 @@ find_package(X11 REQUIRED)
 find_package(MPI REQUIRED COMPONENTS C)
 find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel ChartsCore RenderingContext2D RenderingContextOpenGL2 RenderingCore
-  RenderingFreeType RenderingOpenGL2 InteractionStyle IOImage)
+  RenderingFreeType RenderingOpenGL2 InteractionStyle IOImage FiltersCore FiltersSources RenderingAnnotation)
 find_package(Qt6 6.4 REQUIRED COMPONENTS Widgets OpenGL OpenGLWidgets Concurrent Charts Test)
 
 add_subdirectory(core)

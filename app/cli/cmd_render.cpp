@@ -20,7 +20,7 @@ namespace sphx::cli {
 namespace {
 
 struct RenderArgs {
-  std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice;
+  std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice, colouring;
   std::size_t n = 0, perShell = 0, hValues = 0, seed = 0;
   double rc = 0, gamma = 0, ratio = 0, kernelRatio = 0, percent = 0, eta = 0;
   int repeat = 0;
@@ -66,6 +66,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   if (given("--h-values")) p.hValues = a.hValues;
   if (given("--repeat")) p.repeat = a.repeat;
   if (given("--cost")) p.costInPairs = a.cost == "pairs";
+  if (given("--colouring")) p.colouring = a.colouring;
   if (given("--nn-window") || given("--emod-choice")) {
     const OptimumOptions o = optimumOptions(given("--nn-window") ? a.window : windowText(p.window),
                                             given("--emod-choice") ? a.emodChoice : modulusChoiceName(p.emodChoice));
@@ -111,7 +112,7 @@ void addRenderCommand(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a scene or a paper-figure preset to PNG (no display needed)");
   cmd->add_option("--scene", args->scene, "Scene: overlay, min-error-profile, shell-stats, error-vs-h, "
-                                          "direction-vs-ratio, double-kernel, error-vs-time");
+                                          "direction-vs-ratio, double-kernel, error-vs-time, particles-3d");
   cmd->add_option("--preset", args->preset, "A preset of resources/presets (fig1 … fig13) or a .json file");
   cmd->add_option("--N", args->n, "Particles in the Plummer sample")->check(CLI::Range(100, 2000000));
   cmd->add_option("--rc", args->rc, "Plummer radius r_c (eq. 12)")->transform(positiveReal());
@@ -137,6 +138,10 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_option("--cost", args->cost, "error-vs-time: cost axis 'time' (measured) or 'pairs'")
       ->check(CLI::IsMember({"time", "pairs"}));
   cmd->add_option("--repeat", args->repeat, "error-vs-time: timed repetitions per method")->check(CLI::Range(1, 100));
+  cmd->add_option("--colouring", args->colouring,
+                  "particles-3d: colour the particles by r (r/r_c), grey, density-error (|rho_SPH/rho - 1|) or er "
+                  "(E_r); the last two take one whole-field run at --neighbour-percent")
+      ->check(CLI::IsMember({"r", "grey", "density-error", "er"}));
   addOptimumOptions(*cmd, args->window, args->emodChoice);
   cmd->add_option("--size", args->size, "Image size WxH in pixels")->capture_default_str();
   cmd->add_option("--out", args->out, "Output PNG (written whole or not at all)");

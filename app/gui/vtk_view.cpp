@@ -9,6 +9,7 @@
 #include <QScreen>
 #include <QSurfaceFormat>
 #include <QVBoxLayout>
+#include <QWheelEvent>
 #include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
 #include <vtkGenericOpenGLRenderWindow.h>
@@ -16,6 +17,7 @@
 #include <vtkOpenGLState.h>
 #include <vtkRenderer.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 
@@ -104,11 +106,29 @@ class VtkWindow : public QOpenGLWindow {
     m_figure.resize(pw, ph);
   }
   void paintGL() override { drawInto(defaultFramebufferObject()); }
+  // A 3-D figure turns under a left-button drag and zooms with the wheel (as VTK's trackball camera);
+  // 2-D figures only hear where the mouse is.
   void mouseMoveEvent(QMouseEvent* e) override {
+    if (m_figure.has3d() && (e->buttons() & Qt::LeftButton) != 0) {
+      const qreal dpr = devicePixelRatio();
+      const QPointF d = (e->position() - m_last) * dpr;
+      m_last = e->position();
+      m_figure.orbit(d.x(), -d.y());  // VTK's y grows upward
+      update();
+      return;
+    }
     if (onMove) onMove(e->position());
   }
   void mousePressEvent(QMouseEvent* e) override {
+    m_last = e->position();
     if (onPress) onPress(e->position());
+  }
+  void wheelEvent(QWheelEvent* e) override {
+    if (!m_figure.has3d()) return;
+    const double steps = e->angleDelta().y() / 120.0;
+    if (steps == 0.0) return;
+    m_figure.zoom(std::pow(1.1, steps));
+    update();
   }
 
  private:
@@ -151,6 +171,7 @@ class VtkWindow : public QOpenGLWindow {
   vtkNew<vtkGenericOpenGLRenderWindow> m_window;
   scenes::FigureView m_figure;
   std::vector<unsigned long> m_observers;
+  QPointF m_last;  // the mouse at the last press or drag step
 };
 
 VtkView::VtkView(QWidget* parent) : QWidget(parent), m_window(new VtkWindow) {

@@ -38,7 +38,9 @@ class VtkView : public QWidget {
 
  signals:
   void framePainted();                           // after every frame is presented
-  void hovered(int panel, double x, double y);   // mouse moves over a panel
+  // Mouse moves over a panel; over a 3-D figure (which turns under a left drag and zooms with the
+  // wheel), near a probe's arrow: panel 0 and x = the probe's index (FigureView::hitTest).
+  void hovered(int panel, double x, double y);
   void clicked(int panel, double x, double y);
 
  private:

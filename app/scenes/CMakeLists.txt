@@ -11,6 +11,7 @@ add_library(sphx_scenes STATIC
   scene_direction_vs_ratio.cpp
   scene_double_kernel.cpp
   scene_error_vs_time.cpp
+  scene_particles_3d.cpp
   presets.cpp
   table_csv.cpp
   vtk_figure.cpp

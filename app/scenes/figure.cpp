@@ -38,6 +38,18 @@ void validate(const Figure& figure) {
         throw std::invalid_argument("segment series '" + s.name + "' has an odd number of points");
     }
   }
+  if (figure.scene3d) {
+    const Scene3D& s = *figure.scene3d;
+    if (s.points.xyz.size() % 3 != 0) throw std::invalid_argument("3-D points need three coordinates each");
+    if (!s.points.scalar.empty() && s.points.scalar.size() * 3 != s.points.xyz.size())
+      throw std::invalid_argument("3-D points need one scalar each, or none");
+    if (!s.points.scalar.empty() && !s.scale) throw std::invalid_argument("3-D point scalars need a colour scale");
+    if (s.scale && !(s.scale->lo < s.scale->hi && (!s.scale->log || s.scale->lo > 0.0)))
+      throw std::invalid_argument("a colour scale needs lo < hi (and lo > 0 on a log scale)");
+    for (const Arrows3D& a : s.arrows)
+      if (a.base.size() % 3 != 0 || a.base.size() != a.vector.size())
+        throw std::invalid_argument("arrows '" + a.name + "' need one base and one vector of three each");
+  }
 }
 
 }  // namespace sphx::scenes

@@ -56,11 +56,58 @@ struct Panel {
   int row = 0, col = 0;
 };
 
+// An optional 3-D part of a figure (the particles-3d scene): points coloured by a scalar, translucent
+// spheres, arrows, a fixed camera and a colour bar. Coordinates are in the figure's own units (r/r_c).
+struct ColourScale {
+  std::string label;          // the colour bar's title, e.g. "r / r_c"
+  double lo = 0.0, hi = 1.0;  // the range the colours span; values outside take the end colours
+  bool log = false;
+};
+
+struct Points3D {
+  std::vector<double> xyz;     // 3 per point
+  std::vector<double> scalar;  // one per point (coloured through `scale`), or empty: all `colour`
+  Colour colour = Colour::Grey;
+  float size = 3.0F;           // in pixels at 1200×800
+};
+
+struct Sphere3D {
+  std::array<double, 3> centre{};
+  double radius = 1.0;
+  Colour colour = Colour::Grey;
+  double opacity = 0.15;  // 1: opaque
+};
+
+struct Arrows3D {
+  std::string name;              // legend text
+  std::vector<double> base;      // 3 per arrow
+  std::vector<double> vector;    // 3 per arrow, in the quantity's own units (∇P/ρ)
+  double scale = 1.0;            // drawn length per unit of |vector|
+  Colour colour = Colour::Black;
+};
+
+struct Camera3D {
+  std::array<double, 3> position{0.0, -10.0, 0.0};
+  std::array<double, 3> focalPoint{};
+  std::array<double, 3> viewUp{0.0, 0.0, 1.0};
+  double viewAngle = 30.0;  // degrees, vertical
+};
+
+struct Scene3D {
+  Points3D points;
+  std::optional<ColourScale> scale;  // with points.scalar: its colour bar
+  std::vector<Sphere3D> spheres;
+  std::vector<Arrows3D> arrows;
+  std::vector<std::string> notes;   // short lines in the top-left corner, under the arrow legend
+  Camera3D camera;
+};
+
 struct Figure {
   std::string title;
   int rows = 1, cols = 1;
   std::vector<Panel> panels;
   std::string footnote;  // parameters, shown small under the panels
+  std::optional<Scene3D> scene3d;  // drawn between the title and the footnote, behind any panels
 };
 
 // The numbers behind a figure, for --data and the GUI's CSV export: one row per record, all columns
@@ -74,7 +121,8 @@ struct DataTable {
 };
 
 // Throws std::invalid_argument for a series whose x and y differ in length, a Segments series with an
-// odd point count, or a panel outside the figure's grid.
+// odd point count, a panel outside the figure's grid, or a 3-D part whose arrays do not match (xyz not
+// a multiple of 3, scalars not one per point or without a scale, arrows' bases and vectors unequal).
 void validate(const Figure& figure);
 
 }  // namespace sphx::scenes

@@ -89,7 +89,10 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
       p.costInPairs = v == "pairs";
     } else if (key == "nn_window") p.window = parsedString(v, origin, key, parseNeighbourWindow);
     else if (key == "emod_choice") p.emodChoice = parsedString(v, origin, key, parseModulusChoice);
-    else if (key == "repeat") p.repeat = static_cast<int>(std::min<std::size_t>(count(v, origin, key), 1000));
+    else if (key == "colouring") {
+      if (!v.is_string()) fail(origin, "'colouring' must be a string");
+      p.colouring = v.get<std::string>();
+    } else if (key == "repeat") p.repeat = static_cast<int>(std::min<std::size_t>(count(v, origin, key), 1000));
     else fail(origin, "unknown parameter '" + key + "'");
   }
   try {
@@ -189,7 +192,8 @@ std::string toJson(const Preset& preset) {
                  {"cost", p.costInPairs ? "pairs" : "time"},
                  {"repeat", p.repeat},
                  {"nn_window", windowText(p.window)},
-                 {"emod_choice", modulusChoiceName(p.emodChoice)}};
+                 {"emod_choice", modulusChoiceName(p.emodChoice)},
+                 {"colouring", p.colouring}};
   json j = {{"scene", preset.scene}, {"params", params}};
   if (!preset.title.empty()) j["title"] = preset.title;
   if (!preset.name.empty()) j["name"] = preset.name;

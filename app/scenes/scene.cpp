@@ -50,6 +50,8 @@ void validate(const SceneParams& p) {
   require(p.repeat >= 1 && p.repeat <= 100, "repeat must lie in [1, 100]");
   require(p.window.lo >= 0.0 && p.window.lo < p.window.hi && p.window.hi <= 100.0,
           "the neighbour window must satisfy 0 <= LO < HI <= 100 (% of N)");
+  require(p.colouring == "r" || p.colouring == "grey" || p.colouring == "density-error" || p.colouring == "er",
+          "the colouring must be r, grey, density-error or er");
 }
 
 double hOverHopt(const SceneParams& p) { return p.method == Method::DoubleKernel ? p.ratio : p.hRatio; }
@@ -60,7 +62,7 @@ std::string hOverHoptLabel(Method m) { return m == Method::DoubleKernel ? "k = h
 
 std::vector<std::string> sceneNames() {
   return {"overlay", "min-error-profile", "shell-stats", "error-vs-h", "direction-vs-ratio", "double-kernel",
-          "error-vs-time"};
+          "error-vs-time", "particles-3d"};
 }
 
 std::unique_ptr<Scene> makeScene(const std::string& name) {
@@ -71,6 +73,7 @@ std::unique_ptr<Scene> makeScene(const std::string& name) {
   if (name == "direction-vs-ratio") return makeDirectionVsRatioScene();
   if (name == "double-kernel") return makeDoubleKernelScene();
   if (name == "error-vs-time") return makeErrorVsTimeScene();
+  if (name == "particles-3d") return makeParticles3dScene();
   std::string known;
   for (const std::string& n : sceneNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown scene '" + name + "' (expected one of " + known + ")");

@@ -46,6 +46,9 @@ struct SceneParams {
   int repeat = 5;                 // timed repetitions (error-vs-time)
   NeighbourWindow window;         // the optima are taken over N_n in [lo, hi] % of N (default: every h)
   ModulusChoice emodChoice = ModulusChoice::NearestEr;  // which crossing |a| = |e| is the E_mod optimum
+  // particles-3d: what colours the particles. "r" (r/r_c) and "grey" need no field; "density-error"
+  // (|ρ_SPH/ρ_exact − 1|) and "er" (E_r) take one whole-field run at N_n = neighbourPercent % of N.
+  std::string colouring = "r";
 };
 
 // Throws std::invalid_argument naming the first value out of range.

@@ -13,5 +13,6 @@ std::unique_ptr<Scene> makeErrorVsHScene();          // fig 9
 std::unique_ptr<Scene> makeDirectionVsRatioScene();  // fig 10
 std::unique_ptr<Scene> makeDoubleKernelScene();      // figs 11–13
 std::unique_ptr<Scene> makeErrorVsTimeScene();       // new: error against measured run time
+std::unique_ptr<Scene> makeParticles3dScene();       // new: the sphere in 3-D, its shells and probe arrows
 
 }  // namespace sphx::scenes

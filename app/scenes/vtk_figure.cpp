@@ -1,6 +1,19 @@
 #include "vtk_figure.hpp"
 
+#include <vtkActor.h>
+#include <vtkArrowSource.h>
 #include <vtkAxis.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkGlyph3D.h>
+#include <vtkLookupTable.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkScalarBarActor.h>
+#include <vtkSphereSource.h>
 #include <vtkBrush.h>
 #include <vtkChartLegend.h>
 #include <vtkChartXY.h>
@@ -140,6 +153,35 @@ void logTicks(vtkAxis* axis, double lo, double hi, double pixels) {
   axis->SetCustomTickPositions(pos, labels);
 }
 
+// A perceptually uniform sequential map (viridis, without its palest yellow that vanishes on white).
+vtkSmartPointer<vtkLookupTable> sequentialTable(const ColourScale& scale) {
+  static constexpr std::array<std::array<double, 3>, 6> stops = {{{0.267, 0.005, 0.329},
+                                                                 {0.254, 0.265, 0.530},
+                                                                 {0.164, 0.471, 0.558},
+                                                                 {0.135, 0.659, 0.518},
+                                                                 {0.478, 0.821, 0.318},
+                                                                 {0.850, 0.860, 0.150}}};
+  auto lut = vtkSmartPointer<vtkLookupTable>::New();
+  constexpr int n = 256;
+  lut->SetNumberOfTableValues(n);
+  lut->SetRange(scale.lo, scale.hi);
+  if (scale.log) lut->SetScaleToLog10();
+  lut->Build();
+  for (int i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / (n - 1) * (stops.size() - 1);
+    const auto k = std::min<std::size_t>(static_cast<std::size_t>(t), stops.size() - 2);
+    const double f = t - static_cast<double>(k);
+    lut->SetTableValue(i, stops[k][0] + f * (stops[k + 1][0] - stops[k][0]), stops[k][1] + f * (stops[k + 1][1] - stops[k][1]),
+                       stops[k][2] + f * (stops[k + 1][2] - stops[k][2]), 1.0);
+  }
+  return lut;
+}
+
+void setColour(vtkProperty* p, Colour c) {
+  const auto v = rgb(c);
+  p->SetColor(v[0] / 255.0, v[1] / 255.0, v[2] / 255.0);
+}
+
 }  // namespace
 
 struct FigureView::Impl {
@@ -151,6 +193,230 @@ struct FigureView::Impl {
   std::vector<std::array<double, 4>> plotRects;  // x, y, w, h in pixels
   int width = 1200, height = 800;
   std::string wrapped;
+  // The 3-D part: its props, the colour bar and the legend lines, and the camera it was set up with.
+  std::vector<vtkSmartPointer<vtkProp>> props3d;
+  std::vector<vtkSmartPointer<vtkActor>> pointActors;  // point sizes follow the window
+  vtkNew<vtkScalarBarActor> colourBar;
+  std::vector<vtkSmartPointer<vtkTextActor>> legend3d;
+  std::vector<std::array<double, 3>> anchors3d;  // the probes' arrow bases, for hitTest
+  std::optional<Camera3D> camera3d;
+
+  static bool sameCamera(const Camera3D& a, const Camera3D& b) {
+    return a.position == b.position && a.focalPoint == b.focalPoint && a.viewUp == b.viewUp && a.viewAngle == b.viewAngle;
+  }
+
+  void clear3d() {
+    for (const auto& prop : props3d) renderer->RemoveViewProp(prop);
+    for (const auto& t : legend3d) renderer->RemoveViewProp(t);
+    props3d.clear();
+    pointActors.clear();
+    legend3d.clear();
+    anchors3d.clear();
+    colourBar->SetVisibility(0);
+  }
+
+  // Rebuilds the 3-D props; keeps the camera where the mouse left it if the figure asks for the same one.
+  void build3d() {
+    clear3d();
+    if (!figure.scene3d) {
+      camera3d.reset();
+      return;
+    }
+    const Scene3D& sc = *figure.scene3d;
+    // Points, coloured through the scale if they have scalars.
+    {
+      vtkNew<vtkPoints> pts;
+      pts->SetDataTypeToDouble();
+      const auto n = static_cast<vtkIdType>(sc.points.xyz.size() / 3);
+      pts->SetNumberOfPoints(n);
+      vtkNew<vtkCellArray> verts;
+      for (vtkIdType i = 0; i < n; ++i) {
+        pts->SetPoint(i, sc.points.xyz[3 * i], sc.points.xyz[3 * i + 1], sc.points.xyz[3 * i + 2]);
+        verts->InsertNextCell(1, &i);
+      }
+      vtkNew<vtkPolyData> poly;
+      poly->SetPoints(pts);
+      poly->SetVerts(verts);
+      vtkNew<vtkPolyDataMapper> mapper;
+      mapper->SetInputData(poly);
+      auto prop = vtkSmartPointer<vtkActor>::New();
+      if (!sc.points.scalar.empty() && sc.scale) {
+        vtkNew<vtkDoubleArray> values;
+        values->SetName("colour");
+        values->SetNumberOfValues(n);
+        // NaN (an undefined error) takes the table's NaN colour; a log scale clamps 0 to its bottom.
+        for (vtkIdType i = 0; i < n; ++i) values->SetValue(i, sc.points.scalar[static_cast<std::size_t>(i)]);
+        poly->GetPointData()->SetScalars(values);
+        auto lut = sequentialTable(*sc.scale);
+        lut->SetNanColor(0.6, 0.6, 0.6, 1.0);
+        mapper->SetLookupTable(lut);
+        mapper->SetScalarRange(sc.scale->lo, sc.scale->hi);
+        mapper->UseLookupTableScalarRangeOn();
+        mapper->ScalarVisibilityOn();
+        colourBar->SetLookupTable(lut);
+        colourBar->SetTitle(sc.scale->label.c_str());
+        colourBar->SetVisibility(1);
+      } else {
+        mapper->ScalarVisibilityOff();
+        setColour(prop->GetProperty(), sc.points.colour);
+      }
+      prop->SetMapper(mapper);
+      prop->GetProperty()->SetRenderPointsAsSpheres(true);
+      pointActors.push_back(prop);
+      props3d.push_back(prop);
+    }
+    for (const Sphere3D& sp : sc.spheres) {
+      vtkNew<vtkSphereSource> src;
+      src->SetCenter(sp.centre[0], sp.centre[1], sp.centre[2]);
+      src->SetRadius(sp.radius);
+      src->SetThetaResolution(72);
+      src->SetPhiResolution(48);
+      vtkNew<vtkPolyDataMapper> mapper;
+      mapper->SetInputConnection(src->GetOutputPort());
+      auto prop = vtkSmartPointer<vtkActor>::New();
+      prop->SetMapper(mapper);
+      setColour(prop->GetProperty(), sp.colour);
+      prop->GetProperty()->SetOpacity(sp.opacity);
+      // A translucent shell shows its near face only, so what lies inside it is seen through one layer.
+      if (sp.opacity < 1.0) prop->GetProperty()->BackfaceCullingOn();
+      prop->GetProperty()->SetAmbient(0.35);
+      prop->GetProperty()->SetDiffuse(0.65);
+      props3d.push_back(prop);
+      if (sp.opacity < 1.0) {
+        // Its equator, so the eye sees the sphere's tilt and depth.
+        vtkNew<vtkPoints> ring;
+        ring->SetDataTypeToDouble();
+        constexpr int segments = 180;
+        vtkNew<vtkCellArray> line;
+        line->InsertNextCell(segments + 1);
+        for (int i = 0; i <= segments; ++i) {
+          const double t = 2.0 * 3.14159265358979323846 * i / segments;
+          line->InsertCellPoint(ring->InsertNextPoint(sp.centre[0] + sp.radius * std::cos(t),
+                                                      sp.centre[1] + sp.radius * std::sin(t), sp.centre[2]));
+        }
+        vtkNew<vtkPolyData> poly;
+        poly->SetPoints(ring);
+        poly->SetLines(line);
+        vtkNew<vtkPolyDataMapper> ringMapper;
+        ringMapper->SetInputData(poly);
+        auto ringActor = vtkSmartPointer<vtkActor>::New();
+        ringActor->SetMapper(ringMapper);
+        setColour(ringActor->GetProperty(), sp.colour);
+        ringActor->GetProperty()->SetLineWidth(1.5F);
+        ringActor->GetProperty()->LightingOff();
+        props3d.push_back(ringActor);
+      }
+    }
+    for (std::size_t k = 0; k < sc.arrows.size(); ++k) {
+      const Arrows3D& a = sc.arrows[k];
+      vtkNew<vtkPoints> pts;
+      pts->SetDataTypeToDouble();
+      vtkNew<vtkDoubleArray> vec;
+      vec->SetName("vector");
+      vec->SetNumberOfComponents(3);
+      for (std::size_t i = 0; i + 2 < a.base.size(); i += 3) {
+        const double v[3] = {a.vector[i], a.vector[i + 1], a.vector[i + 2]};
+        if (!(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]))) continue;  // undefined: not drawn
+        pts->InsertNextPoint(a.base[i], a.base[i + 1], a.base[i + 2]);
+        vec->InsertNextTuple(v);
+      }
+      if (k == 0)
+        for (std::size_t i = 0; i + 2 < a.base.size(); i += 3) anchors3d.push_back({a.base[i], a.base[i + 1], a.base[i + 2]});
+      vtkNew<vtkPolyData> poly;
+      poly->SetPoints(pts);
+      poly->GetPointData()->SetVectors(vec);
+      vtkNew<vtkArrowSource> arrow;
+      arrow->SetTipResolution(16);
+      arrow->SetShaftResolution(12);
+      // The first set (the exact field) as a wide translucent ghost, the later ones (SPH) solid and
+      // narrower inside it: where they agree the SPH arrow fills the ghost, where not both show.
+      const bool ghost = k == 0 && sc.arrows.size() > 1;
+      arrow->SetShaftRadius(ghost ? 0.055 : 0.03);
+      arrow->SetTipRadius(ghost ? 0.13 : 0.09);
+      arrow->SetTipLength(0.3);
+      vtkNew<vtkGlyph3D> glyph;
+      glyph->SetSourceConnection(arrow->GetOutputPort());
+      glyph->SetInputData(poly);
+      glyph->SetVectorModeToUseVector();
+      glyph->SetScaleModeToScaleByVector();
+      glyph->SetScaleFactor(a.scale);
+      glyph->OrientOn();
+      vtkNew<vtkPolyDataMapper> mapper;
+      mapper->SetInputConnection(glyph->GetOutputPort());
+      mapper->ScalarVisibilityOff();
+      auto prop = vtkSmartPointer<vtkActor>::New();
+      prop->SetMapper(mapper);
+      setColour(prop->GetProperty(), a.colour);
+      if (ghost) prop->GetProperty()->SetOpacity(0.35);
+      props3d.push_back(prop);
+      auto t = vtkSmartPointer<vtkTextActor>::New();
+      t->SetInput(("━━  " + a.name).c_str());
+      legend3d.push_back(t);
+    }
+    for (const std::string& note : sc.notes) {
+      auto t = vtkSmartPointer<vtkTextActor>::New();
+      t->SetInput(note.c_str());
+      legend3d.push_back(t);
+    }
+    for (const auto& prop : props3d) renderer->AddViewProp(prop);
+    for (const auto& t : legend3d) renderer->AddActor2D(t);
+    if (!camera3d || !sameCamera(*camera3d, sc.camera)) {
+      vtkCamera* cam = renderer->GetActiveCamera();
+      cam->SetPosition(sc.camera.position.data());
+      cam->SetFocalPoint(sc.camera.focalPoint.data());
+      cam->SetViewUp(sc.camera.viewUp.data());
+      cam->SetViewAngle(sc.camera.viewAngle);
+      camera3d = sc.camera;
+    }
+    renderer->ResetCameraClippingRange();
+  }
+
+  // Sizes of the 3-D part's text and points for the window.
+  void layout3d(double s) {
+    // Over a 3-D part the title and footnote keep a white ground, so points behind them do not blur them.
+    for (vtkTextActor* t : {title.GetPointer(), footnote.GetPointer()}) {
+      t->GetTextProperty()->SetBackgroundColor(1.0, 1.0, 1.0);
+      t->GetTextProperty()->SetBackgroundOpacity(figure.scene3d ? 0.85 : 0.0);
+    }
+    if (!figure.scene3d) return;
+    auto px = [&](double v) { return static_cast<int>(std::lround(v * s)); };
+    for (const auto& a : pointActors) a->GetProperty()->SetPointSize(static_cast<float>(static_cast<double>(figure.scene3d->points.size) * s));
+    const std::size_t nArrows = figure.scene3d->arrows.size();
+    for (std::size_t i = 0; i < legend3d.size(); ++i) {
+      vtkTextProperty* t = legend3d[i]->GetTextProperty();
+      styleText(t, px(i < nArrows ? 15 : 13));
+      if (i < nArrows) {
+        const auto c = rgb(figure.scene3d->arrows[i].colour);
+        t->SetColor(c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+      } else {
+        t->SetColor(0.25, 0.25, 0.25);
+      }
+      t->SetVerticalJustificationToTop();
+      t->SetBackgroundColor(1.0, 1.0, 1.0);  // readable over the points
+      t->SetBackgroundOpacity(0.85);
+      legend3d[i]->SetPosition(px(16), height - px(56) - static_cast<double>(i) * px(22));
+    }
+    colourBar->SetOrientationToVertical();
+    // A log scale labels its decades (the scene gives whole decades), a linear one four values.
+    const auto& cs = figure.scene3d->scale;
+    colourBar->SetNumberOfLabels(cs && cs->log ? std::clamp(static_cast<int>(std::lround(std::log10(cs->hi / cs->lo))) + 1, 2, 8) : 4);
+    colourBar->SetLabelFormat(figure.scene3d->scale && figure.scene3d->scale->log ? "%-.2g" : "%-.1f");
+    colourBar->SetUnconstrainedFontSize(true);
+    styleText(colourBar->GetTitleTextProperty(), px(15));
+    styleText(colourBar->GetLabelTextProperty(), px(13));
+    colourBar->GetLabelTextProperty()->SetBackgroundColor(1.0, 1.0, 1.0);
+    colourBar->GetLabelTextProperty()->SetBackgroundOpacity(0.85);
+    colourBar->GetTitleTextProperty()->SetItalic(false);
+    colourBar->GetLabelTextProperty()->SetItalic(false);
+    colourBar->GetTitleTextProperty()->SetShadow(false);
+    colourBar->GetLabelTextProperty()->SetShadow(false);
+    colourBar->SetTextPositionToPrecedeScalarBar();
+    colourBar->SetBarRatio(0.25);
+    colourBar->GetPositionCoordinate()->SetCoordinateSystemToDisplay();
+    colourBar->GetPositionCoordinate()->SetValue(width - px(215), height * 0.22);
+    colourBar->SetWidth(static_cast<double>(px(170)) / width);
+    colourBar->SetHeight(0.56);
+  }
 
   // Breaks the text at spaces into lines of at most `columns` characters; returns the line count.
   int wrap(const std::string& text, std::size_t columns) {
@@ -178,6 +444,8 @@ struct FigureView::Impl {
     renderer->AddActor(actor);
     renderer->AddActor2D(title);
     renderer->AddActor2D(footnote);
+    renderer->AddActor2D(colourBar);
+    colourBar->SetVisibility(0);
     title->GetTextProperty()->SetJustificationToCentered();
     title->GetTextProperty()->SetVerticalJustificationToTop();
     footnote->GetTextProperty()->SetJustificationToLeft();
@@ -258,6 +526,7 @@ struct FigureView::Impl {
     // Fonts follow the area (1 at 1200×800), so a narrow window in the explorer keeps readable text.
     const double s = std::clamp(std::sqrt(width / 1200.0 * (height / 800.0)), 0.7, 4.0);
     auto px = [&](double v) { return static_cast<int>(std::lround(v * s)); };
+    layout3d(s);
     styleText(title->GetTextProperty(), px(22), true);
     title->SetPosition(width / 2.0, height - px(10));
     styleText(footnote->GetTextProperty(), px(13));
@@ -335,6 +604,8 @@ void FigureView::setFigure(const Figure& figure) {
   } else {
     m_impl->rebuild();
   }
+  m_impl->build3d();
+  m_impl->layout();
 }
 
 void FigureView::resize(int w, int h) {
@@ -345,7 +616,56 @@ void FigureView::resize(int w, int h) {
 
 vtkRenderer* FigureView::renderer() const { return m_impl->renderer; }
 
+bool FigureView::has3d() const { return m_impl->figure.scene3d.has_value(); }
+
+void FigureView::orbit(double dx, double dy) {
+  if (!has3d()) return;
+  vtkCamera* cam = m_impl->renderer->GetActiveCamera();
+  // As vtkInteractorStyleTrackballCamera: a drag across the window turns the view by about 180°.
+  const double perPixel = 180.0 / std::max(1, std::min(m_impl->width, m_impl->height));
+  cam->Azimuth(-dx * perPixel);
+  cam->Elevation(-dy * perPixel);
+  cam->OrthogonalizeViewUp();
+  m_impl->renderer->ResetCameraClippingRange();
+}
+
+void FigureView::zoom(double factor) {
+  if (!has3d() || !(factor > 0.0)) return;
+  vtkCamera* cam = m_impl->renderer->GetActiveCamera();
+  // Not nearer than a tenth of the set-up distance, nor farther than five times it.
+  const double d = cam->GetDistance(), d0 = std::sqrt([&] {
+    double sum = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double v = m_impl->camera3d->position[i] - m_impl->camera3d->focalPoint[i];
+      sum += v * v;
+    }
+    return sum;
+  }());
+  const double target = std::clamp(d / factor, 0.1 * d0, 5.0 * d0);
+  cam->Dolly(d / target);
+  m_impl->renderer->ResetCameraClippingRange();
+}
+
 FigureView::Hit FigureView::hitTest(int px, int py) const {
+  if (has3d()) {
+    Hit hit;
+    const double s = std::clamp(std::sqrt(m_impl->width / 1200.0 * (m_impl->height / 800.0)), 0.7, 4.0);
+    double best = 25.0 * s;
+    vtkRenderer* ren = m_impl->renderer;
+    for (std::size_t i = 0; i < m_impl->anchors3d.size(); ++i) {
+      const auto& a = m_impl->anchors3d[i];
+      ren->SetWorldPoint(a[0], a[1], a[2], 1.0);
+      ren->WorldToDisplay();
+      const double* d = ren->GetDisplayPoint();
+      const double dist = std::hypot(d[0] - px, d[1] - py);
+      if (dist < best) {
+        best = dist;
+        hit.panel = 0;
+        hit.x = static_cast<double>(i);
+      }
+    }
+    return hit;
+  }
   for (std::size_t i = 0; i < m_impl->plotRects.size(); ++i) {
     const auto& r = m_impl->plotRects[i];
     if (px < r[0] || px > r[0] + r[2] || py < r[1] || py > r[1] + r[3]) continue;

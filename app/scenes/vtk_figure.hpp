@@ -28,7 +28,16 @@ class FigureView {
     int panel = -1;
     double x = 0.0, y = 0.0;
   };
+  // With a 3-D part (Figure::scene3d): panel 0 and x = the index of the probe whose arrow base lies
+  // nearest to the pixel on screen (within about 25 pixels), the order of Scene3D::arrows[0].
   Hit hitTest(int px, int py) const;
+
+  // The 3-D part's camera, moved by the mouse (the GUI): turned about the focal point by a drag of
+  // (dx, dy) device pixels, or moved toward it by `factor` (> 1 nearer). No-ops without a 3-D part.
+  // A new figure with the same 3-D camera keeps where the mouse left it; a different one resets it.
+  bool has3d() const;
+  void orbit(double dx, double dy);
+  void zoom(double factor);
 
  private:
   struct Impl;

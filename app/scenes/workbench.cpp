@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sphx/eos.hpp"
 #include "sphx/estimators.hpp"
 #include "sphx/stats.hpp"
 
@@ -104,6 +105,7 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   for (std::size_t k = 0; k < grid.size(); ++k) r.h[k] = scale.length * grid.h(k);
   const PositionsView x = s.particles().positions();
   for (const ParticleId id : r.probes.ids) r.radius.push_back(scale.length * x.col(static_cast<Eigen::Index>(id)).norm());
+  if (need.positions) r.positions = scale.length * x;
   if (needsOptima(need)) r.optima = s.optima();
   if (need.depth == Depth::DoubleKernel) r.doubleKernel = s.doubleKernel();
   const std::size_t np = r.curves.size();
@@ -274,6 +276,17 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
       const auto id = static_cast<Eigen::Index>(probes[p]);
       fr.probeErrors.push_back(decomposeError(curves[p].exact, est.field.col(id)));
       fr.probeNeighbours.push_back(est.neighbours[probes[p]]);
+    }
+    if (f.perParticle) {  // relative errors: the same at the study's own r_c as at the one asked for
+      const PositionsView x = particles.positions();
+      fr.densityError.resize(particles.size());
+      fr.eR.resize(particles.size());
+      for (std::size_t j = 0; j < particles.size(); ++j) {
+        const auto c = static_cast<Eigen::Index>(j);
+        const Vec3 xj = x.col(c);
+        fr.densityError[j] = std::abs(est.rho[j] / s.model().density(xj.norm()) - 1.0);
+        fr.eR[j] = decomposeError(exactPressureField(s.model(), eos, xj), est.field.col(c)).eR;
+      }
     }
     out.fields.push_back(std::move(fr));
     step();

@@ -27,6 +27,7 @@ struct StudyNeed {
   bool fieldAtErOptimum = false;    // the SPH vector at each probe's E_r-optimal h (the overlay)
   double erScale = 1.0;             // … at erScale × that h instead (the explorer's h/h_opt)
   std::vector<double> modRatios;    // errors at h = t·h_opt(E_mod) for each t (fig. 10's E_dir(h/h_opt))
+  bool positions = false;           // every particle's position (the 3-D view)
 };
 
 // A whole-field evaluation at all N particles of a study's sample, timed, with its errors at the probes.
@@ -36,6 +37,7 @@ struct FieldNeed {
   double neighbourPercent = 10.0;  // h_i (h_mod for the double kernel) gives this % of N as neighbours
   double ratio = 2.0;              // h_dir / h_mod (double kernel)
   double eta = 1.2;                // Kind::Eta: h_i = η (m_i/ρ_i)^{1/3}, single kernel
+  bool perParticle = false;        // also every particle's density error and E_r (the 3-D view's colours)
 };
 
 struct Needs {
@@ -57,6 +59,7 @@ struct StudyResult {
   // optimum's own flags). At erScale = 1 it is the optimum itself.
   std::vector<Optimum> erAt;
   std::vector<std::vector<ErrorTerms>> modRatio;      // [t][probe]
+  Positions positions;                                // StudyNeed::positions: all N, at params.rc
 };
 
 struct FieldResult {
@@ -65,6 +68,8 @@ struct FieldResult {
   std::uint64_t pairs = 0;
   std::vector<ErrorTerms> probeErrors;  // at studies[0]'s probes
   std::vector<std::uint32_t> probeNeighbours;
+  // FieldNeed::perParticle: |ρ_SPH/ρ_exact − 1| and E_r = |e − a|/|e| at every particle (NaN at |e| = 0).
+  std::vector<double> densityError, eR;
 };
 
 struct Results {

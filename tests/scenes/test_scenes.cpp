@@ -264,6 +264,12 @@ TEST(Figures, EveryScenesFigureHasLabelledAxesALegendAndSomethingToDraw) {
   for (const std::string& name : sceneNames()) {
     SCOPED_TRACE(name);
     const Rendered r = run(name, small(), bench);
+    if (r.figure.scene3d) {  // the 3-D view: points, the exact and SPH arrows, and its numbers
+      EXPECT_FALSE(r.figure.scene3d->points.xyz.empty()) << name;
+      EXPECT_EQ(r.figure.scene3d->arrows.size(), 2U) << name;
+      EXPECT_FALSE(r.table.values.empty()) << name;
+      continue;
+    }
     EXPECT_FALSE(r.figure.title.empty());
     EXPECT_FALSE(r.figure.footnote.empty());
     bool legend = false, xLabel = false, yLabel = false;
@@ -413,6 +419,76 @@ TEST(ImageCompare, PngRoundTripIsLossless) {
   EXPECT_EQ(b.height, 2);
   EXPECT_EQ(b.rgb, a.rgb);
   EXPECT_THROW(readPng("/nonexistent.png"), std::runtime_error);
+}
+
+// particles-3d: the default colouring (r/r_c) runs no whole-field computation, the density-error and
+// E_r colourings one each, and the arrows are the overlay's estimates for every method and h/h_opt.
+TEST(Particles3d, WholeFieldOnlyForItsColouringsAndTheOverlaysArrows) {
+  for (const Method m : {Method::ErOptimal, Method::FixedCount, Method::DoubleKernel, Method::EtaRule}) {
+    SCOPED_TRACE(methodName(m));
+    SceneParams p = small();
+    p.method = m;
+    p.hRatio = m == Method::DoubleKernel ? 1.0 : 1.3;
+    Workbench bench;
+    const Rendered r = run("particles-3d", p, bench);
+    EXPECT_EQ(bench.counts().wholeFieldRuns, 0);
+    ASSERT_TRUE(r.figure.scene3d.has_value());
+    const Scene3D& s3 = *r.figure.scene3d;
+    EXPECT_GT(s3.points.xyz.size(), 3 * p.n / 2);          // most of the sample lies inside r = 3 r_c
+    EXPECT_EQ(3 * s3.points.scalar.size(), s3.points.xyz.size());  // coloured by r/r_c
+    ASSERT_TRUE(s3.scale.has_value());
+    EXPECT_EQ(s3.spheres.size(), 3U);
+    ASSERT_EQ(s3.arrows.size(), 2U);
+    ASSERT_EQ(s3.arrows[1].vector.size(), 3 * 3 * p.perShell);
+    ASSERT_EQ(r.probes.size(), 3 * p.perShell);
+    ASSERT_EQ(r.anchors.size(), r.probes.size());
+
+    const Rendered o = run("overlay", p, bench);
+    EXPECT_EQ(bench.counts().wholeFieldRuns, 0);
+    ASSERT_EQ(o.probes.size(), r.probes.size());
+    const Results res = bench.fulfil(Needs{{methodNeed(p)}, {}, 1, false});
+    const StudyResult& st = res.studies.front();
+    std::vector<std::size_t> order;
+    for (std::size_t sh = 0; sh < 3; ++sh)
+      for (const std::size_t q : shellByRadius(st, sh)) order.push_back(q);
+    ASSERT_EQ(order.size(), r.probes.size());
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      const Vec3 a = methodEstimate(p, st, order[i]).field, e = st.curves[order[i]].exact;
+      EXPECT_EQ(r.probes[i].id, o.probes[i].id);
+      EXPECT_EQ(r.probes[i].h, o.probes[i].h);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(s3.arrows[1].vector[3 * i + static_cast<std::size_t>(k)], a[k]);
+        EXPECT_EQ(s3.arrows[0].vector[3 * i + static_cast<std::size_t>(k)], e[k]);
+      }
+      EXPECT_DOUBLE_EQ(o.table.values[i][6], a.norm());  // the overlay's sph_modulus column
+    }
+  }
+
+  SceneParams p = small();
+  Workbench bench;
+  p.colouring = "density-error";
+  const Rendered d = run("particles-3d", p, bench);
+  EXPECT_EQ(bench.counts().wholeFieldRuns, 1);
+  ASSERT_TRUE(d.figure.scene3d.has_value());
+  const Scene3D& s3 = *d.figure.scene3d;
+  ASSERT_EQ(3 * s3.points.scalar.size(), s3.points.xyz.size());
+  ASSERT_TRUE(s3.scale.has_value() && s3.scale->log);
+  std::vector<double> err;
+  for (const double v : s3.points.scalar) {
+    EXPECT_TRUE(std::isfinite(v) && v >= 0.0);
+    err.push_back(v);
+  }
+  std::sort(err.begin(), err.end());
+  EXPECT_LT(err[err.size() / 2], 0.5);  // a 10 % neighbour count gets most densities within 50 %
+  p.colouring = "er";
+  (void)run("particles-3d", p, bench);
+  EXPECT_EQ(bench.counts().wholeFieldRuns, 2);
+  p.colouring = "grey";
+  const Rendered g = run("particles-3d", p, bench);
+  EXPECT_EQ(bench.counts().wholeFieldRuns, 2);
+  EXPECT_TRUE(g.figure.scene3d->points.scalar.empty());
+  p.colouring = "pink";
+  EXPECT_THROW(run("particles-3d", p, bench), std::invalid_argument);
 }
 
 }  // namespace
