@@ -52,12 +52,13 @@ int main(int argc, char** argv) {
   const QCommandLineOption session("session", "Open a saved session file.", "file");
   const QCommandLineOption shot("screenshot", "Grab the whole window after the first computation, then exit.", "file");
   const QCommandLineOption latency("latency-report", "Move each slider, print the latency per slider as JSON, exit.");
-  const QCommandLineOption dark("dark", "Use the dark palette for this run.");
+  const QCommandLineOption dark("dark", "Use the dark palette and dark figures for this run.");
+  const QCommandLineOption present("presentation", "Start in presentation mode (F11): full screen, large fonts, the caption.");
   const QCommandLineOption memory("memory-limit",
                                   "Refuse work whose estimated memory exceeds this (bytes; k, M, G or KiB, MiB, GiB); "
                                   "default: the memory available.",
                                   "bytes");
-  cli.addOptions({preset, session, shot, latency, dark, memory});
+  cli.addOptions({preset, session, shot, latency, dark, present, memory});
   cli.process(app);
   std::uint64_t memoryLimit = 0;
   try {
@@ -77,8 +78,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   sphx::gui::MainWindow window(start, memoryLimit);
-  if (cli.isSet(dark)) sphx::gui::MainWindow::setDarkMode(true, false);
+  if (cli.isSet(dark)) window.setDark(true, false);
   window.show();
+  if (cli.isSet(present)) window.setPresentationMode(true);
 
   if (cli.isSet(shot) || cli.isSet(latency)) {
     int code = 0;

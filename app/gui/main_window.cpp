@@ -73,6 +73,7 @@ MainWindow::MainWindow(const scenes::Preset& start, std::uint64_t memoryLimit, Q
       m_scene(new QComboBox),
       m_message(new QLabel),
       m_status(new QLabel),
+      m_caption(new QLabel),
       m_progress(new QProgressBar),
       m_cancel(new QPushButton(tr("Cancel"))) {
   m_computer->setMemoryLimit(memoryLimit);
@@ -87,6 +88,7 @@ MainWindow::MainWindow(const scenes::Preset& start, std::uint64_t memoryLimit, Q
   m_scene->setToolTip(tr("A paper figure (its preset parameters) or any scene with the current parameters"));
 
   auto* left = new QWidget;
+  m_left = left;
   auto* leftCol = new QVBoxLayout(left);
   auto* sceneBox = new QGroupBox(tr("Figure"));
   (new QVBoxLayout(sceneBox))->addWidget(m_scene);
@@ -136,8 +138,14 @@ MainWindow::MainWindow(const scenes::Preset& start, std::uint64_t memoryLimit, Q
   m_message->hide();
   centreCol->addWidget(m_message);
   centreCol->addWidget(m_view, 1);
+  m_caption->setWordWrap(true);
+  m_caption->setTextFormat(Qt::PlainText);
+  m_caption->setContentsMargins(12, 6, 12, 10);
+  m_caption->hide();
+  centreCol->addWidget(m_caption);
 
   auto* split = new QSplitter;
+  m_split = split;
   split->addWidget(left);
   split->addWidget(centre);
   split->addWidget(m_probe);
@@ -200,7 +208,8 @@ MainWindow::MainWindow(const scenes::Preset& start, std::uint64_t memoryLimit, Q
 
   QSettings settings;
   if (!restoreGeometry(settings.value("window/geometry").toByteArray())) resize(1360, 740);
-  if (settings.value("view/dark", false).toBool()) QApplication::setPalette(darkPalette());
+  if (settings.value("view/dark", false).toBool() || QApplication::palette().color(QPalette::Window).lightness() < 100)
+    setDark(true, false);
   loadPreset(start);
 }
 
@@ -229,6 +238,10 @@ void MainWindow::buildMenus() {
     if (!p.isEmpty()) exportCsv(p);
   });
   csv->setShortcut(QKeySequence(tr("Ctrl+Shift+E")));
+  QAction* viewStyle = file->addAction(tr("Export in the &view's style"));
+  viewStyle->setCheckable(true);
+  viewStyle->setToolTip(tr("Export PNG as the view shows it (dark, larger fonts); off: the publication style"));
+  connect(viewStyle, &QAction::toggled, this, [this](bool on) { m_exportInViewStyle = on; });
   file->addSeparator();
   QAction* quit = file->addAction(tr("&Quit"), this, &QWidget::close);
   quit->setShortcut(QKeySequence::Quit);
@@ -236,10 +249,15 @@ void MainWindow::buildMenus() {
   QMenu* view = menuBar()->addMenu(tr("&View"));
   QAction* reset = view->addAction(tr("&Reset to preset"), this, [this] { loadPreset(m_loaded); });
   reset->setShortcut(QKeySequence(tr("Ctrl+R")));
-  QAction* dark = view->addAction(tr("&Dark mode"));
-  dark->setCheckable(true);
-  dark->setChecked(QSettings().value("view/dark", false).toBool());
-  connect(dark, &QAction::toggled, this, [](bool on) { setDarkMode(on); });
+  m_darkAction = view->addAction(tr("&Dark mode"));
+  m_darkAction->setCheckable(true);
+  m_darkAction->setChecked(m_dark);
+  connect(m_darkAction, &QAction::toggled, this, [this](bool on) { setDark(on); });
+  m_presentAction = view->addAction(tr("&Presentation mode"));
+  m_presentAction->setCheckable(true);
+  m_presentAction->setShortcut(QKeySequence(Qt::Key_F11));
+  m_presentAction->setToolTip(tr("Full screen, larger fonts in every panel and figure, and the paper's caption"));
+  connect(m_presentAction, &QAction::toggled, this, [this](bool on) { setPresentationMode(on); });
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About sphx"), this, [this] {
@@ -255,6 +273,60 @@ void MainWindow::setDarkMode(bool on, bool remember) {
   QApplication::setPalette(on ? darkPalette() : QApplication::style()->standardPalette());
 }
 
+void MainWindow::setDark(bool on, bool remember) {
+  m_dark = on;
+  setDarkMode(on, remember);
+  if (m_darkAction != nullptr) {
+    const QSignalBlocker b(m_darkAction);
+    m_darkAction->setChecked(on);
+  }
+  applyFigureStyle();
+}
+
+void MainWindow::setPresentationMode(bool on) {
+  if (on == m_presenting) return;
+  m_presenting = on;
+  if (on) {
+    m_normalFont = QApplication::font();
+    QFont big = m_normalFont;
+    big.setPointSizeF(big.pointSizeF() * 1.4);
+    QApplication::setFont(big);
+    m_left->setFont(m_normalFont);  // the controls are the presenter's, the rest is for the room
+    showFullScreen();
+  } else {
+    QApplication::setFont(m_normalFont);
+    m_left->setFont(QFont());
+    showNormal();
+  }
+  if (m_presentAction != nullptr) {
+    const QSignalBlocker b(m_presentAction);
+    m_presentAction->setChecked(on);
+  }
+  m_probe->setMaximumWidth(on ? 440 : 340);
+  m_left->setMaximumWidth(on ? 460 : 340);
+  // The figure keeps most of the screen: the side columns grow only on a wide one (a projector).
+  const int side = on ? std::clamp(width() / 5, 300, 440) : 300;
+  m_split->setSizes({side, std::max(width() - 2 * side, 400), side});
+  applyFigureStyle();
+  updateCaption();
+}
+
+void MainWindow::applyFigureStyle() {
+  m_view->setStyle(scenes::FigureStyle{m_dark, m_presenting ? 1.3 : 1.0});
+  m_probe->setDark(m_dark);
+}
+
+void MainWindow::updateCaption() {
+  const std::string& c = m_current.caption;
+  m_caption->setText(QString::fromStdString(c));
+  QFont f = m_caption->font();
+  f.setPointSizeF(QApplication::font().pointSizeF() * 1.15);
+  m_caption->setFont(f);
+  m_caption->setVisible(m_presenting && !c.empty());
+}
+
+QString MainWindow::caption() const { return m_caption->isVisible() ? m_caption->text() : QString(); }
+
 void MainWindow::loadPreset(const scenes::Preset& p) {
   m_current = p;
   m_loaded = p;
@@ -265,6 +337,7 @@ void MainWindow::loadPreset(const scenes::Preset& p) {
     m_scene->setCurrentIndex(idx);
   }
   showMessage(QString());
+  updateCaption();
   m_computer->request(m_current);
 }
 
@@ -280,6 +353,8 @@ void MainWindow::onSceneChosen(int index) {
     m_current.scene = item.mid(6).toStdString();
     m_current.name.clear();
     m_current.title.clear();
+    m_current.caption.clear();
+    updateCaption();
     m_loaded = m_current;
     m_computer->request(m_current);
   }
@@ -423,7 +498,8 @@ bool MainWindow::exportPng(const QString& path, int w, int h) {
   if (!m_shown) return false;
   try {
     // The same renderer as `sphx render`: identical pixels for the same scene and size.
-    const scenes::Image img = scenes::renderFigure(m_shown->rendered.figure, w, h);
+    const scenes::Image img =
+        scenes::renderFigure(m_shown->rendered.figure, w, h, m_exportInViewStyle ? m_view->style() : scenes::FigureStyle{});
     const auto bytes = scenes::encodePng(img);
     QString err;
     if (!writeAtomically(path, QByteArray(reinterpret_cast<const char*>(bytes.data()), static_cast<qsizetype>(bytes.size())),

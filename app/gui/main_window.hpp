@@ -15,6 +15,7 @@ class QComboBox;
 class QLabel;
 class QProgressBar;
 class QPushButton;
+class QSplitter;
 
 namespace sphx::gui {
 
@@ -50,6 +51,15 @@ class MainWindow : public QMainWindow {
   void selectProbe(std::size_t index);
   // The dark palette (or the platform's), remembered in QSettings unless `remember` is false.
   static void setDarkMode(bool on, bool remember = true);
+  // The dark palette and dark VTK figures; Export PNG keeps the publication (light) style unless
+  // setExportInViewStyle(true) (File menu) asks for the view's.
+  void setDark(bool on, bool remember = true);
+  void setExportInViewStyle(bool on) { m_exportInViewStyle = on; }
+  // Presentation mode (View menu, F11): full screen, larger fonts in every panel and figure, and the
+  // paper's caption of the current figure under it.
+  void setPresentationMode(bool on);
+  bool presentationMode() const { return m_presenting; }
+  QString caption() const;  // the caption under the figure, empty when none is shown
 
  signals:
   // The first frame painted after the result of request `serial` was put on screen.
@@ -82,6 +92,15 @@ class MainWindow : public QMainWindow {
   QComboBox* m_scene;
   QLabel* m_message;
   QLabel* m_status;
+  QLabel* m_caption;
+  QWidget* m_left = nullptr;  // the parameter column
+  QSplitter* m_split = nullptr;
+  bool m_dark = false, m_presenting = false, m_exportInViewStyle = false;
+  QFont m_normalFont;  // the application font outside presentation mode
+  QAction* m_presentAction = nullptr;
+  QAction* m_darkAction = nullptr;
+  void applyFigureStyle();
+  void updateCaption();
   bool m_rcNoted = false;  // the status bar has said that relative errors do not depend on r_c
   QProgressBar* m_progress;
   QPushButton* m_cancel;

@@ -126,4 +126,19 @@ QString ProbePanel::globalText(const scenes::ProbeInfo& p, std::size_t n) {
 
 QString ProbePanel::numbersText() const { return m_numbers->text(); }
 
+void ProbePanel::setDark(bool on) {
+  const QColor ground = on ? QColor(34, 34, 36) : QColor(Qt::white);
+  const QColor ink = on ? QColor(225, 225, 225) : QColor(Qt::black);
+  m_chart->setBackgroundBrush(ground);
+  m_chart->setTitleBrush(ink);
+  m_chart->legend()->setLabelColor(ink);
+  for (QLogValueAxis* a : {m_x, m_y}) {
+    a->setLabelsColor(ink);
+    a->setTitleBrush(ink);
+    a->setLinePenColor(ink);
+    a->setGridLineColor(on ? QColor(70, 70, 74) : QColor(220, 220, 220));
+  }
+  m_er->setPen(QPen(on ? ink : okabeIto(scenes::Colour::Black), 2));  // the black curve turns light
+}
+
 }  // namespace sphx::gui

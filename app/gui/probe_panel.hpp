@@ -19,6 +19,8 @@ class ProbePanel : public QWidget {
   explicit ProbePanel(QWidget* parent = nullptr);
   void showProbe(const scenes::ProbeInfo* probe, std::size_t n);  // nullptr: nothing selected
   QString numbersText() const;
+  // Light lines and text on a dark ground (the window's dark mode), or the default.
+  void setDark(bool on);
 
  private:
   // The probe's optimum flags, and with a window its global E_r optimum over every h > 0.

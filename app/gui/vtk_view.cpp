@@ -66,6 +66,11 @@ class VtkWindow : public QOpenGLWindow {
   VtkWindow(const VtkWindow&) = delete;
   VtkWindow& operator=(const VtkWindow&) = delete;
 
+  void setStyle(const scenes::FigureStyle& style) {
+    m_figure.setStyle(style);
+    update();
+  }
+  const scenes::FigureStyle& style() const { return m_figure.style(); }
   void setFigure(const scenes::Figure& figure) {
     m_figure.setFigure(figure);
     const qreal dpr = devicePixelRatio();
@@ -194,6 +199,10 @@ VtkView::VtkView(QWidget* parent) : QWidget(parent), m_window(new VtkWindow) {
 VtkView::~VtkView() = default;
 
 void VtkView::setFigure(const scenes::Figure& figure) { m_window->setFigure(figure); }
+
+void VtkView::setStyle(const scenes::FigureStyle& style) { m_window->setStyle(style); }
+
+const scenes::FigureStyle& VtkView::style() const { return m_window->style(); }
 
 void VtkView::redraw() { m_window->update(); }
 

@@ -26,6 +26,9 @@ class VtkView : public QWidget {
   ~VtkView() override;
 
   void setFigure(const scenes::Figure& figure);
+  // Dark or publication style, and the font scale of presentation mode (scenes::FigureStyle).
+  void setStyle(const scenes::FigureStyle& style);
+  const scenes::FigureStyle& style() const;
   // Draws the current figure again at the next frame.
   void redraw();
   // The current figure rendered into an image of the view's size in device pixels (empty before the

@@ -138,13 +138,18 @@ Preset parsePreset(const std::string& text, const std::string& origin) {
   if (!j.is_object()) fail(origin, "expected a JSON object");
   Preset p;
   for (const auto& [key, v] : j.items())
-    if (key != "scene" && key != "title" && key != "params" && key != "name") fail(origin, "unknown key '" + key + "'");
+    if (key != "scene" && key != "title" && key != "caption" && key != "params" && key != "name")
+      fail(origin, "unknown key '" + key + "'");
   if (!j.contains("scene") || !j["scene"].is_string()) fail(origin, "missing 'scene' (a scene name)");
   p.scene = j["scene"].get<std::string>();
   try {
     (void)makeScene(p.scene);  // its message lists the known scenes
   } catch (const std::invalid_argument& e) {
     fail(origin, e.what());
+  }
+  if (j.contains("caption")) {
+    if (!j["caption"].is_string()) fail(origin, "'caption' must be a string");
+    p.caption = j["caption"].get<std::string>();
   }
   if (j.contains("title")) {
     if (!j["title"].is_string()) fail(origin, "'title' must be a string");
@@ -196,6 +201,7 @@ std::string toJson(const Preset& preset) {
                  {"colouring", p.colouring}};
   json j = {{"scene", preset.scene}, {"params", params}};
   if (!preset.title.empty()) j["title"] = preset.title;
+  if (!preset.caption.empty()) j["caption"] = preset.caption;
   if (!preset.name.empty()) j["name"] = preset.name;
   return j.dump(2) + "\n";
 }

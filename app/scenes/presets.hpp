@@ -16,6 +16,7 @@ struct Preset {
   std::string title;  // e.g. "Fig. 3: exact and SPH fields, r_c = 0.25"
   std::string scene;
   SceneParams params;
+  std::string caption;  // the paper's caption of the figure (presentation mode shows it), or empty
 };
 
 // The folder of the shipped presets: $SPHX_PRESETS if set, else the source tree's resources/presets.

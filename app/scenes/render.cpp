@@ -120,10 +120,11 @@ std::string ensureDisplay() {
   return "private Xvfb " + startXvfb();
 }
 
-Image renderFigure(const Figure& figure, int w, int h) {
+Image renderFigure(const Figure& figure, int w, int h, const FigureStyle& style) {
   if (w < 16 || h < 16 || w > 8192 || h > 8192) throw std::invalid_argument("image size must lie in 16 … 8192 pixels");
   ensureDisplay();
   FigureView view;
+  view.setStyle(style);
   view.setFigure(figure);
   view.resize(w, h);
   vtkNew<vtkRenderWindow> window;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "figure.hpp"
+#include "vtk_figure.hpp"
 #include "image.hpp"
 
 namespace sphx::scenes {
@@ -16,7 +17,8 @@ std::string ensureDisplay();
 // True if $DISPLAY names a server that accepts a connection (never aborts).
 bool displayAvailable();
 
-// Renders the figure at w × h pixels off-screen (calls ensureDisplay()).
-Image renderFigure(const Figure& figure, int w, int h);
+// Renders the figure at w × h pixels off-screen (calls ensureDisplay()), in the publication style
+// unless another is asked for.
+Image renderFigure(const Figure& figure, int w, int h, const FigureStyle& style = {});
 
 }  // namespace sphx::scenes

@@ -1,5 +1,7 @@
 #include "vtk_figure.hpp"
 
+#include <stdexcept>
+
 #include <vtkActor.h>
 #include <vtkArrowSource.h>
 #include <vtkAxis.h>
@@ -186,6 +188,7 @@ void setColour(vtkProperty* p, Colour c) {
 
 struct FigureView::Impl {
   Figure figure;
+  FigureStyle style;
   vtkNew<vtkRenderer> renderer;
   vtkNew<vtkContextActor> actor;
   vtkNew<vtkTextActor> title, footnote;
@@ -524,10 +527,14 @@ struct FigureView::Impl {
 
   void layout() {
     // Fonts follow the area (1 at 1200×800), so a narrow window in the explorer keeps readable text.
-    const double s = std::clamp(std::sqrt(width / 1200.0 * (height / 800.0)), 0.7, 4.0);
+    const double s = std::clamp(std::sqrt(width / 1200.0 * (height / 800.0)), 0.7, 4.0) * style.fontScale;
     auto px = [&](double v) { return static_cast<int>(std::lround(v * s)); };
     layout3d(s);
-    styleText(title->GetTextProperty(), px(22), true);
+    // The title on one line: smaller where the window (or presentation mode's font scale) would clip it.
+    std::size_t chars = 0;
+    for (const unsigned char ch : figure.title) chars += (ch & 0xC0U) != 0x80U ? 1U : 0U;  // code points
+    const int fits = static_cast<int>((width - px(24)) / (0.58 * std::max<std::size_t>(chars, 1)));
+    styleText(title->GetTextProperty(), std::max(8, std::min(px(22), fits)), true);
     title->SetPosition(width / 2.0, height - px(10));
     styleText(footnote->GetTextProperty(), px(13));
     footnote->GetTextProperty()->SetColor(0.35, 0.35, 0.35);
@@ -589,6 +596,56 @@ struct FigureView::Impl {
         styleText(axis->GetLabelProperties(), px(13));
       }
     }
+    if (style.dark) applyDark();
+  }
+
+  // Light ink on a dark ground: every text, axis, grid and legend the layout has just styled, and the
+  // black series (the exact field, the references) drawn light. The palette's colours keep their hue.
+  void applyDark() {
+    const double ink[3] = {0.88, 0.88, 0.88}, soft[3] = {0.68, 0.68, 0.68};
+    renderer->SetBackground(0.13, 0.13, 0.14);
+    auto text = [&](vtkTextProperty* t, const double* c) {
+      t->SetColor(c[0], c[1], c[2]);
+      t->SetBackgroundColor(0.13, 0.13, 0.14);
+    };
+    text(title->GetTextProperty(), ink);
+    text(footnote->GetTextProperty(), soft);
+    for (const auto& t : legend3d) text(t->GetTextProperty(), ink);
+    text(colourBar->GetTitleTextProperty(), ink);
+    text(colourBar->GetLabelTextProperty(), ink);
+    for (std::size_t i = 0; i < charts.size(); ++i) {
+      vtkChartXY* chart = charts[i];
+      text(chart->GetTitleProperties(), ink);
+      text(chart->GetLegend()->GetLabelProperties(), ink);
+      chart->GetLegend()->GetBrush()->SetColor(34, 34, 36, 230);
+      chart->GetLegend()->GetPen()->SetColor(150, 150, 150, 255);
+      for (const int which : {vtkAxis::BOTTOM, vtkAxis::LEFT}) {
+        vtkAxis* axis = chart->GetAxis(which);
+        text(axis->GetTitleProperties(), ink);
+        text(axis->GetLabelProperties(), ink);
+        axis->GetPen()->SetColor(200, 200, 200, 255);
+        axis->GetGridPen()->SetColor(60, 60, 64, 255);
+      }
+      const Panel& p = figure.panels[i];
+      for (std::size_t k = 0; k < p.series.size() && k < static_cast<std::size_t>(chart->GetNumberOfPlots()); ++k)
+        if (p.series[k].colour == Colour::Black) chart->GetPlot(static_cast<vtkIdType>(k))->SetColor(225, 225, 225, 255);
+    }
+    for (const auto& prop : props3d)
+      if (auto* a = vtkActor::SafeDownCast(prop); a != nullptr) {
+        double c[3];
+        a->GetProperty()->GetColor(c);
+        if (c[0] < 0.05 && c[1] < 0.05 && c[2] < 0.05) a->GetProperty()->SetColor(0.9, 0.9, 0.9);
+      }
+  }
+
+  // Back to the publication style (a light figure after a dark one): what rebuild() and layout() set.
+  void applyLight() {
+    renderer->SetBackground(1.0, 1.0, 1.0);
+    for (const auto& chart : charts) {
+      chart->GetLegend()->GetBrush()->SetColor(255, 255, 255, 230);
+      chart->GetLegend()->GetPen()->SetColor(0, 0, 0, 255);
+      for (const int which : {vtkAxis::BOTTOM, vtkAxis::LEFT}) chart->GetAxis(which)->GetPen()->SetColor(0, 0, 0, 255);
+    }
   }
 };
 
@@ -615,6 +672,23 @@ void FigureView::resize(int w, int h) {
 }
 
 vtkRenderer* FigureView::renderer() const { return m_impl->renderer; }
+
+void FigureView::setStyle(const FigureStyle& style) {
+  if (!(style.fontScale >= 0.5 && style.fontScale <= 3.0)) throw std::invalid_argument("font scale must lie in [0.5, 3]");
+  if (style == m_impl->style) return;
+  const bool wasDark = m_impl->style.dark;
+  m_impl->style = style;
+  if (m_impl->charts.empty() && m_impl->figure.title.empty()) return;
+  if (wasDark && !style.dark) {
+    // Colours the dark pass replaced are set again by a rebuild of the same figure.
+    m_impl->rebuild();
+    m_impl->build3d();
+    m_impl->applyLight();
+  }
+  m_impl->layout();
+}
+
+const FigureStyle& FigureView::style() const { return m_impl->style; }
 
 bool FigureView::has3d() const { return m_impl->figure.scene3d.has_value(); }
 

@@ -10,6 +10,15 @@ class vtkRenderer;
 
 namespace sphx::scenes {
 
+// How a figure is drawn, beside what it shows: the publication style (dark ink on white, the default and
+// what every export and baseline uses), or light ink on a dark ground for a dark desktop; and a font
+// scale for a lecture hall (presentation mode).
+struct FigureStyle {
+  bool dark = false;
+  double fontScale = 1.0;  // 0.5 … 3
+  bool operator==(const FigureStyle&) const = default;
+};
+
 class FigureView {
  public:
   FigureView();
@@ -21,6 +30,8 @@ class FigureView {
   void setFigure(const Figure& figure);
   // Lays the panels out for a window of w × h device pixels; fonts scale with the size.
   void resize(int w, int h);
+  void setStyle(const FigureStyle& style);
+  const FigureStyle& style() const;
   vtkRenderer* renderer() const;
 
   // The panel under a device pixel (origin bottom-left) and the data coordinates there, if any.

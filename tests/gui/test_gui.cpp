@@ -248,6 +248,39 @@ class GuiTest : public QObject {
     QCOMPARE(w.current().params.n, kept.n);
   }
 
+  // Presentation mode shows the paper's caption and enlarges the figure's fonts; dark mode darkens the
+  // VTK figure too, while Export PNG keeps the publication style unless asked (issue 15).
+  void presentationAndDarkModesRestyleTheFigureButNotTheExport() {
+    QTemporaryDir dir;
+    scenes::Preset p = scenes::loadPreset("fig3");
+    p.params.n = 3000;
+    p.params.perShell = 10;
+    p.params.hValues = 60;
+    gui::MainWindow w(p);
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    QVERIFY(w.caption().isEmpty());
+    w.setPresentationMode(true);
+    QVERIFY(w.caption().contains("three different radial zones"));
+    QCOMPARE(w.view()->style().fontScale, 1.3);
+    w.setDark(true, false);
+    QVERIFY(w.view()->style().dark);
+    QTest::qWait(200);
+    const QImage frame = w.view()->grabFramebuffer();
+    QVERIFY(!frame.isNull());
+    QVERIFY2(qGray(frame.pixel(4, 4)) < 80, "the dark figure's ground is dark");
+    QVERIFY(w.exportPng(dir.filePath("light.png")));
+    QImage light(dir.filePath("light.png"));
+    QCOMPARE(qGray(light.pixel(4, 4)), 255);  // the publication style
+    w.setExportInViewStyle(true);
+    QVERIFY(w.exportPng(dir.filePath("dark.png")));
+    QVERIFY(qGray(QImage(dir.filePath("dark.png")).pixel(4, 4)) < 80);
+    w.setDark(false, false);
+    w.setPresentationMode(false);
+    QVERIFY(w.caption().isEmpty());
+    QCOMPARE(w.view()->style().fontScale, 1.0);
+  }
+
   void hoveringAVectorShowsItsProbe() {
     gui::MainWindow w(small());
     w.show();
