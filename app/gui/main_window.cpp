@@ -404,6 +404,12 @@ void MainWindow::showSelectedProbe() {
   if (!m_shown) return;
   const auto& probes = m_shown->rendered.probes;
   m_probe->showProbe(m_selected < probes.size() ? &probes[m_selected] : nullptr, m_shown->preset.params.n);
+  // The probe plot and the 3-D view show the same probe (its anchor's x is its arrow's index there).
+  std::size_t arrow = static_cast<std::size_t>(-1);
+  if (m_view->has3d())
+    for (const scenes::Anchor& a : m_shown->rendered.anchors)
+      if (a.probe == m_selected) arrow = static_cast<std::size_t>(std::llround(a.x));
+  m_view->setHighlight(arrow);
 }
 
 void MainWindow::endBusy() {

@@ -89,7 +89,8 @@ ParamPanel::ParamPanel(QWidget* parent)
       m_eta(new QDoubleSpinBox),
       m_windowLo(new QDoubleSpinBox),
       m_windowHi(new QDoubleSpinBox),
-      m_emodChoice(new QComboBox) {
+      m_emodChoice(new QComboBox),
+      m_colouring(new QComboBox) {
   auto* form = new QFormLayout(this);
   form->setFieldGrowthPolicy(QFormLayout::AllNonFixedFieldsGrow);
   m_rc->setToolTips(tr("Plummer radius r_c: ρ(r) = 3M/(4π r_c³) (1 + r²/r_c²)^(−5/2), eq. (12)"));
@@ -138,6 +139,12 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_emodChoice->setToolTip(tr("E_mod = 0 at every crossing |a| = |e|: h_opt(E_mod) is the one nearest the E_r "
                               "optimum (nearest-er), the one with the lowest E_r (lowest-er) or the first "
                               "(smallest-h)"));
+  m_colouring->addItem(tr("r/r_c"), "r");
+  m_colouring->addItem(tr("grey"), "grey");
+  m_colouring->addItem(tr("density error |ρ/ρ_exact − 1|"), "density-error");
+  m_colouring->addItem(tr("E_r"), "er");
+  m_colouring->setToolTip(tr("The 3-D view's points (scene particles-3d): by r/r_c, plain, or by the density error "
+                             "or E_r of every particle at the fixed-count h (these two compute the whole field once)"));
   m_perShell->setRange(1, 300);
   m_perShell->setToolTip(tr("Probes per shell: the particles nearest to r/r_c = 0, 1 and 2 (the paper: 30)"));
   form->addRow(tr("r_c"), m_rc);
@@ -151,6 +158,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   form->addRow(tr("N_n window (%)"), window);
   form->addRow(tr("h_opt(E_mod)"), m_emodChoice);
   form->addRow(tr("Probes per shell"), m_perShell);
+  form->addRow(tr("3-D colouring"), m_colouring);
   for (SliderSpin* s : {m_rc, m_gamma, m_n, m_ratio})
     connect(s, &SliderSpin::valueChanged, this, &ParamPanel::parametersChanged);
   connect(m_seed, &QSpinBox::valueChanged, this, &ParamPanel::parametersChanged);
@@ -167,6 +175,7 @@ ParamPanel::ParamPanel(QWidget* parent)
     emit parametersChanged();
   });
   connect(m_emodChoice, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
+  connect(m_colouring, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
   connect(m_method, &QComboBox::currentIndexChanged, this, [this] {
     m_percent->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::FixedCount));
     m_eta->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::EtaRule));
@@ -196,7 +205,8 @@ void ParamPanel::setParams(const scenes::SceneParams& p) {
   m_percent->setEnabled(p.method == scenes::Method::FixedCount);
   m_eta->setValue(p.eta);
   m_eta->setEnabled(p.method == scenes::Method::EtaRule);
-  const QSignalBlocker b1(m_windowLo), b2(m_windowHi), b3(m_emodChoice);
+  const QSignalBlocker b1(m_windowLo), b2(m_windowHi), b3(m_emodChoice), b4(m_colouring);
+  m_colouring->setCurrentIndex(std::max(0, m_colouring->findData(QString::fromStdString(p.colouring))));
   m_windowLo->setRange(0.0, p.window.hi - 0.1);
   m_windowHi->setRange(p.window.lo + 0.1, 100.0);
   m_windowLo->setValue(p.window.lo);
@@ -228,6 +238,7 @@ scenes::SceneParams ParamPanel::params() const {
   p.method = static_cast<scenes::Method>(m_method->currentData().toInt());
   p.window = NeighbourWindow{m_windowLo->value(), m_windowHi->value()};
   p.emodChoice = static_cast<ModulusChoice>(m_emodChoice->currentData().toInt());
+  p.colouring = m_colouring->currentData().toString().toStdString();
   return p;
 }
 

@@ -50,6 +50,7 @@ class ParamPanel : public QWidget {
   QDoubleSpinBox* windowLo() const { return m_windowLo; }
   QDoubleSpinBox* windowHi() const { return m_windowHi; }
   QComboBox* emodChoice() const { return m_emodChoice; }
+  QComboBox* colouring() const { return m_colouring; }
 
  signals:
   void parametersChanged();
@@ -66,6 +67,7 @@ class ParamPanel : public QWidget {
   QDoubleSpinBox* m_eta;
   QDoubleSpinBox *m_windowLo, *m_windowHi;  // the optima's window of N_n, % of N
   QComboBox* m_emodChoice;                  // which crossing |a| = |e| is h_opt(E_mod)
+  QComboBox* m_colouring;                   // the 3-D view's point colours
 };
 
 }  // namespace sphx::gui

@@ -70,6 +70,11 @@ class VtkWindow : public QOpenGLWindow {
     m_figure.setStyle(style);
     update();
   }
+  void setHighlight(std::size_t index) {
+    m_figure.setHighlight(index);
+    update();
+  }
+  bool has3d() const { return m_figure.has3d(); }
   const scenes::FigureStyle& style() const { return m_figure.style(); }
   void setFigure(const scenes::Figure& figure) {
     m_figure.setFigure(figure);
@@ -201,6 +206,10 @@ VtkView::~VtkView() = default;
 void VtkView::setFigure(const scenes::Figure& figure) { m_window->setFigure(figure); }
 
 void VtkView::setStyle(const scenes::FigureStyle& style) { m_window->setStyle(style); }
+
+void VtkView::setHighlight(std::size_t index) { m_window->setHighlight(index); }
+
+bool VtkView::has3d() const { return m_window->has3d(); }
 
 const scenes::FigureStyle& VtkView::style() const { return m_window->style(); }
 

@@ -29,6 +29,9 @@ class VtkView : public QWidget {
   // Dark or publication style, and the font scale of presentation mode (scenes::FigureStyle).
   void setStyle(const scenes::FigureStyle& style);
   const scenes::FigureStyle& style() const;
+  // The selected probe, marked in a 3-D figure (FigureView::setHighlight).
+  void setHighlight(std::size_t index);
+  bool has3d() const;
   // Draws the current figure again at the next frame.
   void redraw();
   // The current figure rendered into an image of the view's size in device pixels (empty before the

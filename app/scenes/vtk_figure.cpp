@@ -189,6 +189,10 @@ void setColour(vtkProperty* p, Colour c) {
 struct FigureView::Impl {
   Figure figure;
   FigureStyle style;
+  // The selected probe's halo in the 3-D part.
+  std::size_t highlighted = static_cast<std::size_t>(-1);
+  vtkNew<vtkSphereSource> haloSource;
+  vtkNew<vtkActor> halo;
   vtkNew<vtkRenderer> renderer;
   vtkNew<vtkContextActor> actor;
   vtkNew<vtkTextActor> title, footnote;
@@ -442,7 +446,30 @@ struct FigureView::Impl {
     return lines;
   }
 
+  // The halo at the highlighted probe's arrow base, sized by the scene (a 14th of its largest sphere).
+  void placeHalo() {
+    const bool on = figure.scene3d && !figure.scene3d->arrows.empty() &&
+                    3 * highlighted + 2 < figure.scene3d->arrows.front().base.size();
+    halo->SetVisibility(on ? 1 : 0);
+    if (!on) return;
+    const auto& b = figure.scene3d->arrows.front().base;
+    double r = 0.0;
+    for (const Sphere3D& s : figure.scene3d->spheres) r = std::max(r, s.radius);
+    haloSource->SetCenter(b[3 * highlighted], b[3 * highlighted + 1], b[3 * highlighted + 2]);
+    haloSource->SetRadius(r > 0.0 ? r / 14.0 : 0.05);
+  }
+
   Impl() {
+    haloSource->SetThetaResolution(24);
+    haloSource->SetPhiResolution(16);
+    vtkNew<vtkPolyDataMapper> haloMapper;
+    haloMapper->SetInputConnection(haloSource->GetOutputPort());
+    halo->SetMapper(haloMapper);
+    halo->GetProperty()->SetRepresentationToWireframe();
+    setColour(halo->GetProperty(), Colour::SkyBlue);
+    halo->GetProperty()->SetLineWidth(3.0F);
+    halo->SetVisibility(0);
+    renderer->AddActor(halo);
     renderer->SetBackground(1.0, 1.0, 1.0);
     renderer->AddActor(actor);
     renderer->AddActor2D(title);
@@ -662,7 +689,13 @@ void FigureView::setFigure(const Figure& figure) {
     m_impl->rebuild();
   }
   m_impl->build3d();
+  m_impl->placeHalo();
   m_impl->layout();
+}
+
+void FigureView::setHighlight(std::size_t index) {
+  m_impl->highlighted = index;
+  m_impl->placeHalo();
 }
 
 void FigureView::resize(int w, int h) {

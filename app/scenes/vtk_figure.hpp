@@ -47,6 +47,9 @@ class FigureView {
   // (dx, dy) device pixels, or moved toward it by `factor` (> 1 nearer). No-ops without a 3-D part.
   // A new figure with the same 3-D camera keeps where the mouse left it; a different one resets it.
   bool has3d() const;
+  // Marks probe `index` (the order of Scene3D::arrows[0]) with a ring-like halo in the 3-D part, or
+  // nothing for an index out of range (kept across figures, checked against each).
+  void setHighlight(std::size_t index);
   void orbit(double dx, double dy);
   void zoom(double factor);
 
