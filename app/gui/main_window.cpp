@@ -331,7 +331,8 @@ void MainWindow::loadPreset(const scenes::Preset& p) {
   m_current = p;
   m_loaded = p;
   m_params->setParams(p.params);
-  const int idx = m_scene->findData(QString::fromStdString(p.name.empty() ? "scene:" + p.scene : "preset:" + p.name));
+  int idx = m_scene->findData(QString::fromStdString(p.name.empty() ? "scene:" + p.scene : "preset:" + p.name));
+  if (idx < 0) idx = m_scene->findData(QString::fromStdString("scene:" + p.scene));  // a file of the user's: its scene
   if (idx >= 0) {
     const QSignalBlocker block(m_scene);
     m_scene->setCurrentIndex(idx);
