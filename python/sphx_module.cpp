@@ -152,11 +152,8 @@ class Interrupts {
       py::gil_scoped_release nogil;
       auto result = f();
       return result;
-    } catch (const Cancelled&) {
-      raise();
-      throw;
     } catch (...) {
-      raise();  // an interrupt that came first says more than what it caused
+      raise();  // an interrupt or a callback's exception came first and says more than what it caused (Cancelled)
       throw;
     }
   }

@@ -62,30 +62,23 @@ msg=$("$sphx" study --config "$tmp/bad2.json" --out "$tmp/bad" 2>&1); rc=$?
 set -e
 [ "$rc" -eq 2 ] && grep -q "'gamma'" <<<"$msg" || fail "bad gamma: exit $rc: $msg"
 
-# A task that cannot write: a clear message, non-zero, no results.csv (1 and 2 ranks).
+# A task that cannot write: a clear message naming the file, non-zero, no results.csv (1 and 2 ranks).
 mkdir -p "$tmp/ro/tasks"
 cp "$tmp/one/config.json" "$tmp/ro/config.json"
-chmod 555 "$tmp/ro/tasks"
 if [ "$(id -u)" -ne 0 ]; then
-  for launch in "" "$mpirun -np 2"; do
-    set +e
-    msg=$($launch "$sphx" study --config "$tmp/c.json" --out "$tmp/ro" --resume 2>&1); rc=$?
-    set -e
-    [ "$rc" -ne 0 ] || fail "an unwritable task directory was accepted ($launch)"
-    grep -q "$tmp/ro/tasks" <<<"$msg" || fail "the message does not name the directory: $msg"
-    [ ! -e "$tmp/ro/results.csv" ] || fail "a failed study left results.csv"
-  done
+  chmod 555 "$tmp/ro/tasks"
+  named="$tmp/ro/tasks"
 else
-  # root writes anywhere: make the task path a directory so that its rename fails.
-  chmod 755 "$tmp/ro/tasks"
+  # root writes anywhere: a directory where a task's file goes makes its rename fail.
   mkdir -p "$tmp/ro/tasks/task-000004.csv/x"
-  for launch in "" "$mpirun -np 2"; do
-    set +e
-    msg=$($launch "$sphx" study --config "$tmp/c.json" --out "$tmp/ro" --resume 2>&1); rc=$?
-    set -e
-    [ "$rc" -ne 0 ] || fail "a task that cannot write was accepted ($launch)"
-    grep -q "task-000004.csv" <<<"$msg" || fail "the message does not name the file: $msg"
-    [ ! -e "$tmp/ro/results.csv" ] || fail "a failed study left results.csv"
-  done
+  named="task-000004.csv"
 fi
+for launch in "" "$mpirun -np 2"; do
+  set +e
+  msg=$($launch "$sphx" study --config "$tmp/c.json" --out "$tmp/ro" --resume 2>&1); rc=$?
+  set -e
+  [ "$rc" -ne 0 ] || fail "a task that cannot write was accepted ($launch)"
+  grep -q "$named" <<<"$msg" || fail "the message does not name $named: $msg"
+  [ ! -e "$tmp/ro/results.csv" ] || fail "a failed study left results.csv"
+done
 echo "test_study: ok"
