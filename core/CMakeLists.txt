@@ -5,6 +5,7 @@ add_library(sphx_core
   src/neighbours.cpp
   src/smoothing.cpp
   src/estimators.cpp
+  src/kernel.cpp
   src/errors.cpp
   src/stats.cpp
   src/probes.cpp

@@ -6,6 +6,7 @@ add_executable(sphx_core_tests
   oracle/brute_force.cpp
   oracle/test_global_optimum.cpp
   core/test_kernel.cpp
+  core/test_kernels.cpp
   core/test_plummer.cpp
   core/test_sampler.cpp
   core/test_errors.cpp

@@ -46,6 +46,7 @@ struct Report {
   double pairs = 0;
   std::vector<double> times;
   std::vector<std::pair<std::string, double>> extra;
+  std::string kernel;  // the smoothing kernel's name, where the workload takes one
 };
 
 void print(const Report& r) {
@@ -57,6 +58,7 @@ void print(const Report& r) {
      << ", \"min_s\": " << *std::min_element(r.times.begin(), r.times.end())
      << ", \"pairs_per_s\": " << (med > 0 ? r.pairs / med : 0.0);
   for (const auto& [k, v] : r.extra) os << ", \"" << k << "\": " << v;
+  if (!r.kernel.empty()) os << ", \"kernel\": \"" << r.kernel << "\"";
   os << "}";
   std::cout << os.str() << std::endl;
 }
@@ -73,6 +75,7 @@ struct BenchArgs {
   std::size_t neighbours = 64;
   std::uint64_t seed = 1;
   double eta = 1.2;
+  std::string kernel;
   bool quiet = false;
 };
 
@@ -93,7 +96,7 @@ void benchCost(const BenchArgs& a) {
   const auto t0 = Clock::now();
   const SweepCost est = study.cost();  // samples, selects the probes and plans the grid
   const double planS = std::chrono::duration<double>(Clock::now() - t0).count();
-  Report r{"cost", n, 0, {}, {}};
+  Report r{"cost", n, 0, {}, {}, {}};
   std::vector<double> measured;
   const auto stage = [&](auto&& f) {
     const auto s0 = Clock::now();
@@ -128,10 +131,12 @@ void benchCost(const BenchArgs& a) {
 void benchField(const BenchArgs& a) {
   const ParticleSet ps = ParticleSet::equalMass(readParticlesCsv(a.particles), 1.0);
   const IdList all = allParticles(ps.size());
-  Report r{"field", ps.size(), 0, {}, {{"h", a.h}}};
+  const KernelKind kernel = kernelOption(a.kernel);
+  Report r{"field", ps.size(), 0, {}, {{"h", a.h}}, kernelName(kernel)};
   FieldEstimate f;
   ProgressMeter meter("sphx bench field", a.quiet);
-  r.times = timeRuns(a.repeat, [&](int) { f = sphPressureField(ps, Polytrope{a.gamma}, UniformH{a.h}, all); }, &meter);
+  r.times = timeRuns(
+      a.repeat, [&](int) { f = sphPressureField(ps, Polytrope{a.gamma}, UniformH{a.h}, all, kernel); }, &meter);
   for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);  // density and force passes
   r.extra.push_back({"mean_neighbours", r.pairs / 2.0 / static_cast<double>(ps.size()) - 1.0});
   print(r);
@@ -143,14 +148,15 @@ void benchField(const BenchArgs& a) {
 void benchEta(const BenchArgs& a) {
   const Positions x = readParticlesCsv(a.particles);
   const Eigen::VectorXd m = Eigen::VectorXd::Constant(x.cols(), 1.0 / static_cast<double>(x.cols()));
-  Report r{"eta", static_cast<std::size_t>(x.cols()), 0, {}, {{"eta", a.eta}}};
+  const KernelKind kernel = kernelOption(a.kernel);
+  Report r{"eta", static_cast<std::size_t>(x.cols()), 0, {}, {{"eta", a.eta}}, kernelName(kernel)};
   std::vector<double> h;
   ProgressMeter meter("sphx bench eta", a.quiet);
   const std::vector<double> hTimes = timeRuns(
       a.repeat,
       [&](int) {
         const BucketTree tree(x, m);
-        h = etaRuleH(tree, a.eta);
+        h = etaRuleH(tree, a.eta, {}, kernel);
       },
       &meter);
   FieldEstimate f;
@@ -158,7 +164,7 @@ void benchEta(const BenchArgs& a) {
       a.repeat,
       [&](int) {
         const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
-        f = sphPressureField(ps, Polytrope{a.gamma}, EtaRule{a.eta}, allParticles(ps.size()));
+        f = sphPressureField(ps, Polytrope{a.gamma}, EtaRule{a.eta}, allParticles(ps.size()), kernel);
       },
       &meter);
   for (const auto nn : f.neighbours) r.pairs += 2.0 * (nn + 1);
@@ -175,7 +181,7 @@ void benchSweep(const BenchArgs& a) {
   p.gamma = a.gamma;
   p.probes = ShellProbes{a.perShell};
   p.hValues = a.hValues;
-  Report r{"sweep", static_cast<std::size_t>(x.cols()), 0, {}, {}};
+  Report r{"sweep", static_cast<std::size_t>(x.cols()), 0, {}, {}, {}};
   std::unique_ptr<Study> study;
   // The sweep reports its stages as sphx sweep does (--quiet: no sink at all), so the timings show
   // what progress costs.
@@ -213,14 +219,15 @@ void benchSweep(const BenchArgs& a) {
 void benchUsual(const BenchArgs& a) {
   const auto n = static_cast<std::size_t>(a.n);
   const Positions x = samplePlummer(PlummerModel(a.rc), n, a.seed);
-  Report r{"usual", n, 0, {}, {{"neighbours", static_cast<double>(a.neighbours)}}};
+  const KernelKind kernel = kernelOption(a.kernel);
+  Report r{"usual", n, 0, {}, {{"neighbours", static_cast<double>(a.neighbours)}}, kernelName(kernel)};
   ProgressMeter meter("sphx bench usual", a.quiet);
   r.times = timeRuns(
       a.repeat,
       [&](int) {
         const ParticleSet ps = ParticleSet::equalMass(x, 1.0);  // the tree build is part of the run
         const FieldEstimate f =
-            sphPressureField(ps, Polytrope{a.gamma}, FixedNeighbours{a.neighbours}, allParticles(n));
+            sphPressureField(ps, Polytrope{a.gamma}, FixedNeighbours{a.neighbours}, allParticles(n), kernel);
         if (!f.field.allFinite()) throw std::runtime_error("non-finite field");
       },
       &meter);
@@ -244,6 +251,7 @@ void addBenchCommand(CLI::App& app) {
   field->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();
   field->add_option("--gamma", args->gamma, "polytropic exponent")->required()->transform(positiveReal());
   field->add_option("--h", args->h, "kernel size")->required()->transform(positiveReal());
+  addKernelOption(*field, args->kernel);
   repeat(field);
   field->callback([args] { benchField(*args); });
 
@@ -251,6 +259,7 @@ void addBenchCommand(CLI::App& app) {
   eta->add_option("--particles", args->particles, "particle CSV (x,y,z)")->required();
   eta->add_option("--gamma", args->gamma, "polytropic exponent")->transform(positiveReal())->capture_default_str();
   eta->add_option("--eta", args->eta, "eta")->transform(positiveReal())->capture_default_str();
+  addKernelOption(*eta, args->kernel);
   repeat(eta);
   eta->callback([args] { benchEta(*args); });
 
@@ -279,6 +288,7 @@ void addBenchCommand(CLI::App& app) {
   usual->add_option("--gamma", args->gamma, "polytropic exponent")->transform(positiveReal())->capture_default_str();
   usual->add_option("--neighbours", args->neighbours, "neighbours per particle")->capture_default_str();
   usual->add_option("--seed", args->seed, "sample seed")->capture_default_str();
+  addKernelOption(*usual, args->kernel);
   repeat(usual);
   usual->callback([args] { benchUsual(*args); });
 }

@@ -23,6 +23,7 @@ struct FieldArgs {
   double eta = 0.0;
   std::string probes;
   std::string out;
+  std::string kernel;
   bool quiet = false;
 };
 
@@ -35,8 +36,9 @@ void runField(const FieldArgs& a) {
   const SmoothingRule rule = a.eta > 0.0          ? SmoothingRule{EtaRule{a.eta}}
                              : a.neighbours > 0 ? SmoothingRule{FixedNeighbours{a.neighbours}}
                                                 : SmoothingRule{UniformH{a.h}};
+  const KernelKind kernel = kernelOption(a.kernel);
   try {
-    checkSmoothingRule(rule, n);
+    checkSmoothingRule(rule, n, kernel);
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string(e.what()) + " (" + a.particles + " has " + std::to_string(n) + " particles)");
   }
@@ -44,7 +46,7 @@ void runField(const FieldArgs& a) {
 
   AtomicOutput out(a.out);
   const ProgressSink sink = meter.sink();
-  const FieldEstimate f = sphPressureField(particles, eos, rule, probes, WorkControl{{}, sink});
+  const FieldEstimate f = sphPressureField(particles, eos, rule, probes, kernel, WorkControl{{}, sink});
   std::ostream& os = out.stream();
   os << "id,x,y,z,r,h,n_ngb,rho,rho_exact,gx,gy,gz,ex,ey,ez,E_r,E_mod,E_dir,cos_theta,flags\n";
   for (std::size_t k = 0; k < probes.size(); ++k) {
@@ -77,7 +79,8 @@ void addFieldCommand(CLI::App& app) {
       ->transform(positiveReal());
   auto* h = cmd->add_option("--h", args->h, "one kernel size h for every particle")->transform(positiveReal());
   auto* nn = cmd->add_option("--neighbours", args->neighbours,
-                             "instead of --h: per-particle h with this many neighbours within 2h (usual SPH)")
+                             "instead of --h: per-particle h with this many neighbours within the support (2h for m4; "
+                             "usual SPH)")
                  ->check(CLI::PositiveNumber);
   auto* eta = cmd->add_option("--eta", args->eta,
                               "instead of --h: the eta rule h = eta (m/rho)^(1/3), rho of eq. (4) at h itself "
@@ -86,6 +89,7 @@ void addFieldCommand(CLI::App& app) {
   h->excludes(nn);
   eta->excludes(h);
   eta->excludes(nn);
+  addKernelOption(*cmd, args->kernel);
   cmd->add_option("--probes", args->probes, "comma-separated 0-based particle ids (default: every particle)");
   cmd->add_option("--out", args->out, "output CSV, one row per probe")->required();
   cmd->add_flag("--quiet", args->quiet, "no progress on stderr");

@@ -49,7 +49,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   const auto [w, h] = parseSize(a.size);
   scenes::Preset preset;
   try {
-    preset = a.preset.empty() ? scenes::Preset{"", "", a.scene, {}} : scenes::loadPreset(a.preset);
+    preset = a.preset.empty() ? scenes::Preset{"", "", a.scene, {}, {}} : scenes::loadPreset(a.preset);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }

@@ -102,6 +102,32 @@ void addOptimumOptions(CLI::App& cmd, std::string& window, std::string& emodChoi
       ->default_str(emodChoice.empty() ? "nearest-er" : emodChoice);
 }
 
+void addKernelOption(CLI::App& cmd, std::string& kernel) {
+  if (kernel.empty()) kernel = kernelName(KernelKind::M4);
+  cmd.add_option("--kernel", kernel,
+                 "smoothing kernel: m4 (the paper's cubic spline, support 2h), m5 (quartic, 2.5h), m6 (quintic, 3h), "
+                 "wendland-c2, wendland-c4 or wendland-c6 (support 2h); N_n counts the neighbours inside the support")
+      ->check(CLI::Validator(
+          [](const std::string& name) {
+            try {
+              (void)parseKernel(name);
+              return std::string();
+            } catch (const std::invalid_argument& e) {
+              return std::string(e.what());
+            }
+          },
+          "KERNEL"))
+      ->capture_default_str();
+}
+
+KernelKind kernelOption(const std::string& kernel) {
+  try {
+    return parseKernel(kernel);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
 void addModelOptions(CLI::App& cmd, ModelOptions& opts, bool rcRequired) {
   auto* rc = cmd.add_option("--rc", opts.rc, "Plummer radius r_c of eq. (12)")->transform(positiveReal());
   if (rcRequired) rc->required(); else rc->capture_default_str();

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "sphx/cost.hpp"
+#include "sphx/kernel.hpp"
 #include "sphx/plummer.hpp"
 #include "sphx/sweep.hpp"
 #include "sphx/types.hpp"
@@ -32,6 +33,10 @@ IdList parseProbeIds(const std::string& text, std::size_t n, const std::string& 
 OptimumOptions optimumOptions(const std::string& window, const std::string& emodChoice);
 // Adds --nn-window and --emod-choice (help, defaults and the choice's names) to a command.
 void addOptimumOptions(CLI::App& cmd, std::string& window, std::string& emodChoice);
+
+// --kernel NAME (m4 by default): the check lists the kernels' names for an unknown one (exit 2).
+void addKernelOption(CLI::App& cmd, std::string& kernel);
+KernelKind kernelOption(const std::string& kernel);  // parseKernel, as a UsageError
 
 // --quiet and --memory-limit, for every command whose work can last.
 struct RunOptions {

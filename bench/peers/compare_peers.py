@@ -33,6 +33,46 @@ def last_json(cmd):
     return json.loads(out[-1])
 
 
+def compare_kernels(a, py, tmp, parts):
+    """Every kernel's rho and grad P/rho (sphx field --kernel) against PySPH's kernel of the same name and
+    convention, and rho against VTK's where VTK has it, at one h per kernel holding about 100 neighbours."""
+    pysph_names = {"m4", "m6", "wendland-c2", "wendland-c4", "wendland-c6"}
+    vtk_names = {"m4", "m5", "m6", "wendland-c2"}
+    support = {"m5": 2.5, "m6": 3.0}
+    rows, ok = [], True
+    h0 = float(a.h.split(",")[0])
+    for k in ["m4", "m5", "m6", "wendland-c2", "wendland-c4", "wendland-c6"]:
+        h = h0 * 2.0 / support.get(k, 2.0)  # the same support radius, so about the same neighbours
+        ours_csv = os.path.join(tmp, f"ours_{k}.csv")
+        subprocess.run([a.sphx, "field", "--particles", parts, "--rc", str(a.rc), "--gamma", repr(a.gamma), "--h",
+                        repr(h), "--kernel", k, "--out", ours_csv], check=True, capture_output=True)
+        ours = np.genfromtxt(ours_csv, delimiter=",", names=True)
+        g = np.column_stack([ours["gx"], ours["gy"], ours["gz"]])
+        gnorm = np.linalg.norm(g, axis=1)
+        scale = np.where(gnorm > 0, gnorm, 1.0)
+        row = {"kernel": k, "h": h, "mean_neighbours": float(np.mean(ours["n_ngb"]))}
+        if k in pysph_names:
+            pysph_csv = os.path.join(tmp, f"pysph_{k}.csv")
+            last_json([py, os.path.join(HERE, "pysph_field.py"), "--particles", parts, "--gamma", repr(a.gamma),
+                       "--h", repr(h), "--repeat", "1", "--kernel", k, "--out", pysph_csv])
+            ps = np.loadtxt(pysph_csv, delimiter=",", skiprows=1)
+            row["rho_max_rel_diff_pysph"] = float(np.max(np.abs(ps[:, 0] / ours["rho"] - 1)))
+            row["field_max_rel_diff_pysph"] = float(np.max(np.linalg.norm(ps[:, 1:] - g, axis=1) / scale))
+            ok = ok and row["rho_max_rel_diff_pysph"] < 1e-10 and row["field_max_rel_diff_pysph"] < 1e-8
+        if k in vtk_names:
+            vtk_csv = os.path.join(tmp, f"vtk_{k}.csv")
+            last_json([py, os.path.join(HERE, "vtk_density.py"), "--particles", parts, "--h", repr(h), "--repeat", "1",
+                       "--kernel", k, "--out", vtk_csv])
+            vt = np.loadtxt(vtk_csv, skiprows=1)
+            row["rho_max_rel_diff_vtk"] = float(np.max(np.abs(vt / ours["rho"] - 1)))
+            ok = ok and row["rho_max_rel_diff_vtk"] < 1e-10
+        rows.append(row)
+        print(f"{k}: h = {h:.4g}, {row['mean_neighbours']:.0f} neighbours; " +
+              "; ".join(f"{key} {val:.1e}" for key, val in row.items() if key.endswith("diff_pysph") or key.endswith("diff_vtk")))
+    print(json.dumps({"workload": "peer-kernels", "agree": ok, "n": a.N, "results": rows}))
+    return 0 if ok else 1
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sphx", default=os.path.join(ROOT, "build", "release", "app", "cli", "sphx"))
@@ -45,6 +85,8 @@ def main():
     ap.add_argument("--eta", type=float, default=1.2)
     ap.add_argument("--big", type=int, default=1000000, help="N of the usual-SPH and cKDTree comparison")
     ap.add_argument("--skip-big", action="store_true", help="leave out the runs at N = --big")
+    ap.add_argument("--kernels-only", action="store_true",
+                    help="only check every kernel's rho and grad P/rho against PySPH and VTK (issue 14)")
     a = ap.parse_args()
     py = "/usr/bin/python3"
     results = []
@@ -52,6 +94,8 @@ def main():
         parts = os.path.join(tmp, "particles.csv")
         subprocess.run([a.sphx, "sample", "--N", str(a.N), "--rc", str(a.rc), "--seed", str(a.seed), "--out", parts],
                        check=True, capture_output=True)
+        if a.kernels_only:
+            return compare_kernels(a, py, tmp, parts)
         for h in [float(v) for v in a.h.split(",")]:
             ours_csv, pysph_csv, vtk_csv = (os.path.join(tmp, f"{k}_{h}.csv") for k in ("ours", "pysph", "vtk"))
             subprocess.run([a.sphx, "field", "--particles", parts, "--rc", str(a.rc), "--gamma", repr(a.gamma),

@@ -13,11 +13,16 @@ import time
 
 import numpy as np
 from compyle.config import get_config
-from pysph.base.kernels import CubicSpline
+from pysph.base import kernels as pysph_kernels
 from pysph.base.utils import get_particle_array
 from pysph.sph.basic_equations import SummationDensity
 from pysph.sph.equation import Equation, Group
 from pysph.tools.sph_evaluator import SPHEvaluator
+
+
+# PySPH's kernels with the support and 3-D normalisation of sphx's (kernel.hpp); PySPH has no quartic M5.
+KERNELS = {"m4": "CubicSpline", "m6": "QuinticSpline", "wendland-c2": "WendlandQuintic",
+           "wendland-c4": "WendlandQuinticC4", "wendland-c6": "WendlandQuinticC6"}
 
 
 class Polytrope(Equation):
@@ -56,6 +61,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--threads", type=int, default=0, help="0: OpenMP's default")
     ap.add_argument("--out", help="CSV with rho,gx,gy,gz per particle")
+    ap.add_argument("--kernel", default="m4", choices=sorted(KERNELS), help="sphx's kernel name")
     a = ap.parse_args()
 
     xyz = np.loadtxt(a.particles, delimiter=",", skiprows=1, usecols=(0, 1, 2))
@@ -73,7 +79,7 @@ def main():
            Group(equations=[Polytrope(dest="fluid", sources=None, K=1.0, gamma=a.gamma),
                             PressureField(dest="fluid", sources=["fluid"])])]
     t0 = time.perf_counter()
-    ev = SPHEvaluator(arrays=[pa], equations=eqs, dim=3, kernel=CubicSpline(dim=3))
+    ev = SPHEvaluator(arrays=[pa], equations=eqs, dim=3, kernel=getattr(pysph_kernels, KERNELS[a.kernel])(dim=3))
     setup_s = time.perf_counter() - t0
     times = []
     for _ in range(a.repeat):
@@ -83,7 +89,7 @@ def main():
     if a.out:
         np.savetxt(a.out, np.column_stack([pa.rho, pa.au, pa.av, pa.aw]), delimiter=",", header="rho,gx,gy,gz",
                    comments="", fmt="%.17g")
-    print(json.dumps({"peer": "pysph", "version": "1.0b1", "n": n, "h": a.h, "threads": int(os.environ.get("OMP_NUM_THREADS", os.cpu_count())),
+    print(json.dumps({"peer": "pysph", "version": "1.0b1", "n": n, "h": a.h, "kernel": a.kernel, "threads": int(os.environ.get("OMP_NUM_THREADS", os.cpu_count())),
                       "median_s": statistics.median(times), "min_s": min(times), "setup_s": setup_s}))
 
 

@@ -14,6 +14,11 @@ import vtk
 from vtk.util import numpy_support
 
 
+# VTK 9.1's SPH kernels with the support and 3-D normalisation of sphx's (kernel.hpp).
+KERNELS = {"m4": "vtkSPHCubicKernel", "m5": "vtkSPHQuarticKernel", "m6": "vtkSPHQuinticKernel",
+           "wendland-c2": "vtkWendlandQuinticKernel"}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--particles", required=True)
@@ -21,6 +26,9 @@ def main():
     ap.add_argument("--mass", type=float, default=1.0)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--out")
+    ap.add_argument("--kernel", default="m4", choices=sorted(KERNELS),
+                    help="sphx's kernel name: m4 vtkSPHCubicKernel, m5 vtkSPHQuarticKernel, m6 vtkSPHQuinticKernel, "
+                         "wendland-c2 vtkWendlandQuinticKernel")
     a = ap.parse_args()
 
     xyz = np.ascontiguousarray(np.loadtxt(a.particles, delimiter=",", skiprows=1, usecols=(0, 1, 2)))
@@ -36,7 +44,7 @@ def main():
     probes = vtk.vtkPolyData()
     probes.SetPoints(points)
 
-    kernel = vtk.vtkSPHCubicKernel()
+    kernel = getattr(vtk, KERNELS[a.kernel])()
     kernel.SetDimension(3)
     kernel.SetSpatialStep(a.h)
     locator = vtk.vtkStaticPointLocator()
@@ -58,7 +66,7 @@ def main():
     rho = numpy_support.vtk_to_numpy(interp.GetOutput().GetPointData().GetArray("one"))
     if a.out:
         np.savetxt(a.out, rho, header="rho", comments="", fmt="%.17g")
-    print(json.dumps({"peer": "vtk", "version": vtk.vtkVersion.GetVTKVersion(), "n": n, "h": a.h,
+    print(json.dumps({"peer": "vtk", "version": vtk.vtkVersion.GetVTKVersion(), "n": n, "h": a.h, "kernel": a.kernel,
                       "median_s": statistics.median(times), "min_s": min(times)}))
 
 

@@ -1,5 +1,6 @@
 // Chooses the cluster-pair kernels once: the widest set both the build and the CPU have, or the one
 // SPHX_ISA names (for tests and for timing one ISA against another).
+#include <array>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -9,20 +10,20 @@
 namespace sphx::cluster {
 
 #ifndef SPHX_HAVE_AVX512
-const Kernels* avx512::table() { return nullptr; }
+const Kernels* avx512::table(int) { return nullptr; }
 #endif
 #ifndef SPHX_HAVE_AVX2
-const Kernels* avx2::table() { return nullptr; }
+const Kernels* avx2::table(int) { return nullptr; }
 #endif
 
 namespace {
 
-const Kernels& choose() {
+const Kernels& choose(int kernel) {
   // __builtin_cpu_supports reads what the CPU reports; the OS's saving of the wide registers is part
   // of what the kernel reports through it.
-  const Kernels* wide = __builtin_cpu_supports("avx512f") ? avx512::table() : nullptr;
-  const Kernels* mid = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? avx2::table() : nullptr;
-  const Kernels* base = sse2::table();
+  const Kernels* wide = __builtin_cpu_supports("avx512f") ? avx512::table(kernel) : nullptr;
+  const Kernels* mid = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? avx2::table(kernel) : nullptr;
+  const Kernels* base = sse2::table(kernel);
   const char* env = std::getenv("SPHX_ISA");
   const std::string want = env != nullptr ? env : "";
   if (want.empty()) return wide != nullptr ? *wide : mid != nullptr ? *mid : *base;
@@ -36,9 +37,14 @@ const Kernels& choose() {
 
 }  // namespace
 
-const Kernels& kernels() {
-  static const Kernels& k = choose();
-  return k;
+const Kernels& kernels(int kernel) {
+  static const std::array<const Kernels*, kKernelCount> k = [] {
+    std::array<const Kernels*, kKernelCount> t{};
+    for (int i = 0; i < kKernelCount; ++i) t[static_cast<std::size_t>(i)] = &choose(i);
+    return t;
+  }();
+  if (kernel < 0 || kernel >= kKernelCount) throw std::runtime_error("no pair kernels for kernel " + std::to_string(kernel));
+  return *k[static_cast<std::size_t>(kernel)];
 }
 
 }  // namespace sphx::cluster

@@ -14,6 +14,10 @@ namespace sphx::cluster {
 
 inline constexpr std::size_t kI = 4;  // particles per i-cluster: their sums live in registers
 inline constexpr std::size_t kJ = 8;  // particles per j-cluster: one AVX-512 vector of doubles
+// One set of pair kernels per smoothing kernel, indexed by sphx::KernelKind's value (m4, m5, m6,
+// wendland-c2, -c4, -c6). An int here: this header is included by the ISA units, which must not pull in
+// the standard library's inline functions.
+inline constexpr int kKernelCount = 6;
 
 // Padded, sorted arrays. ih = 1/h and s2 = (2h)² per particle (0 on padding lanes); a = P/ρ².
 struct Arrays {
@@ -50,8 +54,8 @@ struct Kernels {
   // order; returns how many. out needs room for every j-cluster of the ranges plus kJ.
   std::size_t (*boxFilter)(const BoxArrays& b, const double lo[3], const double hi[3], double r2,
                            const std::uint32_t* ranges, std::size_t nRanges, std::uint32_t* out);
-  // Σ_j m_j f(r_ij/h_i) (self included) and the count of j with r_ij < 2h_i (self included), for the kI
-  // particles of i-cluster c over the j-clusters js[0 … nj), f of eq. (2).
+  // Σ_j m_j f(r_ij/h_i) (self included) and the count of j with d² < s2_i (self included), for the kI
+  // particles of i-cluster c over the j-clusters js[0 … nj), f of eq. (2) or of the table's kernel.
   void (*density)(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double sum[kI],
                   double count[kI]);
   // Σ_j m_j (A_i + A_j) g(r_ij/h_i) (x_i − x_j), g(v) = f'(v)/v, for the kI particles of i-cluster c.
@@ -80,18 +84,19 @@ struct Kernels {
                      std::size_t nj, double& S, double& D);
 };
 
-// The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one. Throws
-// std::runtime_error for an unknown SPHX_ISA or one the CPU (or the build) lacks.
-const Kernels& kernels();
+// The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one, for the
+// smoothing kernel `kernel` (a KernelKind's value; 0 is M4). Throws std::runtime_error for an unknown
+// SPHX_ISA or one the CPU (or the build) lacks.
+const Kernels& kernels(int kernel = 0);
 
 namespace avx512 {
-const Kernels* table();  // null when the build has no AVX-512 unit
+const Kernels* table(int kernel);  // null when the build has no AVX-512 unit
 }
 namespace avx2 {
-const Kernels* table();
+const Kernels* table(int kernel);
 }
 namespace sse2 {
-const Kernels* table();
+const Kernels* table(int kernel);
 }
 
 }  // namespace sphx::cluster

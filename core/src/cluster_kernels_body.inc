@@ -2,18 +2,20 @@
 // defined, inside namespace sphx::cluster::<isa>:
 //   V                      a GCC vector of L doubles (one register of the ISA);
 //   V fmadd(V a, V b, V c) a·b + c, fused where the ISA has it;
-//   V rsqrt(V u)           1/√u to about 1 ulp for u in [1e-30, 4] (an estimate refined by Newton steps;
+//   V rsqrt(V u)           1/√u to about 1 ulp for u in [1e-30, 9] (an estimate refined by Newton steps;
 //                          other lanes may give anything, they are masked);
 //   std::size_t compress(V d2, V cut, double* out)  stores the lanes with d2 < cut at out, in lane
 //                          order, and returns how many (out has room for L).
 // Nothing here may use the standard library: its inline functions would be emitted with this unit's
 // target flags and could be picked by the linker for other units.
 //
-// The pair terms, eq. (2) with v = r/h and u = v² = d²/h²:
+// The pair terms, with v = r/h and u = v² = d²/h², for each kernel of kernel.hpp (the shapes below); for
+// eq. (2):
 //   f(v)   = 1 − u(3/2 − 3v/4)        v < 1,   (2 − v)³/4        1 ≤ v < 2;
 //   f'(v)/v = −3 + 9v/4               v < 1,   −3(2 − v)²/(4v)   1 ≤ v < 2.
-// A term counts where d² < (2h)², the test the oracle and the neighbour lists use, on the same d² bits:
-// (Δx² + Δy²) + Δz², never fused. The piece is chosen by u < 1.
+// A term counts where d² < (ζh)² (s2, set by the caller), the test the oracle and the neighbour lists use,
+// on the same d² bits: (Δx² + Δy²) + Δz², never fused. The piece is chosen by u against its boundaries².
+// Every kernel function is a template over the shape; the table of each shape is one entry of kTables.
 
 namespace {
 
@@ -46,21 +48,89 @@ inline Scaled scaled(V u) {
   return {uc * inv, inv};
 }
 
-inline V splineF(V u, V v) {
-  const V t = 2.0 - v;
-  const V inner = 1.0 - u * fmadd(splat(-0.75), v, splat(1.5));
-  const V outer = 0.25 * (t * t * t);
-  return u < 1.0 ? inner : outer;
-}
-inline V splineGOverV(V u, V v, V inv) {
-  const V t = 2.0 - v;
-  const V inner = fmadd(splat(2.25), v, splat(-3.0));
-  const V outer = (-0.75 * (t * t)) * inv;
-  return u < 1.0 ? inner : outer;
-}
-// v f'(v) = u (f'(v)/v)
-inline V splineVFPrime(V u, V v, V inv) { return u * splineGOverV(u, v, inv); }
+// The kernels' shapes (kernel.hpp), each f(u, v) and g = f'(v)/v from u = v², v and 1/v, the piece
+// chosen by u against the squared boundaries. Lanes outside the support may give anything (masked).
+struct M4 {  // eq. (2)
+  static V f(V u, V v) {
+    const V t = 2.0 - v;
+    const V inner = 1.0 - u * fmadd(splat(-0.75), v, splat(1.5));
+    const V outer = 0.25 * (t * t * t);
+    return u < 1.0 ? inner : outer;
+  }
+  static V g(V u, V v, V inv) {
+    const V t = 2.0 - v;
+    const V inner = fmadd(splat(2.25), v, splat(-3.0));
+    const V outer = (-0.75 * (t * t)) * inv;
+    return u < 1.0 ? inner : outer;
+  }
+};
+struct M5 {  // (5/2 − v)⁴ − 5(3/2 − v)⁴ + 10(1/2 − v)⁴; 115/8 − 15v² + 6v⁴ on v < 1/2
+  static V f(V u, V v) {
+    const V a = 2.5 - v, b = 1.5 - v;
+    const V a2 = a * a, b2 = b * b;
+    const V inner = 115.0 / 8.0 + u * (-15.0 + 6.0 * u);
+    const V outer = a2 * a2;
+    const V mid = outer - 5.0 * (b2 * b2);
+    return u < 0.25 ? inner : u < 2.25 ? mid : outer;
+  }
+  static V g(V u, V v, V inv) {
+    const V a = 2.5 - v, b = 1.5 - v;
+    const V inner = -30.0 + 24.0 * u;
+    const V outer = -4.0 * (a * a * a);
+    const V mid = outer + 20.0 * (b * b * b);
+    return u < 0.25 ? inner : (u < 2.25 ? mid : outer) * inv;
+  }
+};
+struct M6 {  // (3 − v)⁵ − 6(2 − v)⁵ + 15(1 − v)⁵; 66 − 60v² + 30v⁴ − 10v⁵ on v < 1
+  static V f(V u, V v) {
+    const V a = 3.0 - v, b = 2.0 - v;
+    const V a2 = a * a, b2 = b * b;
+    const V inner = 66.0 + u * (-60.0 + u * (30.0 - 10.0 * v));
+    const V outer = a2 * a2 * a;
+    const V mid = outer - 6.0 * (b2 * b2 * b);
+    return u < 1.0 ? inner : u < 4.0 ? mid : outer;
+  }
+  static V g(V u, V v, V inv) {
+    const V a = 3.0 - v, b = 2.0 - v;
+    const V a2 = a * a, b2 = b * b;
+    const V inner = -120.0 + u * (120.0 - 50.0 * v);
+    const V outer = -5.0 * (a2 * a2);
+    const V mid = outer + 30.0 * (b2 * b2);
+    return u < 1.0 ? inner : (u < 4.0 ? mid : outer) * inv;
+  }
+};
+struct WendlandC2 {  // t⁴(1 + 2v), t = 1 − v/2
+  static V f(V, V v) {
+    const V t = 1.0 - 0.5 * v, t2 = t * t;
+    return t2 * t2 * (1.0 + 2.0 * v);
+  }
+  static V g(V, V v, V) {
+    const V t = 1.0 - 0.5 * v;
+    return -5.0 * (t * t * t);
+  }
+};
+struct WendlandC4 {  // t⁶(1 + 3v + 35v²/12)
+  static V f(V, V v) {
+    const V t = 1.0 - 0.5 * v, t2 = t * t;
+    return t2 * t2 * t2 * (1.0 + v * (3.0 + (35.0 / 12.0) * v));
+  }
+  static V g(V, V v, V) {
+    const V t = 1.0 - 0.5 * v, t2 = t * t;
+    return (-7.0 / 3.0) * (t2 * t2 * t) * (2.0 + 5.0 * v);
+  }
+};
+struct WendlandC6 {  // t⁸(1 + 4v + 25v²/4 + 4v³)
+  static V f(V, V v) {
+    const V t = 1.0 - 0.5 * v, t2 = t * t, t4 = t2 * t2;
+    return t4 * t4 * (1.0 + v * (4.0 + v * (6.25 + 4.0 * v)));
+  }
+  static V g(V, V v, V) {
+    const V t = 1.0 - 0.5 * v, t2 = t * t, t4 = t2 * t2;
+    return -2.75 * (t4 * t2 * t) * (2.0 + v * (7.0 + 8.0 * v));
+  }
+};
 
+template <class Shape>
 void density(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double sum[kI],
              double count[kI]) {
   V xi[kI], yi[kI], zi[kI], ih2[kI], s2[kI], acc[kI], cnt[kI];
@@ -83,7 +153,7 @@ void density(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_
         const V d2 = dist2(xi[q] - xj, yi[q] - yj, zi[q] - zj);
         const V u = d2 * ih2[q];
         const Scaled s = scaled(u);
-        acc[q] = d2 < s2[q] ? fmadd(mj, splineF(u, s.v), acc[q]) : acc[q];
+        acc[q] = d2 < s2[q] ? fmadd(mj, Shape::f(u, s.v), acc[q]) : acc[q];
         cnt[q] += d2 < s2[q] ? one : zero;
       }
     }
@@ -94,6 +164,7 @@ void density(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_
   }
 }
 
+template <class Shape>
 void force(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double out[kI][3]) {
   V xi[kI], yi[kI], zi[kI], ih2[kI], s2[kI], ai[kI], sx[kI], sy[kI], sz[kI];
   for (std::size_t q = 0; q < kI; ++q) {
@@ -116,7 +187,7 @@ void force(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t 
         const V d2 = dist2(dx, dy, dz);
         const V u = d2 * ih2[q];
         const Scaled s = scaled(u);
-        const V w = d2 < s2[q] ? (mj * (ai[q] + aj)) * splineGOverV(u, s.v, s.inv) : zero;
+        const V w = d2 < s2[q] ? (mj * (ai[q] + aj)) * Shape::g(u, s.v, s.inv) : zero;
         sx[q] = fmadd(w, dx, sx[q]);
         sy[q] = fmadd(w, dy, sy[q]);
         sz[q] = fmadd(w, dz, sz[q]);
@@ -137,6 +208,7 @@ inline V lanes() {
   return lane;
 }
 
+template <class Shape>
 void densitySym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double* jRho, double* jCount,
                 double sum[kI], double count[kI]) {
   V xi[kI], yi[kI], zi[kI], mi[kI], id[kI], acc[kI], cnt[kI];
@@ -164,7 +236,7 @@ void densitySym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::si
         const V d2 = dist2(xi[q] - xj, yi[q] - yj, zi[q] - zj);
         const V u = d2 * ih2;
         const auto in = diagonal ? (d2 < s2 && jid > id[q]) : (d2 < s2);
-        const V w = in ? splineF(u, scaled(u).v) : zero;
+        const V w = in ? Shape::f(u, scaled(u).v) : zero;
         const V c1 = in ? one : zero;
         acc[q] = fmadd(mj, w, acc[q]);
         jacc = fmadd(mi[q], w, jacc);
@@ -181,6 +253,7 @@ void densitySym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::si
   }
 }
 
+template <class Shape>
 void forceSym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double* jx, double* jy,
               double* jz, double out[kI][3]) {
   V xi[kI], yi[kI], zi[kI], mi[kI], ai[kI], id[kI], sx[kI], sy[kI], sz[kI];
@@ -209,7 +282,7 @@ void forceSym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size
         const V d2 = dist2(dx, dy, dz);
         const V u = d2 * ih2;
         const Scaled s = scaled(u);
-        const V g = (ai[q] + aj) * splineGOverV(u, s.v, s.inv);
+        const V g = (ai[q] + aj) * Shape::g(u, s.v, s.inv);
         const auto in = diagonal ? (d2 < s2 && jid > id[q]) : (d2 < s2);
         const V w = in ? g : zero;
         const V wi = mj * w, wj = mi[q] * w;
@@ -232,6 +305,7 @@ void forceSym(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size
   }
 }
 
+template <class Shape>
 void etaSums(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_t nj, double S[kI], double D[kI]) {
   V xi[kI], yi[kI], zi[kI], ih2[kI], s2[kI], accS[kI], accD[kI];
   for (std::size_t q = 0; q < kI; ++q) {
@@ -253,8 +327,8 @@ void etaSums(const Arrays& p, std::size_t c, const std::uint32_t* js, std::size_
         const V u = d2 * ih2[q];
         const Scaled s = scaled(u);
         const auto in = d2 < s2[q];
-        accS[q] = fmadd(in ? mj : zero, in ? splineF(u, s.v) : zero, accS[q]);
-        accD[q] = fmadd(in ? mj : zero, in ? splineVFPrime(u, s.v, s.inv) : zero, accD[q]);
+        accS[q] = fmadd(in ? mj : zero, in ? Shape::f(u, s.v) : zero, accS[q]);
+        accD[q] = fmadd(in ? mj : zero, in ? (u * Shape::g(u, s.v, s.inv)) : zero, accD[q]);
       }
     }
   }
@@ -337,6 +411,7 @@ std::size_t keepBelow(const Arrays& p, double xi, double yi, double zi, const st
   return k;
 }
 
+template <class Shape>
 void kernelSums(const Arrays& p, double xi, double yi, double zi, double ih, double s2, const std::uint32_t* js,
                 std::size_t nj, double& S, double& D) {
   const V vx = splat(xi), vy = splat(yi), vz = splat(zi), vih2 = splat(ih * ih), vs2 = splat(s2), zero = V{};
@@ -351,16 +426,22 @@ void kernelSums(const Arrays& p, double xi, double yi, double zi, double ih, dou
       // Selects on both factors: outside the support (the padding lanes above all) the spline may be
       // NaN, and 0 · NaN is not 0.
       const auto in = d2 < vs2;
-      accS = fmadd(in ? mj : zero, in ? splineF(u, s.v) : zero, accS);
-      accD = fmadd(in ? mj : zero, in ? splineVFPrime(u, s.v, s.inv) : zero, accD);
+      accS = fmadd(in ? mj : zero, in ? Shape::f(u, s.v) : zero, accS);
+      accD = fmadd(in ? mj : zero, in ? (u * Shape::g(u, s.v, s.inv)) : zero, accD);
     }
   }
   S = hsum(accS);
   D = hsum(accD);
 }
 
-constexpr Kernels kTable{kIsaName, &boxFilter, &density, &force, &densitySym, &forceSym, &etaSums, &prune, &keepBelow, &kernelSums};
+template <class Shape>
+constexpr Kernels kTable{kIsaName,      &boxFilter,     &density<Shape>, &force<Shape>, &densitySym<Shape>, &forceSym<Shape>,
+                         &etaSums<Shape>,   &prune,         &keepBelow,  &kernelSums<Shape>};
+
+// In the order of KernelKind.
+constexpr const Kernels* kTables[kKernelCount] = {&kTable<M4>,         &kTable<M5>,         &kTable<M6>,
+                                                  &kTable<WendlandC2>, &kTable<WendlandC4>, &kTable<WendlandC6>};
 
 }  // namespace
 
-const Kernels* table() { return &kTable; }
+const Kernels* table(int kernel) { return kTables[kernel]; }

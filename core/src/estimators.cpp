@@ -46,11 +46,11 @@ std::uint64_t neighbourSum(const std::vector<std::uint32_t>& nn) {
 // The whole field under `rule`, from the engine (every particle at once): usual SPH sums over the
 // neighbour lists its h search finds.
 WholeField engineField(const BucketTree& tree, const Polytrope& eos, const SmoothingRule& rule,
-                       const WorkControl& control) {
+                       const WorkControl& control, KernelKind kernel) {
   if (const auto* fixed = std::get_if<FixedNeighbours>(&rule))
-    return wholeFieldFixedCount(tree, eos, fixed->count, control);
-  if (const auto* e = std::get_if<EtaRule>(&rule)) return wholeFieldEta(tree, eos, e->eta, control);
-  return wholeField(tree, eos, std::vector<double>(tree.size(), std::get<UniformH>(rule).h), control);
+    return wholeFieldFixedCount(tree, eos, fixed->count, control, kernel);
+  if (const auto* e = std::get_if<EtaRule>(&rule)) return wholeFieldEta(tree, eos, e->eta, control, kernel);
+  return wholeField(tree, eos, std::vector<double>(tree.size(), std::get<UniformH>(rule).h), control, kernel);
 }
 
 void checkIds(const IdList& ids, std::size_t n) {
@@ -130,11 +130,11 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   out.ids = probes;
   bool everyParticle = probes.size() == n;
   for (std::size_t k = 0; everyParticle && k < n; ++k) everyParticle = probes[k] == k;
-  // The engine's vector loops are written out for the cubic spline; another kernel takes the tree path.
-  if (everyParticle && std::is_same_v<K, CubicSpline>) {
-    checkSmoothingRule(rule, n);
+  constexpr KernelKind kind = kernelKindOf<K>();
+  if (everyParticle) {
+    checkSmoothingRule(rule, n, kind);
     const BucketTree& tree = particles.buckets();
-    WholeField w = engineField(tree, eos, rule, control);
+    WholeField w = engineField(tree, eos, rule, control, kind);
     out.h = std::move(w.h);
     out.rho = std::move(w.rho);
     out.neighbours = std::move(w.neighbours);
@@ -142,12 +142,12 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
     out.pairs = neighbourSum(out.neighbours);
     return out;
   }
-  out.h = smoothingLengths(index, rule, probes, &m);
+  out.h = smoothingLengths(index, rule, probes, &m, kind);
 
   // Densities of the probes and their neighbours only (all N when every particle is a probe).
   const IdList needed =
       probes.size() == n ? allParticles(n) : probesAndNeighbours(index, probes, out.h, K::kSupport);
-  const std::vector<double> hNeeded = smoothingLengths(index, rule, needed, &m);
+  const std::vector<double> hNeeded = smoothingLengths(index, rule, needed, &m, kind);
   const std::vector<double> rhoNeeded = sphDensity<K>(particles, needed, hNeeded);
   std::vector<double> pOverRho2(n, 0.0);  // P_j/ρ_j², filled where known
   std::vector<double> rhoOf(n, 0.0);
@@ -224,15 +224,15 @@ Positions monteCarloField(const ParticleSet& particles, const PlummerModel& mode
 }
 
 FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& modulus,
-                                double ratio, const WorkControl& control) {
+                                double ratio, const WorkControl& control, KernelKind kernel) {
   if (!(ratio > 0.0) || !std::isfinite(ratio)) throw std::invalid_argument("the kernel ratio k must be > 0");
   const std::size_t n = particles.size();
-  checkSmoothingRule(modulus, n);
+  checkSmoothingRule(modulus, n, kernel);
   const BucketTree& tree = particles.buckets();
-  WholeField mod = engineField(tree, eos, modulus, control);
+  WholeField mod = engineField(tree, eos, modulus, control, kernel);
   std::vector<double> hDir(mod.h);
   for (double& h : hDir) h *= ratio;
-  const WholeField dir = wholeField(tree, eos, std::move(hDir), control);
+  const WholeField dir = wholeField(tree, eos, std::move(hDir), control, kernel);
   FieldEstimate out;
   out.ids = allParticles(n);
   out.h = std::move(mod.h);
@@ -245,12 +245,29 @@ FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& e
   return out;
 }
 
+FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& rule,
+                               const IdList& probes, KernelKind kernel, const WorkControl& control) {
+  return withKernel(kernel, [&]<class K>(K) { return sphPressureField<K>(particles, eos, rule, probes, control); });
+}
+
+std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which, const std::vector<double>& h,
+                               KernelKind kernel) {
+  return withKernel(kernel, [&]<class K>(K) { return sphDensity<K>(particles, which, h); });
+}
+
 // Each kernel the program offers is instantiated here once.
-template std::vector<double> sphDensity<CubicSpline>(const ParticleSet&, const IdList&,
-                                                     const std::vector<double>&);
-template FieldEstimate sphPressureField<CubicSpline>(const ParticleSet&, const Polytrope&,
-                                                     const SmoothingRule&, const IdList&, const WorkControl&);
-template Positions monteCarloField<CubicSpline>(const ParticleSet&, const PlummerModel&, const Polytrope&,
-                                                double, const Positions&);
+#define SPHX_INSTANTIATE(K)                                                                                        \
+  template std::vector<double> sphDensity<K>(const ParticleSet&, const IdList&, const std::vector<double>&);     \
+  template FieldEstimate sphPressureField<K>(const ParticleSet&, const Polytrope&, const SmoothingRule&,         \
+                                             const IdList&, const WorkControl&);                                 \
+  template Positions monteCarloField<K>(const ParticleSet&, const PlummerModel&, const Polytrope&, double,       \
+                                        const Positions&);
+SPHX_INSTANTIATE(CubicSpline)
+SPHX_INSTANTIATE(QuarticSpline)
+SPHX_INSTANTIATE(QuinticSpline)
+SPHX_INSTANTIATE(WendlandC2Kernel)
+SPHX_INSTANTIATE(WendlandC4Kernel)
+SPHX_INSTANTIATE(WendlandC6Kernel)
+#undef SPHX_INSTANTIATE
 
 }  // namespace sphx

@@ -217,11 +217,11 @@ ChunkRange chunkRange(std::size_t q, std::size_t nc) {
 void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::Arrays& arrays, const PairLists& lists,
                   std::vector<double>& a, std::vector<double>& rho, std::vector<std::uint32_t>& count,
                   std::vector<double>& gx, std::vector<double>& gy, std::vector<double>& gz,
-                  const WorkControl& control) {
-  const cluster::Kernels& k = cluster::kernels();
+                  const WorkControl& control, KernelKind kernel) {
+  const cluster::Kernels& k = cluster::kernels(static_cast<int>(kernel));
   const std::size_t n = tree.size(), nc = tree.iClusters();
   const auto chunks = static_cast<std::ptrdiff_t>(lists.chunks());
-  const double invPi = std::numbers::inv_pi;
+  const double invPi = kernelConstants(kernel).norm;  // σ: 1/π for eq. (2)
   CancelPoll density(control, "density", lists.chunks()), force(control, "force", lists.chunks());
 #pragma omp parallel
   {
@@ -256,7 +256,7 @@ void gatherPasses(const BucketTree& tree, const Polytrope& eos, const cluster::A
           for (std::size_t l = 0; l < kI && c * kI + l < n; ++l) {
             const std::size_t s = c * kI + l;
             const double ih = arrays.ih[s];
-            const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
+            const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = σ g(v)/h⁵
             gx[s] = g[l][0] * scale;
             gy[s] = g[l][1] * scale;
             gz[s] = g[l][2] * scale;
@@ -279,8 +279,9 @@ std::size_t partsFor(std::size_t padded) { return padded <= (std::size_t{1} << 1
 void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster::Arrays& arrays,
                      const PairLists& lists, std::vector<double>& a, std::vector<double>& rho,
                      std::vector<std::uint32_t>& count, std::vector<double>& gx, std::vector<double>& gy,
-                     std::vector<double>& gz, const WorkControl& control) {
-  const cluster::Kernels& k = cluster::kernels();
+                     std::vector<double>& gz, const WorkControl& control, KernelKind kernel) {
+  const cluster::Kernels& k = cluster::kernels(static_cast<int>(kernel));
+  const KernelConstants kc = kernelConstants(kernel);
   const std::size_t n = tree.size(), np = tree.padded(), nc = tree.iClusters(), chunks = lists.chunks();
   const std::size_t kParts = partsFor(np);
   std::vector<std::size_t> cut(kParts + 1, chunks);
@@ -301,7 +302,7 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
   }
   std::vector<double> acc(kParts * 3 * np);
   auto part = [&](std::size_t p, std::size_t field) { return acc.data() + (p * 3 + field) * np; };
-  const double invPi = std::numbers::inv_pi;
+  const double invPi = kc.norm;  // σ: 1/π for eq. (2)
   const double ih = arrays.ih[0];
   const auto parts = static_cast<std::ptrdiff_t>(kParts);
   CancelPoll density(control, "density", kParts), force(control, "force", kParts);
@@ -328,7 +329,7 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
     }
 #pragma omp for schedule(static)
     for (std::size_t s = 0; s < n; ++s) {
-      double r = arrays.m[s], cnt = 0.0;  // the self term, f(0) = 1
+      double r = kc.f0 == 1.0 ? arrays.m[s] : arrays.m[s] * kc.f0, cnt = 0.0;  // the self term m f(0)
       for (std::size_t p = 0; p < kParts; ++p) {
         r += part(p, 0)[s];
         cnt += part(p, 1)[s];
@@ -365,7 +366,7 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
         }
       });
     }
-    const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = g(v)/(π h⁵)
+    const double scale = invPi * ih * ih * ih * ih * ih;  // ∂W/∂r / r = σ g(v)/h⁵
 #pragma omp for schedule(static)
     for (std::size_t s = 0; s < n; ++s) {
       double sx = 0.0, sy = 0.0, sz = 0.0;
@@ -385,13 +386,14 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
 }  // namespace
 
 WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted,
-                             const WorkControl& control) {
+                             const WorkControl& control, KernelKind kernel) {
   const std::size_t n = tree.size(), np = tree.padded();
+  const double zeta = kernelConstants(kernel).support;
   std::vector<double> ih(np, 0.0), s2(np, 0.0), a(np, 0.0), rho(n), gx(n), gy(n), gz(n);
   std::vector<std::uint32_t> count(n);
   for (std::size_t s = 0; s < n; ++s) {
     ih[s] = 1.0 / hSorted[s];
-    s2[s] = (2.0 * hSorted[s]) * (2.0 * hSorted[s]);
+    s2[s] = (zeta * hSorted[s]) * (zeta * hSorted[s]);
   }
   const bool uniform = std::all_of(hSorted.begin(), hSorted.begin() + static_cast<std::ptrdiff_t>(n),
                                    [&](double v) { return v == hSorted[0]; });
@@ -401,30 +403,31 @@ WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const
   }
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
                                a.data(),        ih.data(),       s2.data()};
-  // Each i-cluster's reach: twice its largest h.
+  // Each i-cluster's reach: the support of its largest h.
   const PairLists lists = buildPairLists(
       tree, arrays,
       [&](std::size_t c) {
         double h = 0.0;
         for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) h = std::max(h, hSorted[s]);
-        return 2.0 * h;
+        return zeta * h;
       },
       uniform, control);
   if (uniform)
-    symmetricPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control);
+    symmetricPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control, kernel);
   else
-    gatherPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control);
+    gatherPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control, kernel);
   return fromCurveOrder(tree, hSorted, rho, count, gx, gy, gz);
 }
 
 }  // namespace engine
 
-WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h, const WorkControl& control) {
+WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h, const WorkControl& control,
+                      KernelKind kernel) {
   const std::size_t n = tree.size();
   if (h.size() != n) throw std::invalid_argument("wholeField: one h per particle is needed");
   std::vector<double> hs(n);
   for (std::size_t s = 0; s < n; ++s) hs[s] = h[tree.order()[s]];
-  WholeField out = engine::fieldInCurveOrder(tree, eos, hs, control);
+  WholeField out = engine::fieldInCurveOrder(tree, eos, hs, control, kernel);
   out.h = std::move(h);  // the caller's values, bit for bit
   return out;
 }

@@ -106,6 +106,6 @@ std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sor
 
 // The engine's field from h in curve order (padded); the result in original order.
 WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted,
-                             const WorkControl& control = {});
+                             const WorkControl& control = {}, KernelKind kernel = KernelKind::M4);
 
 }  // namespace sphx::engine

@@ -50,7 +50,7 @@ double sampleSize(const BucketTree& tree) {
 // little above the previous particle's (count+1)-th d²; widened until count + 2 values, itself
 // included, lie below it) and selects its (count+1)-th. That is the true (count+1)-th nearest when it
 // lies inside R: nothing outside the candidates is nearer than R. Otherwise R grows.
-std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkControl& control) {
+std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkControl& control, double support) {
   const std::size_t n = tree.size();
   if (count == 0 || n < 2 || count >= n - 1)
     throw std::invalid_argument("the neighbour count (" + std::to_string(count) + ") must be between 1 and N - 2");
@@ -138,7 +138,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkCo
                 if (outer2 < reach2 || everything) {  // everything: no nearer particle exists anywhere
                   // Below position count+1 all values are smaller: the count-th other is their largest.
                   const double inner2 = *std::max_element(kept.begin(), mid);
-                  const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2));
+                  const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2), support);
                   hSorted[i] = h;
                   guess2 = outer2;
                   clusterMax2 = std::max(clusterMax2, outer2);
@@ -170,18 +170,19 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkCo
 // i-cluster step in lockstep over one list of the j-clusters within 1.1 times their largest starting
 // 2h (pruned to those within it of some particle); a particle whose 2h outgrows that list finishes on
 // its own, over every particle within a reach grown until the root lies inside it.
-std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& control) {
+std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& control, KernelKind kernel) {
   const std::size_t n = tree.size(), np = tree.padded(), nc = tree.iClusters(), allLanes = tree.padded();
-  checkEtaRule(eta, n);
+  checkEtaRule(eta, n, kernel);
+  const KernelConstants kc = kernelConstants(kernel);
+  const double z = kc.support;  // 2 for eq. (2): the support is zh
   for (std::size_t s = 0; s < n; ++s)
-    if (!(std::numbers::pi * tree.m()[s] * eta * eta * eta < tree.totalMass()))
-      throw std::invalid_argument("the eta rule has no h for particle " + std::to_string(tree.order()[s]) +
-                                  ": pi m eta^3 is not below the total mass");
-  const std::vector<double> start = knnH(tree, etaNeighbourCount(eta, n), control);
-  const cluster::Kernels& k = cluster::kernels();
+    if (!(kc.invNorm * tree.m()[s] * eta * eta * eta < kc.f0 * tree.totalMass()))  // S(h → ∞) = f(0) M
+      throw std::invalid_argument(etaTooMassiveMessage(static_cast<long long>(tree.order()[s]), kernel));
+  const std::vector<double> start = knnH(tree, etaNeighbourCount(eta, n, kernel), control, z);
+  const cluster::Kernels& k = cluster::kernels(static_cast<int>(kernel));
   std::vector<double> ih(np, 0.0), s2(np, 0.0), reachOf(nc, 0.0);
   for (std::size_t c = 0; c < nc; ++c) {
-    for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) reachOf[c] = std::max(reachOf[c], 2.2 * start[s]);
+    for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) reachOf[c] = std::max(reachOf[c], 1.1 * z * start[s]);
     for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) s2[s] = reachOf[c] * reachOf[c];  // for the prune
   }
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
@@ -202,7 +203,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
         EtaNewton lane[kI];
         bool active[kI] = {};
         for (std::size_t s = lo; s < hi; ++s) {
-          lane[s - lo] = EtaNewton{std::numbers::pi * tree.m()[s] * eta * eta * eta, start[s]};
+          lane[s - lo] = EtaNewton{kc.invNorm * tree.m()[s] * eta * eta * eta, start[s]};
           active[s - lo] = true;
         }
         for (;;) {
@@ -210,10 +211,10 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
           for (std::size_t s = lo; s < hi; ++s) {
             EtaNewton& e = lane[s - lo];
             // Within the list while 2h stays inside its reach (the list holds every particle that near).
-            active[s - lo] = !e.done && 2.0 * e.h < reachOf[c];
+            active[s - lo] = !e.done && z * e.h < reachOf[c];
             any = any || active[s - lo];
             ih[s] = active[s - lo] ? 1.0 / e.h : 0.0;
-            s2[s] = active[s - lo] ? (2.0 * e.h) * (2.0 * e.h) : 0.0;
+            s2[s] = active[s - lo] ? (z * e.h) * (z * e.h) : 0.0;
           }
           if (!any) break;
           double S[kI], D[kI];
@@ -233,9 +234,9 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
               for (std::uint32_t j = ranges[t]; j < ranges[t + 1]; ++j) wide.push_back(j);
             const bool everything = wide.size() * kJ == allLanes;
             const double limit = everything ? std::numeric_limits<double>::infinity() : reach;
-            while (!e.done && 2.0 * e.h < limit) {
+            while (!e.done && z * e.h < limit) {
               double S = 0.0, D = 0.0;
-              k.kernelSums(arrays, tree.x()[s], tree.y()[s], tree.z()[s], 1.0 / e.h, (2.0 * e.h) * (2.0 * e.h),
+              k.kernelSums(arrays, tree.x()[s], tree.y()[s], tree.z()[s], 1.0 / e.h, (z * e.h) * (z * e.h),
                            wide.data(), wide.size(), S, D);
               e.step(S, D);
             }
@@ -253,21 +254,24 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
 
 }  // namespace
 
-std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count, const WorkControl& control) {
-  return engine::toOriginalOrder(tree, knnH(tree, count, control));
+std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count, const WorkControl& control,
+                                    KernelKind kernel) {
+  return engine::toOriginalOrder(tree, knnH(tree, count, control, kernelConstants(kernel).support));
 }
 
-std::vector<double> etaRuleH(const BucketTree& tree, double eta, const WorkControl& control) {
-  return engine::toOriginalOrder(tree, etaH(tree, eta, control));
+std::vector<double> etaRuleH(const BucketTree& tree, double eta, const WorkControl& control, KernelKind kernel) {
+  return engine::toOriginalOrder(tree, etaH(tree, eta, control, kernel));
 }
 
 WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count,
-                                 const WorkControl& control) {
-  return engine::fieldInCurveOrder(tree, eos, knnH(tree, count, control), control);
+                                 const WorkControl& control, KernelKind kernel) {
+  return engine::fieldInCurveOrder(tree, eos, knnH(tree, count, control, kernelConstants(kernel).support), control,
+                                   kernel);
 }
 
-WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta, const WorkControl& control) {
-  return engine::fieldInCurveOrder(tree, eos, etaH(tree, eta, control), control);
+WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta, const WorkControl& control,
+                         KernelKind kernel) {
+  return engine::fieldInCurveOrder(tree, eos, etaH(tree, eta, control, kernel), control, kernel);
 }
 
 }  // namespace sphx

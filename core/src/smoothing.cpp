@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -17,13 +18,29 @@ namespace {
 constexpr std::size_t kDirectNearest = 128;
 }  // namespace
 
-void checkEtaRule(double eta, std::size_t n) {
-  if (!std::isfinite(eta) || !(std::numbers::pi * eta * eta * eta > 1.0))
-    throw std::invalid_argument("eta must be a finite number above pi^(-1/3) = 0.683, got " + std::to_string(eta));
+void checkEtaRule(double eta, std::size_t n, KernelKind kernel) {
+  const KernelConstants c = kernelConstants(kernel);
+  if (!std::isfinite(eta) || !(c.invNorm * eta * eta * eta > c.f0)) {
+    char lowest[32];
+    std::snprintf(lowest, sizeof lowest, "%.3f", std::cbrt(c.f0 / c.invNorm));
+    throw std::invalid_argument("eta must be a finite number above " +
+                                std::string(kernel == KernelKind::M4 ? "pi^(-1/3) = " : "(sigma f(0))^(1/3) = ") +
+                                lowest + (kernel == KernelKind::M4 ? "" : " for the kernel " + kernelName(kernel)) +
+                                ", got " + std::to_string(eta));
+  }
   if (n < 3) throw std::invalid_argument("the eta rule needs at least 3 particles");
 }
 
-void addEtaTerm(double r, double m, double h, double& S, double& D) {
+void addEtaTerm(double r, double m, double h, double& S, double& D, KernelKind kernel) {
+  if (kernel != KernelKind::M4) {
+    withKernel(kernel, [&]<class K>(K) {
+      if (!(r < K::kSupport * h)) return;
+      const double v = r / h;
+      S += m * K::template f<double>(v);
+      D += m * v * K::template fPrime<double>(v);
+    });
+    return;
+  }
   if (!(r < 2.0 * h)) return;
   const double pih3 = std::numbers::pi * h * h * h;
   const KernelValue kv = CubicSpline::evaluate(r, h);
@@ -36,14 +53,22 @@ std::string noEtaRootMessage(long long particle) {
          ": the mass coincident with it (itself included) outweighs pi m eta^3 at every h";
 }
 
-std::size_t etaNeighbourCount(double eta, std::size_t n) {
-  const double c = 4.0 * std::numbers::pi / 3.0 * 8.0 * eta * eta * eta;
+std::string etaTooMassiveMessage(long long particle, KernelKind kernel) {
+  return "the eta rule has no h for particle " + std::to_string(particle) +
+         (kernel == KernelKind::M4 ? std::string(": pi m eta^3 is not below the total mass")
+                                   : ": m eta^3/sigma is not below f(0) times the total mass (kernel " +
+                                         kernelName(kernel) + ")");
+}
+
+std::size_t etaNeighbourCount(double eta, std::size_t n, KernelKind kernel) {
+  const double z = kernelConstants(kernel).support;
+  const double c = 4.0 * std::numbers::pi / 3.0 * (z * z * z) * eta * eta * eta;
   return static_cast<std::size_t>(std::clamp(std::round(c), 1.0, static_cast<double>(n - 2)));
 }
 
-void checkSmoothingRule(const SmoothingRule& rule, std::size_t n) {
+void checkSmoothingRule(const SmoothingRule& rule, std::size_t n, KernelKind kernel) {
   if (const auto* e = std::get_if<EtaRule>(&rule)) {
-    checkEtaRule(e->eta, n);
+    checkEtaRule(e->eta, n, kernel);
     return;
   }
   if (const auto* u = std::get_if<UniformH>(&rule)) {
@@ -61,11 +86,14 @@ void checkSmoothingRule(const SmoothingRule& rule, std::size_t n) {
 namespace {
 
 // The η rule at the listed particles through the k-d tree: from the h of etaNeighbourCount neighbours,
-// solveEtaRule over the particles within a reach of 2.5 h, grown while the root lies beyond it.
+// solveEtaRule over the particles within a reach of 1.25 ζh (2.5 h for M4), grown while the root lies
+// beyond it.
 std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Eigen::VectorXd& m,
-                               const IdList& which) {
-  std::vector<double> h = smoothingLengths(index, FixedNeighbours{etaNeighbourCount(eta, index.size())}, which);
-  const double total = m.sum();
+                               const IdList& which, KernelKind kernel) {
+  const KernelConstants kc = kernelConstants(kernel);
+  std::vector<double> h = smoothingLengths(index, FixedNeighbours{etaNeighbourCount(eta, index.size(), kernel)},
+                                           which, nullptr, kernel);
+  const double total = m.sum() * kc.f0;  // S(h → ∞) = f(0) M
   const PositionsView pts = index.points();
   std::atomic<long long> impossible{-1}, coincident{-1};
   LoopErrors errors;
@@ -76,19 +104,19 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
     for (std::size_t k = 0; k < which.size(); ++k) {
       if (errors.failed()) continue;
       errors.capture([&] {
-        const double target = std::numbers::pi * m[which[k]] * eta * eta * eta;
-        if (!(target < total)) {  // S(h → ∞) = M
+        const double target = kc.invNorm * m[which[k]] * eta * eta * eta;
+        if (!(target < total)) {
           impossible.store(static_cast<long long>(which[k]));
           return;
         }
         const Vec3 centre = pts.col(which[k]);
-        for (double reach = 2.5 * h[k];; reach *= 1.6) {
+        for (double reach = 1.25 * kc.support * h[k];; reach *= 1.6) {
           index.withinRadius(centre, reach, nb);
           const bool everything = nb.size() == index.size();
           const double root = solveEtaRule(target, h[k], [&](double hh, double& S, double& D) {
-            if (!everything && !(2.0 * hh < reach)) return false;
+            if (!everything && !(kc.support * hh < reach)) return false;
             S = D = 0.0;
-            for (const Neighbour& n : nb) addEtaTerm(std::sqrt(n.dist2), m[n.index], hh, S, D);
+            for (const Neighbour& n : nb) addEtaTerm(std::sqrt(n.dist2), m[n.index], hh, S, D, kernel);
             return true;
           });
           if (std::isnan(root)) {
@@ -105,8 +133,7 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
   }
   errors.rethrow();
   if (impossible.load() >= 0)
-    throw std::invalid_argument("the eta rule has no h for particle " + std::to_string(impossible.load()) +
-                                ": pi m eta^3 is not below the total mass");
+    throw std::invalid_argument(etaTooMassiveMessage(impossible.load(), kernel));
   if (coincident.load() >= 0) throw std::invalid_argument(noEtaRootMessage(coincident.load()));
   return h;
 }
@@ -114,8 +141,8 @@ std::vector<double> etaLengths(const NeighbourIndex& index, double eta, const Ei
 }  // namespace
 
 std::vector<double> smoothingLengths(const NeighbourIndex& index, const SmoothingRule& rule,
-                                     const IdList& which, const Eigen::VectorXd* masses) {
-  checkSmoothingRule(rule, index.size());
+                                     const IdList& which, const Eigen::VectorXd* masses, KernelKind kernel) {
+  checkSmoothingRule(rule, index.size(), kernel);
   std::vector<double> h(which.size());
   if (const auto* u = std::get_if<UniformH>(&rule)) {
     std::fill(h.begin(), h.end(), u->h);
@@ -123,7 +150,7 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
   }
   if (const auto* e = std::get_if<EtaRule>(&rule)) {
     if (masses == nullptr) throw std::invalid_argument("the eta rule needs the particles' masses");
-    return etaLengths(index, e->eta, *masses, which);
+    return etaLengths(index, e->eta, *masses, which, kernel);
   }
   const std::size_t count = std::get<FixedNeighbours>(rule).count;
   const PositionsView pts = index.points();
@@ -162,7 +189,7 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
         // Sorted distances include the particle itself at 0, so entry `count` is the count-th other.
         const double inner = std::sqrt(d2[count]);
         const double outer = std::sqrt(d2[count + 1]);
-        h[k] = hForNeighbourCount(inner, outer);
+        h[k] = hForNeighbourCount(inner, outer, kernelConstants(kernel).support);
         if (!(h[k] > 0.0)) degenerate.store(static_cast<long long>(which[k]));
       });
     }

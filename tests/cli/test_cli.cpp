@@ -90,6 +90,39 @@ TEST_F(Cli, FieldTakesTheEtaRule) {
   }
 }
 
+// --kernel: each kernel's numbers are the library's, the fixed count is counted inside the kernel's own
+// support (2.5h for m5), and an unknown name exits 2 listing the kernels.
+TEST_F(Cli, FieldTakesEveryKernel) {
+  ASSERT_EQ(sphx("sample --N 300 --rc 0.25 --seed 5 --out " + file("p.csv").string()).code, 0);
+  const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(0.25), 300, 5), 1.0);
+  for (const KernelKind k : kKernelKinds) {
+    const CliRun r = sphx("field --particles " + file("p.csv").string() + " --rc 0.25 --gamma 5/3 --neighbours 20 " +
+                          "--kernel " + kernelName(k) + " --out " + file("f.csv").string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto lines = split(slurp(file("f.csv")), '\n');
+    ASSERT_EQ(lines.size(), 301U);
+    const auto header = split(lines[0], ',');
+    const auto column = [&header](const char* name) {
+      return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+    };
+    const FieldEstimate f = sphPressureField(ps, Polytrope{5.0 / 3.0}, FixedNeighbours{20}, allParticles(300), k);
+    for (std::size_t i = 0; i < 300; i += 37) {
+      const auto row = split(lines[i + 1], ',');
+      EXPECT_EQ(std::stoul(row[column("n_ngb")]), 20U) << kernelName(k);
+      EXPECT_EQ(std::stod(row[column("h")]), f.h[i]) << kernelName(k);
+      EXPECT_EQ(std::stod(row[column("rho")]), f.rho[i]) << kernelName(k);
+      EXPECT_EQ(std::stod(row[column("gy")]), f.field(1, static_cast<Eigen::Index>(i))) << kernelName(k);
+    }
+  }
+  const CliRun bad = sphx("field --particles " + file("p.csv").string() +
+                          " --rc 0.25 --gamma 5/3 --h 0.1 --kernel gaussian --out " + file("g.csv").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("unknown kernel 'gaussian'; the kernels are m4, m5, m6, wendland-c2, wendland-c4, wendland-c6"),
+            std::string::npos)
+      << bad.err;
+  EXPECT_FALSE(fs::exists(file("g.csv")));
+}
+
 TEST_F(Cli, FieldWithoutProbesCoversEveryParticleAndFlagsTheUndefined) {
   write("p.csv", "x,y,z,label\n0,0,0,centre\n0.1,0,0,a\n5,5,5,far\n");
   const CliRun r = sphx("field --particles " + file("p.csv").string() + " --rc 0.25 --gamma 1.4 --h 0.2 --out " +

@@ -20,9 +20,9 @@ ParticleSet plummerSet(std::size_t n, std::uint64_t seed) {
 // ρ, N_n and the field, column by column; the field's tolerance is relative to Σ|terms|, the size of
 // what cancels in the sum (the tree visits neighbours in another order than the oracle).
 void expectMatchesOracle(const ParticleSet& ps, const FieldEstimate& f, const std::vector<double>& h,
-                         double gamma) {
-  const oracle::Field o = oracle::pressureField(ps.positions(), ps.masses(), h, gamma);
-  const std::vector<double> rho = oracle::density(ps.positions(), ps.masses(), h);
+                         double gamma, KernelKind kernel = KernelKind::M4) {
+  const oracle::Field o = oracle::pressureField(ps.positions(), ps.masses(), h, gamma, kernel);
+  const std::vector<double> rho = oracle::density(ps.positions(), ps.masses(), h, kernel);
   for (std::size_t k = 0; k < f.ids.size(); ++k) {
     const ParticleId i = f.ids[k];
     EXPECT_NEAR(f.h[k], h[i], 1e-15 * h[i]);
@@ -115,13 +115,13 @@ TEST(Estimators, UniformHThreadsGiveIdenticalBits) {
 // bisection on every particle at once (Σ_j m_j W(r_ij, h) h³ never decreases in h) over the O(N²)
 // oracle density, 200 halvings; then ρ and the field at those h against the oracle. Both the
 // whole-field engine and the probe path (k-d tree) are held to it, at unequal masses too.
-std::vector<double> bruteEtaH(const ParticleSet& ps, double eta) {
+std::vector<double> bruteEtaH(const ParticleSet& ps, double eta, KernelKind kernel = KernelKind::M4) {
   const std::size_t n = ps.size();
   std::vector<double> lo(n, 0.0), hi(n, 100.0);
   for (int it = 0; it < 200; ++it) {
     std::vector<double> mid(n);
     for (std::size_t i = 0; i < n; ++i) mid[i] = 0.5 * (lo[i] + hi[i]);
-    const std::vector<double> rho = oracle::density(ps.positions(), ps.masses(), mid);
+    const std::vector<double> rho = oracle::density(ps.positions(), ps.masses(), mid, kernel);
     for (std::size_t i = 0; i < n; ++i) {
       const double m = ps.masses()[static_cast<Eigen::Index>(i)];
       (rho[i] * mid[i] * mid[i] * mid[i] < m * eta * eta * eta ? lo[i] : hi[i]) = mid[i];
@@ -249,6 +249,71 @@ TEST(Estimators, RejectBadInput) {
   bad(0, 1) = std::nan("");
   EXPECT_THROW(ParticleSet::equalMass(bad), std::invalid_argument);
   EXPECT_THROW(ParticleSet::equalMass(Positions(3, 0)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sphx
+
+namespace sphx {
+namespace {
+
+// Every kernel (issue 14) on every path against the O(N²) oracle, which writes each kernel again from
+// its definition: the engine's symmetric form (uniform h), its gather form (the fixed count, whose h puts
+// the count within the kernel's own support ζh), the η rule (the brute-force bisection over the oracle's
+// density), and the k-d tree path (a subset of probes). Unequal masses, so no mass folds away.
+class EveryKernel : public ::testing::TestWithParam<KernelKind> {};
+
+TEST_P(EveryKernel, EstimatorsMatchTheOracleOnEveryPath) {
+  const KernelKind kernel = GetParam();
+  Positions x = samplePlummer(PlummerModel(kRc), 500, 41);
+  Eigen::VectorXd m(x.cols());
+  for (Eigen::Index i = 0; i < m.size(); ++i) m[i] = (1.0 + 0.4 * std::cos(1.3 * static_cast<double>(i))) / 500.0;
+  const ParticleSet ps(x, m);
+  const IdList all = allParticles(ps.size()), some = {0, 7, 123, 499, 250};
+  const double gamma = 5.0 / 3.0;
+  for (const double h : {0.03, 0.12, 0.6}) {
+    SCOPED_TRACE("uniform h = " + std::to_string(h) + ", kernel " + kernelName(kernel));
+    const std::vector<double> hs(ps.size(), h);
+    expectMatchesOracle(ps, sphPressureField(ps, Polytrope{gamma}, UniformH{h}, all, kernel), hs, gamma, kernel);
+    expectMatchesOracle(ps, sphPressureField(ps, Polytrope{gamma}, UniformH{h}, some, kernel), hs, gamma, kernel);
+  }
+  for (const std::size_t count : {10UL, 64UL}) {
+    SCOPED_TRACE("count " + std::to_string(count) + ", kernel " + kernelName(kernel));
+    const std::vector<double> h = oracle::fixedNeighbourH(ps.positions(), count, kernel);
+    const FieldEstimate f = sphPressureField(ps, Polytrope{gamma}, FixedNeighbours{count}, all, kernel);
+    expectMatchesOracle(ps, f, h, gamma, kernel);
+    for (const std::uint32_t nn : f.neighbours) EXPECT_EQ(nn, count);
+    expectMatchesOracle(ps, sphPressureField(ps, Polytrope{gamma}, FixedNeighbours{count}, some, kernel), h, gamma,
+                        kernel);
+  }
+  {
+    SCOPED_TRACE("eta rule, kernel " + kernelName(kernel));
+    const double eta = 1.2;
+    const std::vector<double> h = bruteEtaH(ps, eta, kernel);
+    const FieldEstimate f = sphPressureField(ps, Polytrope{gamma}, EtaRule{eta}, all, kernel);
+    for (std::size_t i = 0; i < ps.size(); ++i) ASSERT_NEAR(f.h[i], h[i], 1e-12 * h[i]) << "particle " << i;
+    expectMatchesOracle(ps, f, f.h, gamma, kernel);
+    const FieldEstimate sub = sphPressureField(ps, Polytrope{gamma}, EtaRule{eta}, some, kernel);
+    for (std::size_t k = 0; k < some.size(); ++k) EXPECT_NEAR(sub.h[k], h[some[k]], 1e-12 * h[some[k]]);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Estimators, EveryKernel, ::testing::ValuesIn(kKernelKinds),
+                         [](const ::testing::TestParamInfo<KernelKind>& i) {
+                           std::string n = kernelName(i.param);
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+// The η rule's lower limit follows the kernel: (σ f(0))^(1/3) (0.683 for M4, 0.611 for M5).
+TEST(Estimators, EtaRuleLimitDependsOnTheKernel) {
+  const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(kRc), 100, 3), 1.0);
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{0.65}, allParticles(100), KernelKind::M4),
+               std::invalid_argument);
+  EXPECT_NO_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{0.65}, allParticles(100), KernelKind::M5));
+  EXPECT_THROW(sphPressureField(ps, Polytrope{5.0 / 3.0}, EtaRule{0.6}, allParticles(100), KernelKind::M5),
+               std::invalid_argument);
 }
 
 }  // namespace

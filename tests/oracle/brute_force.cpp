@@ -24,6 +24,54 @@ double kernelDwdr(double r, double h) {
 }
 
 namespace {
+
+struct Spline {  // Σ c_k max(0, b_k − v)ⁿ
+  int n;
+  std::vector<std::pair<double, double>> terms;  // (c_k, b_k)
+  double sigma;
+};
+Spline splineOf(KernelKind k) {
+  const double pi = std::numbers::pi;
+  if (k == KernelKind::M5) return {4, {{1.0, 2.5}, {-5.0, 1.5}, {10.0, 0.5}}, 1.0 / (20.0 * pi)};
+  return {5, {{1.0, 3.0}, {-6.0, 2.0}, {15.0, 1.0}}, 1.0 / (120.0 * pi)};
+}
+struct Wendland {  // σ (1 − v/2)ⁿ Σ p_k v^k
+  int n;
+  std::vector<double> p;
+  double sigma;
+};
+Wendland wendlandOf(KernelKind k) {
+  const double pi = std::numbers::pi;
+  if (k == KernelKind::WendlandC2) return {4, {1.0, 2.0}, 21.0 / (16.0 * pi)};
+  if (k == KernelKind::WendlandC4) return {6, {1.0, 3.0, 35.0 / 12.0}, 495.0 / (256.0 * pi)};
+  return {8, {1.0, 4.0, 25.0 / 4.0, 4.0}, 1365.0 / (512.0 * pi)};
+}
+bool isSpline(KernelKind k) { return k == KernelKind::M5 || k == KernelKind::M6; }
+
+// {f(v), f'(v)} of the shape, σ left out.
+std::pair<double, double> shapeOf(KernelKind k, double v) {
+  if (isSpline(k)) {
+    const Spline s = splineOf(k);
+    double f = 0.0, fp = 0.0;
+    for (const auto& [c, b] : s.terms)
+      if (v < b) {
+        f += c * std::pow(b - v, s.n);
+        fp -= c * s.n * std::pow(b - v, s.n - 1);
+      }
+    return {f, fp};
+  }
+  const Wendland w = wendlandOf(k);
+  if (!(v < 2.0)) return {0.0, 0.0};
+  double poly = 0.0, dpoly = 0.0;
+  for (std::size_t i = 0; i < w.p.size(); ++i) {
+    poly += w.p[i] * std::pow(v, static_cast<double>(i));
+    if (i > 0) dpoly += static_cast<double>(i) * w.p[i] * std::pow(v, static_cast<double>(i) - 1.0);
+  }
+  const double t = 1.0 - 0.5 * v;
+  return {std::pow(t, w.n) * poly, std::pow(t, w.n) * dpoly - 0.5 * w.n * std::pow(t, w.n - 1) * poly};
+}
+double sigmaOf(KernelKind k) { return isSpline(k) ? splineOf(k).sigma : wendlandOf(k).sigma; }
+
 // The same squared distance as a kd-tree computes: (Δx)² + (Δy)² + (Δz)², in that order.
 double dist2(const Positions& x, Eigen::Index i, Eigen::Index j) {
   const double dx = x(0, i) - x(0, j);
@@ -31,37 +79,57 @@ double dist2(const Positions& x, Eigen::Index i, Eigen::Index j) {
   const double dz = x(2, i) - x(2, j);
   return dx * dx + dy * dy + dz * dz;
 }
-bool inside(double d2, double h) { return d2 < (2.0 * h) * (2.0 * h); }
+bool inside(double d2, double h, double zeta = 2.0) { return d2 < (zeta * h) * (zeta * h); }
 }  // namespace
 
-std::vector<double> fixedNeighbourH(const Positions& x, std::size_t count) {
+double supportOf(KernelKind k) {
+  if (k == KernelKind::M5) return 2.5;
+  if (k == KernelKind::M6) return 3.0;
+  return 2.0;
+}
+
+double kernelW(KernelKind k, double r, double h) {
+  if (k == KernelKind::M4) return kernelW(r, h);
+  return sigmaOf(k) / std::pow(h, 3) * shapeOf(k, r / h).first;
+}
+
+double kernelDwdr(KernelKind k, double r, double h) {
+  if (k == KernelKind::M4) return kernelDwdr(r, h);
+  return sigmaOf(k) / std::pow(h, 4) * shapeOf(k, r / h).second;
+}
+
+std::vector<double> fixedNeighbourH(const Positions& x, std::size_t count, KernelKind k) {
   const Eigen::Index n = x.cols();
   std::vector<double> h(static_cast<std::size_t>(n));
   std::vector<double> d(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < n; ++j) d[static_cast<std::size_t>(j)] = std::sqrt(dist2(x, i, j));
     std::sort(d.begin(), d.end());  // d[0] = 0 is the particle itself
-    h[static_cast<std::size_t>(i)] = 0.25 * (d[count] + d[count + 1]);
+    h[static_cast<std::size_t>(i)] = 0.5 * (d[count] + d[count + 1]) / supportOf(k);
   }
   return h;
 }
 
-std::vector<double> density(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h) {
+std::vector<double> density(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h,
+                            KernelKind k) {
+  const double zeta = supportOf(k);
   const Eigen::Index n = x.cols();
   std::vector<double> rho(static_cast<std::size_t>(n), 0.0);
   for (Eigen::Index i = 0; i < n; ++i) {
     const double hi = h[static_cast<std::size_t>(i)];
     for (Eigen::Index j = 0; j < n; ++j) {
       const double d2 = dist2(x, i, j);
-      if (inside(d2, hi)) rho[static_cast<std::size_t>(i)] += m[j] * kernelW(std::sqrt(d2), hi);
+      if (inside(d2, hi, zeta)) rho[static_cast<std::size_t>(i)] += m[j] * kernelW(k, std::sqrt(d2), hi);
     }
   }
   return rho;
 }
 
-Field pressureField(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h, double gamma) {
+Field pressureField(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h, double gamma,
+                    KernelKind k) {
   const Eigen::Index n = x.cols();
-  const std::vector<double> rho = density(x, m, h);
+  const double zeta = supportOf(k);
+  const std::vector<double> rho = density(x, m, h, k);
   Field f{Positions::Zero(3, n), std::vector<double>(static_cast<std::size_t>(n), 0.0),
           std::vector<unsigned>(static_cast<std::size_t>(n), 0)};
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -70,13 +138,13 @@ Field pressureField(const Positions& x, const Eigen::VectorXd& m, const std::vec
     for (Eigen::Index j = 0; j < n; ++j) {
       if (j == i) continue;
       const double d2 = dist2(x, i, j);
-      if (!inside(d2, h[si])) continue;
+      if (!inside(d2, h[si], zeta)) continue;
       ++f.neighbours[si];
       const double r = std::sqrt(d2);
       if (r == 0.0) continue;
       const auto sj = static_cast<std::size_t>(j);
       const double pj = std::pow(rho[sj], gamma) / std::pow(rho[sj], 2);
-      const Vec3 term = m[j] * (pi + pj) * kernelDwdr(r, h[si]) * (x.col(i) - x.col(j)) / r;
+      const Vec3 term = m[j] * (pi + pj) * kernelDwdr(k, r, h[si]) * (x.col(i) - x.col(j)) / r;
       f.value.col(i) += term;
       f.scale[si] += term.norm();
     }

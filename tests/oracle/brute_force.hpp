@@ -3,6 +3,7 @@
 // again from the paper, no tree, no shared code with the estimators beyond the data types.
 #include <vector>
 
+#include "sphx/kernel.hpp"
 #include "sphx/types.hpp"
 
 namespace sphx::oracle {
@@ -11,12 +12,21 @@ namespace sphx::oracle {
 double kernelW(double r, double h);
 double kernelDwdr(double r, double h);
 
+// Every kernel of issue 14, written again from its definition and sharing nothing with kernel.hpp but
+// the enum: the B-splines as truncated-power sums Σ c_k max(0, b_k − v)ⁿ (Price 2012, eqs. 6–8) and
+// their derivatives term by term; the Wendland kernels as (1 − v/2)ⁿ P(v) with the product rule; σ from
+// the literature (M5 1/(20π), M6 1/(120π), C2 21/(16π), C4 495/(256π), C6 1365/(512π)).
+double supportOf(KernelKind k);  // ζ: the support is ζh
+double kernelW(KernelKind k, double r, double h);
+double kernelDwdr(KernelKind k, double r, double h);
+
 // Per-particle h for `count` neighbours: 2h midway between the count-th and (count+1)-th nearest
 // other particle, from a full sort of all N distances.
-std::vector<double> fixedNeighbourH(const Positions& x, std::size_t count);
+std::vector<double> fixedNeighbourH(const Positions& x, std::size_t count, KernelKind k = KernelKind::M4);
 
 // eq. (4) for every particle with its own h.
-std::vector<double> density(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h);
+std::vector<double> density(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h,
+                            KernelKind k = KernelKind::M4);
 
 struct Field {
   Positions value;           // eq. (3) at every particle
@@ -24,7 +34,8 @@ struct Field {
   std::vector<unsigned> neighbours;
 };
 // eq. (3), gather form, P = K ρ^γ with K = 1.
-Field pressureField(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h, double gamma);
+Field pressureField(const Positions& x, const Eigen::VectorXd& m, const std::vector<double>& h, double gamma,
+                    KernelKind k = KernelKind::M4);
 
 // eq. (14) at the points `at`, for a Plummer sphere of radius rc and mass M (untruncated), K = 1.
 Positions monteCarlo(const Positions& x, const Eigen::VectorXd& m, double h, double gamma, double rc,

@@ -55,7 +55,7 @@ std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which
 struct FieldEstimate {
   IdList ids;                            // the probes, in the order asked
   std::vector<double> h;                 // each probe's kernel size
-  std::vector<std::uint32_t> neighbours;  // N_n: other particles with r_ij < 2h
+  std::vector<std::uint32_t> neighbours;  // N_n: other particles with r_ij < ζh (2h for M4)
   std::vector<double> rho;               // SPH density of the probe, eq. (4)
   Positions field;                       // SPH ∇P/ρ, one column per probe, eq. (3)
   // Σ N_n over every kernel size the estimate used (h_mod and h_dir for the double kernel): the pair
@@ -67,11 +67,18 @@ struct FieldEstimate {
 //   (∇P/ρ)_i = Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇_i W(r_i − r_j, h_i),
 // where every ρ is the SPH density of eq. (4) with that particle's own h. Only the probes and their
 // neighbours get a density; nothing else is computed. With every particle as a probe (0 … N−1 in order)
-// it runs the whole-field engine instead. Throws std::invalid_argument for ids ≥ N or a
+// it runs the whole-field engine instead (for every kernel). N_n counts the others within the kernel's
+// support ζh (2h for M4). Throws std::invalid_argument for ids ≥ N or a
 // rule that does not fit N. The engine polls `control` (sphx/field_engine.hpp).
 template <SmoothingKernel K = CubicSpline>
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos,
                                const SmoothingRule& rule, const IdList& probes, const WorkControl& control = {});
+
+// The same with the kernel chosen at run time.
+FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& rule,
+                               const IdList& probes, KernelKind kernel, const WorkControl& control = {});
+std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which, const std::vector<double>& h,
+                               KernelKind kernel);
 
 // The double kernel's vector: the modulus of `modulus`, the direction of `direction` (0 if that is 0).
 inline Vec3 combineDoubleKernel(const Vec3& modulus, const Vec3& direction) {
@@ -84,7 +91,7 @@ inline Vec3 combineDoubleKernel(const Vec3& modulus, const Vec3& direction) {
 // recomputed at h_dir too). `h` holds h_mod and `neighbours` N_n at h_mod. Throws like sphPressureField,
 // and for ratio ≤ 0.
 FieldEstimate doubleKernelField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& modulus,
-                                double ratio, const WorkControl& control = {});
+                                double ratio, const WorkControl& control = {}, KernelKind kernel = KernelKind::M4);
 
 // eq. (14), the Monte-Carlo estimate at arbitrary points: Σ_i m_i ∇P(r_i)/ρ(r_i)² W(r − r_i, h), with
 // the exact ρ and ∇P of the model at the particles (the paper's 1/N is m_i for M = 1).

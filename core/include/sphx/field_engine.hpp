@@ -12,6 +12,7 @@
 
 #include "sphx/cancel.hpp"
 #include "sphx/eos.hpp"
+#include "sphx/kernel.hpp"
 #include "sphx/smoothing.hpp"
 #include "sphx/types.hpp"
 
@@ -72,26 +73,30 @@ struct WholeField {
 
 // Per-particle h for `count` neighbours (2h midway between the count-th and (count+1)-th nearest other
 // particle), in original order. Throws std::invalid_argument if count ≥ N − 1 or h would be 0.
-std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count, const WorkControl& control = {});
+std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count, const WorkControl& control = {},
+                                    KernelKind kernel = KernelKind::M4);
 
 // Per-particle h of the η rule, h_i = η (m_i/ρ_i)^{1/3} with ρ_i from eq. (4) at h_i itself: the root of
 // Σ_j m_j f(r_ij/h)/π = m_i η³, whose left side never decreases in h (so the root is unique). Solved
 // per particle by Newton's method inside a bracket, to a few ulps. In original order. Throws
 // std::invalid_argument where no root exists (η ≤ π^(−1/3), or a mass so large that π m_i η³ ≥ M).
-std::vector<double> etaRuleH(const BucketTree& tree, double eta, const WorkControl& control = {});
+std::vector<double> etaRuleH(const BucketTree& tree, double eta, const WorkControl& control = {},
+                             KernelKind kernel = KernelKind::M4);
 
 // eq. (4) then eq. (3), gather form, with h per particle in original order.
 // `control` (here and above) is polled by every pass ("neighbour search", "eta rule", "pair lists",
 // "density", "force"): a cancel throws Cancelled; the sink hears each pass's progress.
+// `kernel` (here and below) is the smoothing kernel: its support ζh replaces 2h, its σ and shape eq. (2)'s.
 WholeField wholeField(const BucketTree& tree, const Polytrope& eos, std::vector<double> h,
-                      const WorkControl& control = {});
+                      const WorkControl& control = {}, KernelKind kernel = KernelKind::M4);
 
 // Usual SPH: h from fixedNeighbourH, then wholeField with those h.
 WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count,
-                                 const WorkControl& control = {});
+                                 const WorkControl& control = {}, KernelKind kernel = KernelKind::M4);
 
 // The η rule: h from etaRuleH, then wholeField with those h.
-WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta, const WorkControl& control = {});
+WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta, const WorkControl& control = {},
+                         KernelKind kernel = KernelKind::M4);
 
 // The instruction set of the whole-field kernels in use ("avx512", "avx2" or "sse2").
 const char* wholeFieldIsa();

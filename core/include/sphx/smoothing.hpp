@@ -7,6 +7,7 @@
 #include <variant>
 #include <vector>
 
+#include "sphx/kernel.hpp"
 #include "sphx/neighbours.hpp"
 #include "sphx/types.hpp"
 
@@ -26,20 +27,22 @@ struct EtaRule {
 };
 using SmoothingRule = std::variant<UniformH, FixedNeighbours, EtaRule>;
 
-// η must exceed π^(−1/3) ≈ 0.683 (below it the particle alone, W(0) m_i, outweighs m_i η³/h³ at every h)
-// and be finite; N must be at least 3. Throws std::invalid_argument otherwise.
-void checkEtaRule(double eta, std::size_t n);
+// η must exceed (σ f(0))^(1/3), π^(−1/3) ≈ 0.683 for M4 (below it the particle alone, W(0) m_i, outweighs
+// m_i η³/h³ at every h), and be finite; N must be at least 3. Throws std::invalid_argument otherwise.
+void checkEtaRule(double eta, std::size_t n, KernelKind kernel = KernelKind::M4);
 
-// The neighbour count of the η rule in a uniform distribution, (4π/3)(2η)³ (57.9 at η = 1.2), clamped
-// to [1, N − 2]: the start of the search for h.
-std::size_t etaNeighbourCount(double eta, std::size_t n);
+// The neighbour count of the η rule in a uniform distribution, (4π/3)(ζη)³ for support ζh (57.9 for M4
+// at η = 1.2), clamped to [1, N − 2]: the start of the search for h.
+std::size_t etaNeighbourCount(double eta, std::size_t n, KernelKind kernel = KernelKind::M4);
 
-// One neighbour's share of solveEtaRule's sums: S += m f(r/h), D += m v f'(v) (f of eq. (2)); nothing
-// outside the support r < 2h.
-void addEtaTerm(double r, double m, double h, double& S, double& D);
+// One neighbour's share of solveEtaRule's sums: S += m f(r/h), D += m v f'(v) (f of eq. (2), or the
+// kernel's shape); nothing outside the support r < ζh.
+void addEtaTerm(double r, double m, double h, double& S, double& D, KernelKind kernel = KernelKind::M4);
 
 // The message of the std::invalid_argument thrown where the η rule has no root at a particle.
 std::string noEtaRootMessage(long long particle);
+// The same where m η³/σ is not below f(0) M (S(h) never reaches it).
+std::string etaTooMassiveMessage(long long particle, KernelKind kernel);
 
 // The root h of S(h) = target, where S(h) = Σ_j m_j f(r_j/h) never decreases (f of eq. (2)), by Newton's
 // method kept inside a bracket (bisection where a step would leave it), until the residual is at the
@@ -47,7 +50,7 @@ std::string noEtaRootMessage(long long particle);
 // S, D) gives S and D = Σ_j m_j v f'(v) (so dS/dh = −D/h), or returns false when h lies beyond what
 // its candidates cover; solveEtaRule then returns −1. It returns NaN where there is no root: S(h → 0)
 // (the mass coincident with the particle, itself included) already exceeds target. The η rule is
-// target = π m_i η³.
+// target = m_i η³/σ (π m_i η³ for M4).
 // One root search of solveEtaRule, a step at a time (so that several particles can go in lockstep).
 struct EtaNewton {
   double target = 0.0;
@@ -88,18 +91,23 @@ double solveEtaRule(double target, double h, Sums&& sums) {
 }
 
 // The fixed-count rule: given the distances of the count-th and (count+1)-th nearest other particle,
-// 2h lies midway between them, so exactly `count` others are within 2h (unless the two tie).
-constexpr double hForNeighbourCount(double countth, double next) noexcept { return 0.25 * (countth + next); }
+// the support ζh (2h for M4) lies midway between them, so exactly `count` others are within it (unless
+// the two tie).
+constexpr double hForNeighbourCount(double countth, double next, double support = 2.0) noexcept {
+  return 0.5 * (countth + next) / support;
+}
 
 // The h of each listed particle. For FixedNeighbours, 2h is the midpoint between the count-th and the
 // (count+1)-th nearest other particle, so exactly `count` others lie within 2h unless those two
 // distances tie. Throws std::invalid_argument for h ≤ 0, count == 0, count ≥ N − 1, or where more than
 // count + 1 particles coincide (h would be 0).
 // For EtaRule the masses are needed (std::invalid_argument without them).
+// `kernel` sets the support of the count and the shape and σ of the η rule.
 std::vector<double> smoothingLengths(const NeighbourIndex& index, const SmoothingRule& rule,
-                                     const IdList& which, const Eigen::VectorXd* masses = nullptr);
+                                     const IdList& which, const Eigen::VectorXd* masses = nullptr,
+                                     KernelKind kernel = KernelKind::M4);
 
 // Validates the rule against N without computing anything; throws as smoothingLengths does.
-void checkSmoothingRule(const SmoothingRule& rule, std::size_t n);
+void checkSmoothingRule(const SmoothingRule& rule, std::size_t n, KernelKind kernel = KernelKind::M4);
 
 }  // namespace sphx
