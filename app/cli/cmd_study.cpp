@@ -6,7 +6,6 @@
 #define OMPI_SKIP_MPICXX 1
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <chrono>
@@ -143,8 +142,7 @@ std::string configText(const StudyConfig& c) {
   return j.dump(2) + "\n";
 }
 
-// One task: sample, sweep, optima; its rows written whole to its checkpoint file.
-void runTask(const StudyConfig& c, const Task& t, const fs::path& dir, const RunOptions& run, const WorkControl& control) {
+StudyParams studyParamsOf(const StudyConfig& c, const Task& t) {
   StudyParams p;
   p.n = t.n;
   p.seed = t.seed;
@@ -153,7 +151,12 @@ void runTask(const StudyConfig& c, const Task& t, const fs::path& dir, const Run
   p.hValues = c.hValues;
   p.probes = ShellProbes{c.perShell};
   p.optimum = optimumOptions(c.window, c.emodChoice);
-  Study study(p);
+  return p;
+}
+
+// One task: sample, sweep, optima; its rows written whole to its checkpoint file.
+void runTask(const StudyConfig& c, const Task& t, const fs::path& dir, const RunOptions& run, const WorkControl& control) {
+  Study study(studyParamsOf(c, t));
   study.setControl(control);
   study.setMemoryLimit([run] { return run.limit(); });
   AtomicOutput out(taskFile(dir, t));
@@ -248,10 +251,10 @@ void runStudy(const StudyArgs& a) {
                       a.run.quiet);
   std::vector<PlannedStage> plan;
   for (const Task& t : mine) {
-    // The sweep's estimate from its size alone (a grid of hValues over an octave-scaled range).
-    const double cost = 2.9e-9 * static_cast<double>(t.n) * static_cast<double>(t.n) / omp_get_max_threads() +
-                        1e-6 * static_cast<double>(t.n);
-    plan.push_back({"task " + std::to_string(t.index), cost});
+    // The core's estimate of the task's sweep (sphx/cost.hpp: from its planned grid, in O(N) memory; the
+    // sample is drawn again when the task runs, which costs little beside the sweep).
+    Study planned(studyParamsOf(c, t));
+    plan.push_back({"task " + std::to_string(t.index), planned.cost().seconds()});
   }
   meter.plan(plan);
   meter.note(std::to_string(mine.size()) + " of " + std::to_string(tasks.size()) + " tasks to run here" +
