@@ -1,10 +1,7 @@
 #include "sphx/study.hpp"
 
-#include <numbers>
-#include <stdexcept>
-#include <string>
-
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -39,27 +36,68 @@ struct Stage {
   bool fresh(const Key& k) const { return key && *key == k; }
 };
 
+// A stage's value at the study's M and K (Study::curves()): the value itself where the factor of ∇P/ρ is
+// 1, else a copy rescaled by it, kept in `copy` while the stage's generation and the factor stay. `fix`
+// finishes the copy (the user's exact field, which is not rescaled).
+template <class Value, class Fix>
+const Value& atNormalisation(const Value& unit, std::uint64_t generation, const Rescaling& scale,
+                             Stage<std::tuple<std::uint64_t, double>, Value>& copy, int& copies, Fix&& fix) {
+  const double f = scale.field();
+  if (f == 1.0) return unit;
+  return copy.get(std::make_tuple(generation, f), copies, [&] {
+    Value v = unit;
+    rescale(v, scale);
+    fix(v);
+    return v;
+  });
+}
+template <class Value>
+const Value& atNormalisation(const Value& unit, std::uint64_t generation, const Rescaling& scale,
+                             Stage<std::tuple<std::uint64_t, double>, Value>& copy, int& copies) {
+  return atNormalisation(unit, generation, scale, copy, copies, [](Value&) {});
+}
+
 void requirePositive(double v, const char* what) {
   if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(std::string(what) + " must be a finite number > 0");
 }
 
 }  // namespace
 
+// Every stage holds its value at M = 1, K = 1 (Study::normalisation() takes it to params()).
 struct Study::Stages {
   std::optional<SharedPositions> external;
   std::uint64_t externalGeneration = 0;
   ExactField exact;
   std::uint64_t exactGeneration = 0;
-  PlummerModel model{0.25};
-  Stage<std::tuple<std::size_t, double, std::uint64_t, double, std::uint64_t>, ParticleSet> particles;
+  std::vector<Vec3> userExact;  // the user's field at the probes for the curves held (unit: userExact / factor)
+  PlummerModel model{0.25};     // at r_c and M, what model() gives
+  PlummerModel unitModel{0.25};  // at r_c and M = 1, the exact field the curves are measured against
+  SharedPositions positions;    // the particles stage's, shared by the set at M
+  Stage<std::tuple<std::size_t, double, std::uint64_t, std::uint64_t>, ParticleSet> particles;
   Stage<std::tuple<std::uint64_t, double, ProbeSpec>, ProbeSet> probes;
   Stage<std::tuple<std::uint64_t, std::size_t>, HGrid> grid;
   Stage<std::uint64_t, SweepGeometry> geometry;
   Stage<std::uint64_t, DensityTable> densities;
-  Stage<std::tuple<std::uint64_t, double, double>, PressureTable> pressure;
-  Stage<std::tuple<std::uint64_t, double, double, NeighbourWindow, std::uint64_t>, std::vector<ProbeCurves>> curves;
+  Stage<std::tuple<std::uint64_t, double>, PressureTable> pressure;
+  // A user's exact field need not scale with M and K: then they are in the key (else 0).
+  Stage<std::tuple<std::uint64_t, double, NeighbourWindow, std::uint64_t, double, double>, std::vector<ProbeCurves>> curves;
   Stage<std::tuple<std::uint64_t, OptimumOptions>, std::vector<ProbeOptima>> optima;
   Stage<std::tuple<std::uint64_t, double, ModulusRule, double>, std::vector<DoubleKernelEstimate>> doubleKernel;
+
+  // What the accessors hand out at M and K: rescaled copies, not stages (nothing is recomputed).
+  int copies = 0;
+  Stage<std::tuple<std::uint64_t, double>, ParticleSet> particlesAtMass;
+  Stage<std::tuple<std::uint64_t, double>, std::vector<ProbeCurves>> curvesAt;
+  Stage<std::tuple<std::uint64_t, double>, std::vector<ProbeOptima>> optimaAt;
+  Stage<std::tuple<std::uint64_t, double>, std::vector<DoubleKernelEstimate>> doubleKernelAt;
+
+  // The keys of the stages pendingCost() looks at ahead of computing them.
+  auto pressureKey(const StudyParams& p) const { return std::make_tuple(densities.generation, p.gamma); }
+  auto curvesKey(const StudyParams& p) const {
+    const bool user = static_cast<bool>(exact);
+    return std::make_tuple(pressure.generation, p.rc, p.optimum.window, exactGeneration, user ? p.mass : 0.0,
+                           user ? p.K : 0.0);
+  }
 };
 
 Study::Study(StudyParams params) : m_stages(std::make_unique<Stages>()) { setParams(params); }
@@ -81,7 +119,10 @@ void Study::setParams(const StudyParams& p) {
   if (const auto* e = std::get_if<ModulusFromEta>(&p.modulus)) checkEtaRule(e->eta, p.n);
   m_params = p;
   m_stages->model = PlummerModel(p.rc, p.mass);
+  m_stages->unitModel = PlummerModel(p.rc);
 }
+
+Rescaling Study::normalisation() const noexcept { return Rescaling{1.0, m_params.mass, m_params.K, m_params.gamma}; }
 
 void Study::setParticles(Positions positions) { setParticles(SharedPositions::own(std::move(positions))); }
 
@@ -97,19 +138,30 @@ void Study::setExactField(ExactField exact) {
 
 const PlummerModel& Study::model() const noexcept { return m_stages->model; }
 
-const ParticleSet& Study::particles() {
+const ParticleSet& Study::unitParticles() {
   Stages& s = *m_stages;
   const bool ext = s.external.has_value();
   const auto key = std::make_tuple(ext ? 0 : m_params.n, ext ? 0.0 : m_params.rc, ext ? 0 : m_params.seed,
-                                   m_params.mass, s.externalGeneration);
+                                   s.externalGeneration);
   return s.particles.get(key, m_counts.particles, [&] {
-    return ParticleSet::equalMass(ext ? *s.external : SharedPositions::own(samplePlummer(s.model, m_params.n, m_params.seed)),
-                                  m_params.mass);
+    SharedPositions x = ext ? *s.external : SharedPositions::own(samplePlummer(s.unitModel, m_params.n, m_params.seed));
+    ParticleSet unit = ParticleSet::equalMass(x, 1.0);
+    s.positions = std::move(x);
+    return unit;
   });
 }
 
+const ParticleSet& Study::particles() {
+  const ParticleSet& unit = unitParticles();
+  Stages& s = *m_stages;
+  if (m_params.mass == 1.0) return unit;
+  // The same positions (shared, not copied) with masses M/N: an O(N) vector, no resample.
+  return s.particlesAtMass.get(std::make_tuple(s.particles.generation, m_params.mass), s.copies,
+                               [&] { return ParticleSet::equalMass(s.positions, m_params.mass); });
+}
+
 const ProbeSet& Study::probes() {
-  const ParticleSet& ps = particles();
+  const ParticleSet& ps = unitParticles();
   return m_stages->probes.get(std::make_tuple(m_stages->particles.generation, m_params.rc, m_params.probes),
                               m_counts.probes,
                               [&] { return selectProbes(ps.positions(), m_params.rc, m_params.probes); });
@@ -118,7 +170,7 @@ const ProbeSet& Study::probes() {
 const HGrid& Study::grid() {
   const ProbeSet& pr = probes();
   return m_stages->grid.get(std::make_tuple(m_stages->probes.generation, m_params.hValues), m_counts.grid,
-                            [&] { return planSweepGrid(*m_stages->particles.value, pr.ids, m_params.hValues, m_control); });
+                            [&] { return planSweepGrid(unitParticles(), pr.ids, m_params.hValues, m_control); });
 }
 
 SweepCost Study::cost() {
@@ -133,9 +185,7 @@ SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
   // allocates anew only where it holds nothing (a stage that runs again frees its value first).
   const bool fresh[] = {
       s.geometry.fresh(s.grid.generation), s.densities.fresh(s.geometry.generation),
-      s.pressure.fresh(std::make_tuple(s.densities.generation, m_params.gamma, m_params.K)),
-      s.curves.fresh(std::make_tuple(s.pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window,
-                                     s.exactGeneration)),
+      s.pressure.fresh(s.pressureKey(m_params)), s.curves.fresh(s.curvesKey(m_params)),
       s.optima.fresh(std::make_tuple(s.curves.generation, m_params.optimum))};
   const bool held[] = {s.geometry.value.has_value(), s.densities.value.has_value(), s.pressure.value.has_value(),
                        s.curves.value.has_value(), s.optima.value.has_value()};
@@ -176,43 +226,60 @@ const DensityTable& Study::densities() {
 
 const PressureTable& Study::pressure() {
   const DensityTable& d = densities();
-  return m_stages->pressure.get(std::make_tuple(m_stages->densities.generation, m_params.gamma, m_params.K),
-                                m_counts.pressure,
-                                [&] { return buildPressureTable(d, Polytrope{m_params.gamma, m_params.K}, m_control); });
+  return m_stages->pressure.get(m_stages->pressureKey(m_params), m_counts.pressure,
+                                [&] { return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control); });
 }
 
 SweepContext Study::context() {
   pressure();
   Stages& s = *m_stages;
   return SweepContext{*s.particles.value, *s.geometry.value, *s.densities.value, *s.pressure.value,
-                      Polytrope{m_params.gamma, m_params.K}};
+                      Polytrope{m_params.gamma, 1.0}};
 }
 
-Vec3 Study::fieldAt(std::size_t p, double h) { return sweepFieldAt(context(), p, h); }
+Vec3 Study::fieldAt(std::size_t p, double h) { return normalisation().field() * sweepFieldAt(context(), p, h); }
 
-const std::vector<ProbeCurves>& Study::curves() {
+const std::vector<ProbeCurves>& Study::unitCurves() {
   const SweepContext c = context();
   Stages& s = *m_stages;
-  return s.curves.get(
-      std::make_tuple(s.pressure.generation, m_params.rc, m_params.mass, m_params.optimum.window, s.exactGeneration),
-      m_counts.curves, [&] {
-        if (!s.exact) return computeCurves(c, s.model, m_params.optimum.window, m_control);
-        const IdList& ids = s.probes.value->ids;
-        Positions at(3, static_cast<Eigen::Index>(ids.size()));
-        for (std::size_t p = 0; p < ids.size(); ++p) at.col(static_cast<Eigen::Index>(p)) = c.particles.positions().col(ids[p]);
-        std::vector<Vec3> exact = s.exact(at, c.eos);
-        if (exact.size() != ids.size())
-          throw std::invalid_argument("the exact field gave " + std::to_string(exact.size()) + " vectors for " +
-                                      std::to_string(ids.size()) + " probes");
-        return computeCurves(c, exact, m_params.optimum.window, m_control);
-      });
+  return s.curves.get(s.curvesKey(m_params), m_counts.curves, [&] {
+    if (!s.exact) return computeCurves(c, s.unitModel, m_params.optimum.window, m_control);
+    const IdList& ids = s.probes.value->ids;
+    Positions at(3, static_cast<Eigen::Index>(ids.size()));
+    for (std::size_t p = 0; p < ids.size(); ++p) at.col(static_cast<Eigen::Index>(p)) = c.particles.positions().col(ids[p]);
+    s.userExact = s.exact(at, Polytrope{m_params.gamma, m_params.K});
+    if (s.userExact.size() != ids.size())
+      throw std::invalid_argument("the exact field gave " + std::to_string(s.userExact.size()) + " vectors for " +
+                                  std::to_string(ids.size()) + " probes");
+    // Measured against the unit-normalisation SPH field: E(f a, e) = E(a, e/f) for every error.
+    const double f = normalisation().field();
+    std::vector<Vec3> unit = s.userExact;
+    for (Vec3& e : unit) e /= f;
+    return computeCurves(c, unit, m_params.optimum.window, m_control);
+  });
 }
 
-const std::vector<ProbeOptima>& Study::optima() {
-  const std::vector<ProbeCurves>& cv = curves();
+const std::vector<ProbeCurves>& Study::curves() {
+  const std::vector<ProbeCurves>& unit = unitCurves();
+  Stages& s = *m_stages;
+  return atNormalisation(unit, s.curves.generation, normalisation(), s.curvesAt, s.copies,
+                         [&](std::vector<ProbeCurves>& cv) {
+                           if (s.exact)  // the user's own vectors, not e/f·f
+                             for (std::size_t p = 0; p < cv.size(); ++p) cv[p].exact = s.userExact[p];
+                         });
+}
+
+const std::vector<ProbeOptima>& Study::unitOptima() {
+  const std::vector<ProbeCurves>& cv = unitCurves();
   const SweepContext c = context();
   return m_stages->optima.get(std::make_tuple(m_stages->curves.generation, m_params.optimum), m_counts.optima,
                               [&] { return findOptima(c, cv, m_params.optimum, m_control); });
+}
+
+const std::vector<ProbeOptima>& Study::optima() {
+  const std::vector<ProbeOptima>& unit = unitOptima();
+  Stages& s = *m_stages;
+  return atNormalisation(unit, s.optima.generation, normalisation(), s.optimaAt, s.copies);
 }
 
 namespace {
@@ -281,9 +348,10 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
   const bool fromEmod = std::holds_alternative<ModulusFromEmod>(m_params.modulus);
   // The fixed-count rule needs no optimum: it depends on the curves' generation only. The rule itself is
   // in the key, so the two kinds of upstream generation never meet.
-  const std::uint64_t upstream = fromEmod ? (optima(), m_stages->optima.generation) : (curves(), m_stages->curves.generation);
+  const std::uint64_t upstream =
+      fromEmod ? (unitOptima(), m_stages->optima.generation) : (unitCurves(), m_stages->curves.generation);
   const SweepContext c = context();
-  return m_stages->doubleKernel.get(
+  const std::vector<DoubleKernelEstimate>& unit = m_stages->doubleKernel.get(
       std::make_tuple(upstream, m_params.ratio, m_params.modulus, m_params.modulusScale), m_counts.doubleKernel,
       [&] {
         const auto& cv = *m_stages->curves.value;
@@ -311,6 +379,8 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
         errors.rethrow();
         return out;
       });
+  Stages& s = *m_stages;
+  return atNormalisation(unit, s.doubleKernel.generation, normalisation(), s.doubleKernelAt, s.copies);
 }
 
 }  // namespace sphx

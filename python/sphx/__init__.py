@@ -149,6 +149,8 @@ class Study:
 
     Each accessor computes only the stages its answer needs; counts() says what ran. Changing gamma
     reruns the pressure table, the curves and the optima, never the neighbours or the densities.
+    Changing mass or K reruns nothing: grad P / rho (exact and SPH) scales by K mass^(gamma-1) and every
+    error and h stays (with exact=f the curves and optima rerun, f called with the new K).
     """
 
     _SPECIAL = ("exact", "memory_limit", "progress", "kernel")

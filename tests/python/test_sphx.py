@@ -239,6 +239,34 @@ def test_study_reruns_only_what_gamma_needs():
         assert np.array_equal(after_opt[k], fresh[k]), k
 
 
+def test_study_mass_and_K_are_rescalings_that_rerun_nothing():
+    """grad P / rho scales by K M^(gamma-1) (eqs. (3), (4), (12)); the errors and every h stay."""
+    gamma, M, K = 1.4, 3.7, 0.42
+    x = sphx.sample(2000, RC, seed=18)
+    st = sphx.Study(x, rc=RC, gamma=gamma, per_shell=4, h_values=60)
+    c0, o0, dk0 = st.curves(), st.optima(), st.double_kernel()
+    before = st.counts()
+    st.set(mass=M, K=K)
+    c, o, dk = st.curves(), st.optima(), st.double_kernel()
+    assert st.counts() == before
+    f = K * M ** (gamma - 1)
+    assert np.allclose(c["grad"], f * c0["grad"], rtol=1e-15, atol=0)
+    for key in ("h", "n_ngb", "E_r", "E_mod", "E_dir", "cos_theta", "flags"):
+        assert np.array_equal(c[key], c0[key], equal_nan=c[key].dtype.kind == "f"), key
+    for key in o:
+        assert np.array_equal(o[key], o0[key], equal_nan=o[key].dtype.kind == "f"), key
+    assert np.array_equal(dk["h_mod"], dk0["h_mod"]) and np.array_equal(dk["E_r"], dk0["E_r"], equal_nan=True)
+    # Against computations at M and K themselves: the exact field in NumPy, eq. (3) by sphx.field with
+    # masses M/n (neighbour lists instead of the sweep's tables).
+    ids, grid = st.probes()["id"], st.grid()
+    assert np.allclose(dk["exact"], plummer_exact(x[ids], gamma, K, mass=M), rtol=1e-12, atol=0)
+    for p in (0, 5, 9):
+        for k in (20, 45):
+            a = st.field_at(p, grid[k])
+            b = sphx.field(x, RC, gamma, h=grid[k], probes=[ids[p]], mass=M, K=K)["grad"][0]
+            assert np.allclose(a, b, rtol=1e-10, atol=1e-12 * np.linalg.norm(b)), (p, k)
+
+
 def test_c_contiguous_float64_is_not_copied():
     x = sphx.sample(200000, RC, seed=8)
     st = sphx.Study(x, rc=RC)

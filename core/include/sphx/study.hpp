@@ -1,10 +1,13 @@
 #pragma once
 // A study is a small cache of stages (ARCHITECTURE.md, "Data flow"): each keeps its result with the
 // parameters it depends on, and a change recomputes only what lies downstream of it.
-//   particles(N, r_c, seed, M) → probes(r_c, spec) → geometry(h-values) → densities → pressure(γ)
+//   particles(N, r_c, seed) → probes(r_c, spec) → geometry(h-values) → densities → pressure(γ)
 //   → curves(r_c, γ, window) → optima(window, E_mod choice) → double kernel(k, modulus rule)
 // Moving γ re-samples nothing, searches no neighbours and recomputes no density; moving k redoes no
-// optimum search. The stage counters say what ran, for tests and for the GUI's status bar.
+// optimum search. The total mass M and K are exact rescalings (Rescaling): every stage computes at
+// M = 1, K = 1, and the results are handed out multiplied by their factor, so moving M or K reruns no
+// stage (with a user's exact field the curves and what follows rerun: that field need not scale).
+// The stage counters say what ran, for tests and for the GUI's status bar.
 #include <functional>
 #include <memory>
 #include <optional>
@@ -77,6 +80,7 @@ class Study {
 
   // Nothing is computed here; the next accessor recomputes what the change invalidated.
   // Throws std::invalid_argument for values out of range (N < 3, r_c, M, γ, K, k ≤ 0, hValues < 2).
+  // A change of M or K alone recomputes nothing (see the file's comment).
   void setParams(const StudyParams& params);
   const StudyParams& params() const noexcept { return m_params; }
   // Study these particles instead of a sample (params().n and seed are then not used).
@@ -86,10 +90,12 @@ class Study {
   // The exact ∇P/ρ at points `at` (one per column) for an equation of state: the field E_r is measured
   // against. By default the Plummer sphere's (exactPressureField of model()); a user's own profile here.
   using ExactField = std::function<std::vector<Vec3>(const Positions& at, const Polytrope& eos)>;
-  // Replaces the exact field (an empty function restores Plummer's); the curves and what follows rerun.
+  // Replaces the exact field (an empty function restores Plummer's); the curves and what follows rerun,
+  // and so they do for every later change of M or K: the function is called with the actual (γ, K).
   void setExactField(ExactField exact);
 
-  const PlummerModel& model() const noexcept;
+  const PlummerModel& model() const noexcept;  // r_c and M
+  // The particles with their masses M/N (the positions are those the stages read).
   const ParticleSet& particles();
   const ProbeSet& probes();
   // The h grid, planned in O(N) memory before any neighbourhood is kept (planSweepGrid).
@@ -100,13 +106,18 @@ class Study {
   // cached count nothing, stages that replace a value count no memory. sampleStagesCounted: an earlier
   // estimate already counts this study's neighbourhoods and densities (so they are not counted again).
   SweepCost pendingCost(bool throughOptima = true, bool sampleStagesCounted = false);
+  // The stages' own tables, at the unit normalisation M = 1, K = 1 whatever params() say: the geometry's
+  // m_j (x_i − x_j)/r with m_j = 1/N, ln ρ of unit mass, P/ρ² = ρ^(γ−2). (ρ scales by M, P/ρ² by K M^(γ−2).)
   const SweepGeometry& geometry();
   const DensityTable& densities();
   const PressureTable& pressure();
+  // At the current M and K: ∇P/ρ (exact and SPH) and the tail bound by Rescaling{1, M, K, γ}.field()
+  // from the unit-normalisation stages; where that factor is 1 the stage's value itself, else a rescaled
+  // copy kept until the stage or the factor changes.
   const std::vector<ProbeCurves>& curves();
   const std::vector<ProbeOptima>& optima();
   const std::vector<DoubleKernelEstimate>& doubleKernel();
-  // eq. (3) at probe p for any h inside the grid (sweepFieldAt); NaN outside it. Caches nothing.
+  // eq. (3) at probe p for any h inside the grid (sweepFieldAt), at M and K; NaN outside it. Caches nothing.
   Vec3 fieldAt(std::size_t p, double h);
 
   const StageCounts& counts() const noexcept { return m_counts; }
@@ -121,7 +132,12 @@ class Study {
 
  private:
   struct Stages;
+  // The stages at M = 1, K = 1, and the factor that takes their ∇P/ρ to params().
+  const ParticleSet& unitParticles();
+  const std::vector<ProbeCurves>& unitCurves();
+  const std::vector<ProbeOptima>& unitOptima();
   SweepContext context();
+  Rescaling normalisation() const noexcept;
   StudyParams m_params;
   StageCounts m_counts;
   WorkControl m_control;
