@@ -11,6 +11,7 @@ add_library(sphx_core
   src/probes.cpp
   src/sweep_geometry.cpp
   src/sweep_density.cpp
+  src/sweep_density_kernels.cpp
   src/sweep_field.cpp
   src/sweep_optima.cpp
   src/study.cpp

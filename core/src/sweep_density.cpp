@@ -15,6 +15,7 @@
 #include <numbers>
 
 #include "sphx/sweep.hpp"
+#include "density_binning.hpp"
 #include "vector_math.hpp"
 
 namespace sphx {
@@ -25,34 +26,12 @@ struct Moments {
   double c = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
 };
 
-// A fast lower bound on floor(m · log2(r/h0)) from the bits of d²/h0² (d² ≥ 0), branch-free so the loop
-// vectorises; the caller raises it to the exact bin against the boundaries. Below h_0 it is meaningless
-// (the caller clamps it to the bin below h_0).
-inline std::int32_t binGuess(double scaled2, double halfM) {
-  const auto bits = std::bit_cast<std::uint64_t>(scaled2);
-  const auto hi = static_cast<std::int32_t>(bits >> 32U);
-  const auto e = static_cast<double>((hi >> 20) - 1023);
-  const double f = std::bit_cast<double>((bits & 0x000fffffffffffffULL) | 0x3ff0000000000000ULL) - 1.0;
-  // A least-squares quartic for log2(1 + f) on [0, 1): its error lies within [−1.9e-4, +0.83e-4]
-  // (checked on 4·10⁶ points of [0, 1)). Lowering the result by 2e-4 per unit of log2 makes the guess
-  // never exceed the true bin, and fall short of it by one only within 0.4e-3·m/2 bins of a boundary.
-  const double log2 = e + f * (1.4385479301484034 + f * (-0.6780894558914803 +
-                                                        f * (0.32364630764016955 - 0.08429465580647866 * f)));
-  return static_cast<std::int32_t>(halfM * (log2 - 2e-4) + 4096.0) - 4096;  // floor for values above −4096
-}
-
 // Distances, their square roots and bin guesses from particle (xj, yj, zj) to every particle: the
-// vectorisable part of the pass, built for AVX-512, AVX2 and baseline x86-64 and chosen at run time.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void distancesFrom(
-    double xj, double yj, double zj, const double* px, const double* py, const double* pz, std::size_t n,
-    double inv0, double halfM, double* d2buf, double* rbuf, std::int32_t* guess) {
-  for (std::size_t l = 0; l < n; ++l) {
-    const double dx = xj - px[l], dy = yj - py[l], dz = zj - pz[l];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    d2buf[l] = d2;
-    rbuf[l] = std::sqrt(d2);
-  }
-  for (std::size_t l = 0; l < n; ++l) guess[l] = binGuess(d2buf[l] * inv0, halfM);
+// vectorisable part of the pass (density_binning.hpp).
+void distancesFrom(double xj, double yj, double zj, const double* px, const double* py, const double* pz,
+                   std::size_t n, double inv0, double halfM, double* d2buf, double* rbuf, std::int32_t* guess) {
+  detail::distancesTo(xj, yj, zj, px, py, pz, n, d2buf, rbuf);
+  detail::binGuesses(d2buf, n, inv0, halfM, guess);
 }
 
 // Each distance into its exact bin (the guess raised against the boundaries) and its mass-weighted

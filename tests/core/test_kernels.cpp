@@ -119,6 +119,33 @@ TYPED_TEST(Kernels, FirstMomentOfGradientIsMinusIdentity) {
   EXPECT_NEAR(s, -1.0, 1e-13);
 }
 
+// The pieces' polynomials (the sweep's moments) equal the kernel's f on every piece, and cover [0, ζ).
+TEST(KernelPieces, PolynomialsEqualTheShapeOnEveryPiece) {
+  for (const KernelKind k : kKernelKinds) {
+    const std::vector<KernelPiece> pieces = kernelPieces(k), centred = kernelPieces(k, true);
+    const KernelConstants kc = kernelConstants(k);
+    ASSERT_FALSE(pieces.empty());
+    EXPECT_EQ(pieces.front().lo, 0.0);
+    EXPECT_EQ(pieces.back().hi, kc.support) << kernelName(k);
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      if (i > 0) EXPECT_EQ(pieces[i].lo, pieces[i - 1].hi);
+      for (int s = 0; s <= 50; ++s) {
+        const double v = pieces[i].lo + (pieces[i].hi - pieces[i].lo) * (s + 0.5) / 51.0;
+        double f = 0.0;
+        for (std::size_t q = pieces[i].c.size(); q-- > 0;) f = f * v + pieces[i].c[q];
+        const double w = withKernel(k, [&]<class K>(K) { return K::evaluate(v, 1.0).w; }) / kc.norm;
+        EXPECT_NEAR(f, w, 1e-12 * kc.f0) << kernelName(k) << " v = " << v;
+        // The same about the piece's middle.
+        const KernelPiece& c = centred[i];
+        const double u = v - 0.5 * (c.lo + c.hi);
+        double g = 0.0;
+        for (std::size_t q = c.c.size(); q-- > 0;) g = g * u + c.c[q];
+        EXPECT_NEAR(g, w, 1e-13 * kc.f0) << kernelName(k) << " about the middle, v = " << v;
+      }
+    }
+  }
+}
+
 TEST(KernelNames, RoundTripAndUnknownNamesListTheKernels) {
   for (const KernelKind k : kKernelKinds) {
     EXPECT_EQ(parseKernel(kernelName(k)), k);

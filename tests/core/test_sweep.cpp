@@ -102,6 +102,40 @@ TEST(Sweep, DensityTableWithUnequalMassesMatchesOracle) {
   }
 }
 
+// Every kernel's table (moments on every piece edge) against the O(N²) oracle, which writes each kernel
+// again: exact at the grid values, not interpolated; and its slope against finite differences.
+TEST(Sweep, DensityTableOfEveryKernelMatchesOracle) {
+  Study s(smallStudy());
+  const HGrid& grid = s.geometry().grid;
+  const Positions& x = s.particles().positions();
+  Eigen::VectorXd m(x.cols());
+  for (Eigen::Index j = 0; j < m.size(); ++j) m[j] = 1e-3 * (1.0 + 0.5 * std::sin(0.7 * static_cast<double>(j)));
+  for (const ParticleSet& ps : {ParticleSet::equalMass(x, 1.0), ParticleSet(x, m)}) {
+    for (const KernelKind kernel : kKernelKinds) {
+      const DensityTable t = buildDensityTable(ps, grid, kernel);
+      double worst = 0.0, worstSlope = 0.0;
+      // Every 19th grid value, offset per kernel so that together they visit most of the grid.
+      for (std::size_t k = static_cast<std::size_t>(kernel) * 3; k < grid.size(); k += 19) {
+        const std::vector<double> rho =
+            oracle::density(x, ps.masses(), std::vector<double>(ps.size(), grid.h(k)), kernel);
+        for (std::size_t j = 0; j < ps.size(); j += 13) worst = std::max(worst, std::abs(std::exp(t.lnRhoAt(k, j)) / rho[j] - 1.0));
+      }
+      const double eps = 1e-6;
+      for (std::size_t k = 3 + static_cast<std::size_t>(kernel) * 5; k < grid.size(); k += 61) {
+        const auto at = [&](double h) { return oracle::density(x, ps.masses(), std::vector<double>(ps.size(), h), kernel); };
+        const std::vector<double> up = at(grid.h(k) * (1 + eps)), down = at(grid.h(k) * (1 - eps));
+        for (std::size_t j = 0; j < ps.size(); j += 37) {
+          const double fd = (std::log(up[j]) - std::log(down[j])) / (std::log1p(eps) - std::log1p(-eps));
+          worstSlope = std::max(worstSlope, std::abs(t.slopeAt(k, j) - fd) / (1.0 + std::fabs(fd)));
+        }
+      }
+      RecordProperty("worst_" + kernelName(kernel), std::to_string(worst));
+      EXPECT_LT(worst, 1e-12) << kernelName(kernel);  // 5e-15 (M5, M6) … 3e-13 (C4, C6) measured
+      EXPECT_LT(worstSlope, 1e-6) << kernelName(kernel);
+    }
+  }
+}
+
 TEST(Sweep, DensitySlopeMatchesFiniteDifferences) {
   Study s(smallStudy());
   const DensityTable& t = s.densities();

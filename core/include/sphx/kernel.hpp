@@ -7,6 +7,7 @@
 #include <numbers>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "sphx/types.hpp"
 
@@ -250,6 +251,17 @@ constexpr KernelKind kernelKindOf() noexcept {
   else if constexpr (std::is_same_v<K, WendlandC6Kernel>) return KernelKind::WendlandC6;
   else return KernelKind::M4;
 }
+
+// The shape f of a kernel as polynomials in v = r/h, one per piece [lo, hi) (the last ends at the
+// support): f(v) = Σ_p c[p] v^p there. Expanded from the definitions (the B-splines' truncated-power sums,
+// the Wendland kernels' (1 − v/2)ⁿ P(v)), for what sums moments Σ m r^p (the sweep's density table).
+struct KernelPiece {
+  double lo, hi;
+  std::vector<double> c;
+};
+// aboutMiddle: the same pieces as polynomials in v − (lo + hi)/2, expanded from the definitions directly
+// (never shifted from the coefficients above, whose rounding the shift would amplify).
+std::vector<KernelPiece> kernelPieces(KernelKind k, bool aboutMiddle = false);
 
 // The support ζ (in units of h), σ and 1/σ of W = σ f(r/h)/h³, and f(0), of a kernel chosen at run time.
 struct KernelConstants {

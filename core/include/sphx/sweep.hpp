@@ -112,6 +112,10 @@ struct DensityTable {
   double slopeAt(std::size_t kk, std::size_t j) const noexcept { return slope[layout.index(kk, j)]; }
 };
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const WorkControl& control = {});
+// The same for any kernel (kernel.hpp): the moments Σ m r^p its pieces need, binned on every piece edge
+// β h_k (sweep_density_kernels.cpp); M4 is the function above.
+DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, KernelKind kernel,
+                               const WorkControl& control = {});
 
 // A = P/ρ² = K ρ_j(h_k)^(γ−2) at every (k, j), laid out like DensityTable.
 struct PressureTable {
