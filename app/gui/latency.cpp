@@ -51,15 +51,26 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
     double a, b;  // the values it moves between
   };
   ParamPanel* p = window.params();
-  const double g = p->gamma()->value(), k = p->ratio()->value(), rc = p->rc()->value(), n = p->n()->value();
-  const std::vector<Slider> sliders = {{"gamma", p->gamma(), g, g * 1.12},
-                                       {"h_ratio", p->ratio(), k, k * 1.26},
-                                       {"rc", p->rc(), rc, rc * 1.2},
-                                       {"N", p->n(), n, std::round(n * 1.07)}};
+  const auto slidersNow = [p] {
+    const double g = p->gamma()->value(), k = p->ratio()->value(), rc = p->rc()->value(), n = p->n()->value();
+    return std::vector<Slider>{{"gamma", p->gamma(), g, g * 1.12},
+                               {"h_ratio", p->ratio(), k, k * 1.26},
+                               {"rc", p->rc(), rc, rc * 1.2},
+                               {"N", p->n(), n, std::round(n * 1.07)}};
+  };
   waitForView(window, 120000);
   sinceTick.start();
   ticker.start();
-  for (const Slider& s : sliders) {
+  // The window's own figure first, then the same sliders on the 3-D view (from where the first pass
+  // left them, each move again to a new value).
+  std::vector<std::pair<QString, std::vector<Slider>>> passes{{QString::fromStdString(window.current().scene), slidersNow()}};
+  for (std::size_t pass = 0; pass < 2; ++pass) {
+    if (pass == 1) {
+      if (window.current().scene == "particles-3d" || !window.chooseScene("particles-3d")) break;
+      waitForView(window, 120000);
+      passes.emplace_back("particles-3d", slidersNow());
+    }
+  for (const Slider& s : passes[pass].second) {
     std::vector<double> ms, compute;
     sliderGap = 0;
     for (int i = 0; i < moves; ++i) {
@@ -75,6 +86,7 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
     std::vector<double> sorted = ms;
     std::sort(sorted.begin(), sorted.end());
     QJsonObject o{{"slider", s.name},
+                  {"view", passes[pass].first},
                   {"median_ms", sorted.empty() ? -1.0 : sorted[sorted.size() / 2]},
                   {"min_ms", sorted.empty() ? -1.0 : sorted.front()},
                   {"max_ms", sorted.empty() ? -1.0 : sorted.back()},
@@ -82,6 +94,7 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
                   {"event_loop_max_gap_ms", static_cast<double>(sliderGap)},
                   {"moves", static_cast<int>(ms.size())}};
     lines << QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
+  }
   }
   ticker.stop();
   lines << QString::fromUtf8(

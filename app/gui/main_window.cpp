@@ -342,6 +342,14 @@ void MainWindow::loadPreset(const scenes::Preset& p) {
   m_computer->request(m_current);
 }
 
+bool MainWindow::chooseScene(const QString& name) {
+  const int index = m_scene->findData("scene:" + name);
+  if (index < 0) return false;
+  m_scene->setCurrentIndex(index);
+  onSceneChosen(index);
+  return true;
+}
+
 void MainWindow::onSceneChosen(int index) {
   const QString item = m_scene->itemData(index).toString();
   if (item.startsWith("preset:")) {

@@ -43,6 +43,9 @@ class MainWindow : public QMainWindow {
   QString statusBarText() const;  // what the status bar shows now
   QString statusText() const;
 
+  // Shows the scene `name` (an entry of the figure list, as if chosen there) with the current
+  // parameters; false if the list has no such scene.
+  bool chooseScene(const QString& name);
   // Replaces the whole state by a preset or session file; on error keeps the state and shows why.
   bool openSession(const QString& path);
   bool saveSession(const QString& path);

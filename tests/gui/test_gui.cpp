@@ -11,6 +11,9 @@
 
 #include "computer.hpp"
 #include "image.hpp"
+#include <QJsonDocument>
+#include <QJsonObject>
+
 #include "latency.hpp"
 #include "main_window.hpp"
 #include "param_panel.hpp"
@@ -77,6 +80,24 @@ class GuiTest : public QObject {
       QVERIFY2(std::abs(h1[i] / h0[i] - 0.3 / 0.25) < 2e-3, qPrintable(QString("probe %1: %2 -> %3").arg(i).arg(h0[i]).arg(h1[i])));
       QVERIFY(std::abs(e1[i] - e0[i]) < 1e-2 * std::max(e0[i], 1e-3) + 1e-6);
     }
+  }
+
+  // The latency report moves every slider on the window's figure and then on the 3-D view, one JSON line
+  // each, and leaves the 3-D scene shown.
+  void latencyReportCoversTheFigureAndTheThreeDView() {
+    gui::MainWindow w(small());
+    w.show();
+    const QStringList lines = gui::runLatencyReport(w, 1);
+    QCOMPARE(lines.size(), 9);
+    const QStringList sliders = {"gamma", "h_ratio", "rc", "N"};
+    for (int i = 0; i < 8; ++i) {
+      const QJsonObject o = QJsonDocument::fromJson(lines[i].toUtf8()).object();
+      QCOMPARE(o["slider"].toString(), sliders[i % 4]);
+      QCOMPARE(o["view"].toString(), QString(i < 4 ? "overlay" : "particles-3d"));
+      QCOMPARE(o["moves"].toInt(), 1);
+      QVERIFY(o["median_ms"].toDouble() > 0.0);
+    }
+    QCOMPARE(w.current().scene, std::string("particles-3d"));
   }
 
   // γ changes the exact field as K γ ρ^(γ−2) |∇ρ|: the shown moduli follow, and no density is redone.
