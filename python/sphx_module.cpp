@@ -209,9 +209,10 @@ PlummerModel modelOf(double rc, double mass, double truncation) {
 }
 
 py::dict field(const py::handle& pos, double rc, double gamma, double K, double mass, const py::object& masses,
-               double truncation, const std::string& rule, double ruleValue, const py::object& probes,
-               const py::object& exact, const py::object& progress) {
+               double truncation, const std::string& rule, double ruleValue, const std::string& kernelName,
+               const py::object& probes, const py::object& exact, const py::object& progress) {
   requirePositive(gamma, "gamma");
+  const KernelKind kernel = parseKernel(kernelName);
   requirePositive(K, "K");
   const PlummerModel model = modelOf(rc, mass, truncation);
   const Polytrope eos{gamma, K};
@@ -228,12 +229,12 @@ py::dict field(const py::handle& pos, double rc, double gamma, double K, double 
   } else {
     requirePositive(ruleValue, "h");
   }
-  checkSmoothingRule(r, n);
+  checkSmoothingRule(r, n, kernel);
   const IdList ids = probes.is_none() ? allParticles(n) : idsFrom(probes, n);
 
   Interrupts interrupts(progress);
   const WorkControl control = interrupts.control();
-  FieldEstimate f = interrupts.run([&] { return sphPressureField(ps, eos, r, ids, control); });
+  FieldEstimate f = interrupts.run([&] { return sphPressureField(ps, eos, r, ids, kernel, control); });
   interrupts.raise();
 
   const std::size_t m = ids.size();
@@ -598,8 +599,13 @@ PYBIND11_MODULE(_core, m) {
 
   m.def("sample", &sample, py::arg("n"), py::arg("rc"), py::arg("seed"), py::arg("mass"), py::arg("truncation"));
   m.def("field", &field, py::arg("positions"), py::arg("rc"), py::arg("gamma"), py::arg("K"), py::arg("mass"),
-        py::arg("masses"), py::arg("truncation"), py::arg("rule"), py::arg("rule_value"), py::arg("probes"),
+        py::arg("masses"), py::arg("truncation"), py::arg("rule"), py::arg("rule_value"), py::arg("kernel"), py::arg("probes"),
         py::arg("exact"), py::arg("progress"));
+  m.def("kernel_names", [] {
+    std::vector<std::string> names;
+    for (const KernelKind k : kKernelKinds) names.push_back(kernelName(k));
+    return names;
+  });
   m.def("error_flag_names", &errorFlagNames, py::arg("flags"));
   m.def("optimum_flag_names", &optimumFlagNames, py::arg("flags"));
 

@@ -36,14 +36,19 @@ isa = _core.isa
 Cancelled = _core.Cancelled
 MemoryRefused = _core.MemoryRefused
 
-#: The kernels sphx computes with (the paper's cubic spline M4, eq. (2)).
-KERNELS = ("m4",)
+#: The kernels sphx computes with: the paper's cubic spline M4 (eq. (2)), the quartic and quintic
+#: B-splines M5 (support 2.5h) and M6 (3h), and the Wendland C2, C4 and C6 kernels (2h).
+KERNELS = tuple(_core.kernel_names())
+#: Those the sweep (sweep, Study) takes so far: its other stages are still written for M4.
+SWEEP_KERNELS = ("m4",)
 
-__all__ = ["sample", "field", "sweep", "Study", "flag_names", "Cancelled", "MemoryRefused", "KERNELS", "isa"]
+__all__ = ["sample", "field", "sweep", "Study", "flag_names", "Cancelled", "MemoryRefused", "KERNELS", "SWEEP_KERNELS", "isa"]
 
 
-def _check_kernel(kernel):
-    if kernel not in KERNELS:
+def _check_kernel(kernel, known=KERNELS):
+    if kernel not in known:
+        if kernel in KERNELS:
+            raise ValueError(f"the sweep takes only the kernels {', '.join(known)} so far, not {kernel!r}")
         raise ValueError(f"unknown kernel {kernel!r}; the kernels are: {', '.join(KERNELS)}")
 
 
@@ -99,7 +104,8 @@ def field(positions, rc, gamma, h=None, neighbours=None, eta=None, kernel="m4", 
     """The SPH grad P / rho of eq. (3) at particles, against the exact field, with eqs. (9)-(11).
 
     Give one of h (one kernel size for every particle), neighbours (each particle's h holds this many
-    others within 2h: usual SPH) or eta (h = eta (m/rho)^(1/3), the rule of GADGET, SWIFT and Phantom).
+    others within the kernel's support, 2h for m4: usual SPH) or eta (h = eta (m/rho)^(1/3), the rule of
+    GADGET, SWIFT and Phantom). kernel: one of KERNELS.
     probes: the particle indices to evaluate (default: every particle, through the whole-field engine).
     masses: per-particle masses (default: mass / n each); mass: the Plummer sphere's total mass behind
     the exact field (default: the sum of masses, else 1). exact: f(x, gamma, K) -> (m, 3), the exact
@@ -121,7 +127,7 @@ def field(positions, rc, gamma, h=None, neighbours=None, eta=None, kernel="m4", 
     if rule == "neighbours":
         value = _whole("neighbours", value, 1)
     return _core.field(positions, float(rc), float(gamma), float(K), float(mass), masses,
-                       0.0 if truncation is None else float(truncation), rule, float(value),
+                       0.0 if truncation is None else float(truncation), rule, float(value), kernel,
                        None if probes is None else _indices(probes), exact, _progress(progress))
 
 
@@ -290,7 +296,7 @@ def sweep(positions, rc, gamma, probes=None, per_shell=30, h_values=200, mass=1.
     shell r/rc = 0, 1, 2; h_values; nn_window; emod_choice. Returns a dict: grid (every h), curves (one
     row per probe and h), optima (one row per probe) and crossings, each a dict of arrays.
     """
-    _check_kernel(kernel)
+    _check_kernel(kernel, SWEEP_KERNELS)
     params = dict(rc=rc, gamma=gamma, mass=mass, K=K, h_values=h_values, nn_window=nn_window,
                   emod_choice=emod_choice, exact=exact, memory_limit=memory_limit, progress=progress)
     if probes is not None:

@@ -83,6 +83,17 @@ def test_field_gives_the_cli_bytes(particles, tmp_path, rule, cli_rule, probes):
     assert field_csv(particles, f) == out.read_text()
 
 
+@pytest.mark.parametrize("kernel", sphx.KERNELS)
+def test_field_gives_the_cli_bytes_for_every_kernel(particles, tmp_path, kernel):
+    path, x = particles
+    out = tmp_path / "f.csv"
+    run_cli("field", "--particles", path, "--rc", RC, "--gamma", "5/3", "--neighbours", 30, "--kernel", kernel,
+            "--out", out)
+    f = sphx.field(x, RC, GAMMA, neighbours=30, kernel=kernel)
+    assert field_csv(particles, f) == out.read_text()
+    assert (f["n_ngb"] == 30).all()
+
+
 def sweep_csvs(s):
     c = s["curves"]
     curves = ["id,shell,h,n_ngb,E_r,E_mod,E_dir,cos_theta,flags"]
@@ -355,7 +366,9 @@ def test_progress_callback_hears_stages_and_can_stop():
     (lambda x: sphx.field(x, RC, GAMMA, neighbours=5000), ValueError, "neighbour count"),
     (lambda x: sphx.field(x, RC, GAMMA, eta=0.5), ValueError, "eta"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, probes=[0, 1000]), ValueError, "probe 1000"),
-    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, kernel="gauss"), ValueError, "the kernels are: m4"),
+    (lambda x: sphx.field(x, RC, GAMMA, h=0.1, kernel="gauss"), ValueError,
+     "the kernels are: m4, m5, m6, wendland-c2, wendland-c4, wendland-c6"),
+    (lambda x: sphx.sweep(x, RC, GAMMA, kernel="wendland-c2"), ValueError, "the sweep takes only the kernels m4"),
     (lambda x: sphx.field(np.where(x > 0.3, np.nan, x), RC, GAMMA, h=0.1), ValueError, "finite"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: p[:, :2]), ValueError, "(m, 3)"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: 1 / 0), ZeroDivisionError, "division"),
