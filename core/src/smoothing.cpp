@@ -153,6 +153,7 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
     return etaLengths(index, e->eta, *masses, which, kernel);
   }
   const std::size_t count = std::get<FixedNeighbours>(rule).count;
+  const double support = kernelConstants(kernel).support;
   const PositionsView pts = index.points();
   std::atomic<long long> degenerate{-1};
   LoopErrors errors;
@@ -189,7 +190,7 @@ std::vector<double> smoothingLengths(const NeighbourIndex& index, const Smoothin
         // Sorted distances include the particle itself at 0, so entry `count` is the count-th other.
         const double inner = std::sqrt(d2[count]);
         const double outer = std::sqrt(d2[count + 1]);
-        h[k] = hForNeighbourCount(inner, outer, kernelConstants(kernel).support);
+        h[k] = hForNeighbourCount(inner, outer, support);
         if (!(h[k] > 0.0)) degenerate.store(static_cast<long long>(which[k]));
       });
     }
