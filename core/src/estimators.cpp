@@ -250,11 +250,6 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
   return withKernel(kernel, [&]<class K>(K) { return sphPressureField<K>(particles, eos, rule, probes, control); });
 }
 
-std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which, const std::vector<double>& h,
-                               KernelKind kernel) {
-  return withKernel(kernel, [&]<class K>(K) { return sphDensity<K>(particles, which, h); });
-}
-
 // Each kernel the program offers is instantiated here once.
 #define SPHX_INSTANTIATE(K)                                                                                        \
   template std::vector<double> sphDensity<K>(const ParticleSet&, const IdList&, const std::vector<double>&);     \

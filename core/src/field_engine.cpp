@@ -329,7 +329,7 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
     }
 #pragma omp for schedule(static)
     for (std::size_t s = 0; s < n; ++s) {
-      double r = kc.f0 == 1.0 ? arrays.m[s] : arrays.m[s] * kc.f0, cnt = 0.0;  // the self term m f(0)
+      double r = arrays.m[s] * kc.f0, cnt = 0.0;  // the self term m f(0) (× 1 for eq. (2): exact)
       for (std::size_t p = 0; p < kParts; ++p) {
         r += part(p, 0)[s];
         cnt += part(p, 1)[s];

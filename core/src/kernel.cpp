@@ -18,18 +18,6 @@ std::string kernelName(KernelKind k) {
   return "m4";
 }
 
-std::string kernelWords(KernelKind k) {
-  switch (k) {
-    case KernelKind::M5: return "quartic B-spline M5";
-    case KernelKind::M6: return "quintic B-spline M6";
-    case KernelKind::WendlandC2: return "Wendland C2";
-    case KernelKind::WendlandC4: return "Wendland C4";
-    case KernelKind::WendlandC6: return "Wendland C6";
-    case KernelKind::M4: break;
-  }
-  return "cubic B-spline M4";
-}
-
 std::string kernelNames() {
   std::string s;
   for (const KernelKind k : kKernelKinds) s.append(s.empty() ? "" : ", ").append(kernelName(k));

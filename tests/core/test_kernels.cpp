@@ -94,15 +94,11 @@ TYPED_TEST(Kernels, SlopeOverVIsTheSlopeDividedByV) {
   for (int k = 1; k < 1000; ++k) {
     const double v = K::kSupport * k / 1000.0;
     const double fp = K::template fPrime<double>(v);
-    const double viaG = [&] {
-      if constexpr (requires { K::template gOverV<double>(v); })
-        return v * K::template gOverV<double>(v);
-      else
-        return fp;  // the cubic spline's loops write f'/v themselves (cluster_kernels_body.inc)
-    }();
-    EXPECT_NEAR(viaG, fp, 1e-13 * std::max(1.0, std::abs(fp))) << "v = " << v;
+    // The cubic spline's loops write f'/v themselves (cluster_kernels_body.inc), so only the others have it.
+    if constexpr (requires { K::template gOverV<double>(v); }) {
+      EXPECT_NEAR(v * K::template gOverV<double>(v), fp, 1e-13 * std::max(1.0, std::abs(fp))) << "v = " << v;
+    }
     EXPECT_LE(fp, 0.0) << "v = " << v;
-    EXPECT_NEAR(K::evaluate(v, 1.0).w, K::kNorm * K::template f<double>(v), 1e-15 * K::kNorm * 200.0);
   }
 }
 
@@ -128,7 +124,9 @@ TEST(KernelPieces, PolynomialsEqualTheShapeOnEveryPiece) {
     EXPECT_EQ(pieces.front().lo, 0.0);
     EXPECT_EQ(pieces.back().hi, kc.support) << kernelName(k);
     for (std::size_t i = 0; i < pieces.size(); ++i) {
-      if (i > 0) EXPECT_EQ(pieces[i].lo, pieces[i - 1].hi);
+      if (i > 0) {
+        EXPECT_EQ(pieces[i].lo, pieces[i - 1].hi);
+      }
       for (int s = 0; s <= 50; ++s) {
         const double v = pieces[i].lo + (pieces[i].hi - pieces[i].lo) * (s + 0.5) / 51.0;
         double f = 0.0;

@@ -77,8 +77,6 @@ FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eo
 // The same with the kernel chosen at run time.
 FieldEstimate sphPressureField(const ParticleSet& particles, const Polytrope& eos, const SmoothingRule& rule,
                                const IdList& probes, KernelKind kernel, const WorkControl& control = {});
-std::vector<double> sphDensity(const ParticleSet& particles, const IdList& which, const std::vector<double>& h,
-                               KernelKind kernel);
 
 // The double kernel's vector: the modulus of `modulus`, the direction of `direction` (0 if that is 0).
 inline Vec3 combineDoubleKernel(const Vec3& modulus, const Vec3& direction) {

@@ -24,47 +24,7 @@ concept SmoothingKernel = requires(double r, double h) {
   { K::evaluate(r, h) } -> std::same_as<KernelValue>;
 };
 
-// The M4 cubic spline of eq. (2), 3-D normalisation 1/(π h³), support 2h, v = r/h:
-//   W = 1/(π h³) · { 1 − 3v²/2 + 3v³/4  (0 ≤ v ≤ 1);  (2 − v)³/4  (1 ≤ v ≤ 2);  0 }.
-struct CubicSpline {
-  static constexpr double kSupport = 2.0;
-  static constexpr double kNorm = std::numbers::inv_pi;
-  static constexpr double kInvNorm = std::numbers::pi;
-  static constexpr std::array<double, 1> kBreaks = {1.0};
-  template <class Real>
-  static Real f(Real v) noexcept {
-    const Real t = Real(2) - v;
-    return v < Real(1) ? Real(1) - v * v * (Real(1.5) - Real(0.75) * v) : Real(0.25) * t * t * t;
-  }
-  template <class Real>
-  static Real fPrime(Real v) noexcept {
-    const Real t = Real(2) - v;
-    return v < Real(1) ? v * (Real(-3) + Real(2.25) * v) : Real(-0.75) * t * t;
-  }
-
-  // r ≥ 0, h > 0. Value and radial derivative from one call.
-  static KernelValue evaluate(double r, double h) noexcept {
-    const auto [w, dwdr] = evaluateAs<double>(r, h);
-    return {w, dwdr};
-  }
-  // The same in any floating type (the extended-precision checks use long double): {W, ∂W/∂r}.
-  template <class Real>
-  static std::array<Real, 2> evaluateAs(Real r, Real h) noexcept {
-    const Real hinv = Real(1) / h;
-    const Real v = r * hinv;
-    const Real n3 = Real(kNorm) * hinv * hinv * hinv;
-    if (v < Real(1)) {
-      return {n3 * (Real(1) - v * v * (Real(1.5) - Real(0.75) * v)), n3 * hinv * v * (Real(-3) + Real(2.25) * v)};
-    }
-    if (v < Real(2)) {
-      const Real t = Real(2) - v;
-      return {n3 * Real(0.25) * t * t * t, n3 * hinv * (Real(-0.75) * t * t)};
-    }
-    return {Real(0), Real(0)};
-  }
-};
-
-// The other kernels of modern SPH (issue 14), each W = σ f(v)/h³ with v = r/h, support ζh, and f a
+// The kernels: eq. (2)'s M4 and those of modern SPH (issue 14), each W = σ f(v)/h³ with v = r/h, support ζh, and f a
 // polynomial on each piece. Each shape gives f, f' and f'(v)/v (the form the vector loops use; on the
 // innermost piece it is written out so that it has no 1/v), the piece boundaries, σ and 1/σ.
 //   M5, the quartic B-spline (ζ = 2.5, σ = 1/(20π)): (5/2 − v)⁴ − 5(3/2 − v)⁴ + 10(1/2 − v)⁴, each term
@@ -93,6 +53,25 @@ struct PiecewiseKernel : Shape {
 };
 
 namespace shape {
+
+// The M4 cubic spline of eq. (2), 3-D normalisation 1/(π h³), support 2h, v = r/h:
+//   W = 1/(π h³) · { 1 − 3v²/2 + 3v³/4  (0 ≤ v ≤ 1);  (2 − v)³/4  (1 ≤ v ≤ 2);  0 }.
+struct M4 {
+  static constexpr double kSupport = 2.0;
+  static constexpr double kNorm = std::numbers::inv_pi;
+  static constexpr double kInvNorm = std::numbers::pi;
+  static constexpr std::array<double, 1> kBreaks = {1.0};
+  template <class Real>
+  static Real f(Real v) noexcept {
+    const Real t = Real(2) - v;
+    return v < Real(1) ? Real(1) - v * v * (Real(1.5) - Real(0.75) * v) : Real(0.25) * t * t * t;
+  }
+  template <class Real>
+  static Real fPrime(Real v) noexcept {
+    const Real t = Real(2) - v;
+    return v < Real(1) ? v * (Real(-3) + Real(2.25) * v) : Real(-0.75) * t * t;
+  }
+};
 
 struct M5 {
   static constexpr double kSupport = 2.5;
@@ -209,6 +188,7 @@ struct WendlandC6 : Wendland<WendlandC6> {
 
 }  // namespace shape
 
+using CubicSpline = PiecewiseKernel<shape::M4>;
 using QuarticSpline = PiecewiseKernel<shape::M5>;
 using QuinticSpline = PiecewiseKernel<shape::M6>;
 using WendlandC2Kernel = PiecewiseKernel<shape::WendlandC2>;
@@ -221,7 +201,6 @@ inline constexpr std::array<KernelKind, 6> kKernelKinds = {KernelKind::M4,      
                                                           KernelKind::M6,         KernelKind::WendlandC2,
                                                           KernelKind::WendlandC4, KernelKind::WendlandC6};
 std::string kernelName(KernelKind k);   // "m4", "m5", "m6", "wendland-c2", "wendland-c4", "wendland-c6"
-std::string kernelWords(KernelKind k);  // "cubic B-spline M4", …
 std::string kernelNames();              // the names, comma-separated
 // Throws std::invalid_argument naming the unknown name and listing the names.
 KernelKind parseKernel(const std::string& name);
