@@ -15,6 +15,7 @@ add_library(sphx_scenes STATIC
   presets.cpp
   table_csv.cpp
   vtk_figure.cpp
+  vtk_scene3d.cpp
   image.cpp
   render.cpp
 )

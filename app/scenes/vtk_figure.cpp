@@ -1,5 +1,7 @@
 #include "vtk_figure.hpp"
 
+#include "vtk_scene3d.hpp"
+
 #include <stdexcept>
 
 #include <vtkActor.h>
@@ -41,6 +43,9 @@
 
 namespace sphx::scenes {
 
+using detail::setColour;
+using detail::styleText;
+
 namespace {
 
 // DejaVu Sans carries the Greek letters and symbols the labels use (γ, Θ, ∇, ρ, ∛); VTK's built-in
@@ -54,15 +59,6 @@ const char* fontFile() {
   return path.empty() ? nullptr : path.c_str();
 }
 
-void styleText(vtkTextProperty* t, int size, bool bold = false) {
-  if (const char* f = fontFile()) {
-    t->SetFontFamily(VTK_FONT_FILE);
-    t->SetFontFile(f);
-  }
-  t->SetFontSize(size);
-  t->SetBold(bold);
-  t->SetColor(0.1, 0.1, 0.1);
-}
 
 int penType(Dash d) {
   switch (d) {
@@ -155,6 +151,20 @@ void logTicks(vtkAxis* axis, double lo, double hi, double pixels) {
   axis->SetCustomTickPositions(pos, labels);
 }
 
+}  // namespace
+
+namespace detail {
+
+void styleText(vtkTextProperty* t, int size, bool bold) {
+  if (const char* f = fontFile()) {
+    t->SetFontFamily(VTK_FONT_FILE);
+    t->SetFontFile(f);
+  }
+  t->SetFontSize(size);
+  t->SetBold(bold);
+  t->SetColor(0.1, 0.1, 0.1);
+}
+
 // A perceptually uniform sequential map (viridis, without its palest yellow that vanishes on white).
 vtkSmartPointer<vtkLookupTable> sequentialTable(const ColourScale& scale) {
   static constexpr std::array<std::array<double, 3>, 6> stops = {{{0.267, 0.005, 0.329},
@@ -184,15 +194,11 @@ void setColour(vtkProperty* p, Colour c) {
   p->SetColor(v[0] / 255.0, v[1] / 255.0, v[2] / 255.0);
 }
 
-}  // namespace
+}  // namespace detail
 
 struct FigureView::Impl {
   Figure figure;
   FigureStyle style;
-  // The selected probe's halo in the 3-D part.
-  std::size_t highlighted = static_cast<std::size_t>(-1);
-  vtkNew<vtkSphereSource> haloSource;
-  vtkNew<vtkActor> halo;
   vtkNew<vtkRenderer> renderer;
   vtkNew<vtkContextActor> actor;
   vtkNew<vtkTextActor> title, footnote;
@@ -200,183 +206,7 @@ struct FigureView::Impl {
   std::vector<std::array<double, 4>> plotRects;  // x, y, w, h in pixels
   int width = 1200, height = 800;
   std::string wrapped;
-  // The 3-D part: its props, the colour bar and the legend lines, and the camera it was set up with.
-  std::vector<vtkSmartPointer<vtkProp>> props3d;
-  std::vector<vtkSmartPointer<vtkActor>> pointActors;  // point sizes follow the window
-  vtkNew<vtkScalarBarActor> colourBar;
-  std::vector<vtkSmartPointer<vtkTextActor>> legend3d;
-  std::vector<std::array<double, 3>> anchors3d;  // the probes' arrow bases, for hitTest
-  std::optional<Camera3D> camera3d;
-
-  static bool sameCamera(const Camera3D& a, const Camera3D& b) {
-    return a.position == b.position && a.focalPoint == b.focalPoint && a.viewUp == b.viewUp && a.viewAngle == b.viewAngle;
-  }
-
-  void clear3d() {
-    for (const auto& prop : props3d) renderer->RemoveViewProp(prop);
-    for (const auto& t : legend3d) renderer->RemoveViewProp(t);
-    props3d.clear();
-    pointActors.clear();
-    legend3d.clear();
-    anchors3d.clear();
-    colourBar->SetVisibility(0);
-  }
-
-  // Rebuilds the 3-D props; keeps the camera where the mouse left it if the figure asks for the same one.
-  void build3d() {
-    clear3d();
-    if (!figure.scene3d) {
-      camera3d.reset();
-      return;
-    }
-    const Scene3D& sc = *figure.scene3d;
-    // Points, coloured through the scale if they have scalars.
-    {
-      vtkNew<vtkPoints> pts;
-      pts->SetDataTypeToDouble();
-      const auto n = static_cast<vtkIdType>(sc.points.xyz.size() / 3);
-      pts->SetNumberOfPoints(n);
-      vtkNew<vtkCellArray> verts;
-      for (vtkIdType i = 0; i < n; ++i) {
-        pts->SetPoint(i, sc.points.xyz[3 * i], sc.points.xyz[3 * i + 1], sc.points.xyz[3 * i + 2]);
-        verts->InsertNextCell(1, &i);
-      }
-      vtkNew<vtkPolyData> poly;
-      poly->SetPoints(pts);
-      poly->SetVerts(verts);
-      vtkNew<vtkPolyDataMapper> mapper;
-      mapper->SetInputData(poly);
-      auto prop = vtkSmartPointer<vtkActor>::New();
-      if (!sc.points.scalar.empty() && sc.scale) {
-        vtkNew<vtkDoubleArray> values;
-        values->SetName("colour");
-        values->SetNumberOfValues(n);
-        // NaN (an undefined error) takes the table's NaN colour; a log scale clamps 0 to its bottom.
-        for (vtkIdType i = 0; i < n; ++i) values->SetValue(i, sc.points.scalar[static_cast<std::size_t>(i)]);
-        poly->GetPointData()->SetScalars(values);
-        auto lut = sequentialTable(*sc.scale);
-        lut->SetNanColor(0.6, 0.6, 0.6, 1.0);
-        mapper->SetLookupTable(lut);
-        mapper->SetScalarRange(sc.scale->lo, sc.scale->hi);
-        mapper->UseLookupTableScalarRangeOn();
-        mapper->ScalarVisibilityOn();
-        colourBar->SetLookupTable(lut);
-        colourBar->SetTitle(sc.scale->label.c_str());
-        colourBar->SetVisibility(1);
-      } else {
-        mapper->ScalarVisibilityOff();
-        setColour(prop->GetProperty(), sc.points.colour);
-      }
-      prop->SetMapper(mapper);
-      prop->GetProperty()->SetRenderPointsAsSpheres(true);
-      pointActors.push_back(prop);
-      props3d.push_back(prop);
-    }
-    for (const Sphere3D& sp : sc.spheres) {
-      vtkNew<vtkSphereSource> src;
-      src->SetCenter(sp.centre[0], sp.centre[1], sp.centre[2]);
-      src->SetRadius(sp.radius);
-      src->SetThetaResolution(72);
-      src->SetPhiResolution(48);
-      vtkNew<vtkPolyDataMapper> mapper;
-      mapper->SetInputConnection(src->GetOutputPort());
-      auto prop = vtkSmartPointer<vtkActor>::New();
-      prop->SetMapper(mapper);
-      setColour(prop->GetProperty(), sp.colour);
-      prop->GetProperty()->SetOpacity(sp.opacity);
-      // A translucent shell shows its near face only, so what lies inside it is seen through one layer.
-      if (sp.opacity < 1.0) prop->GetProperty()->BackfaceCullingOn();
-      prop->GetProperty()->SetAmbient(0.35);
-      prop->GetProperty()->SetDiffuse(0.65);
-      props3d.push_back(prop);
-      if (sp.opacity < 1.0) {
-        // Its equator, so the eye sees the sphere's tilt and depth.
-        vtkNew<vtkPoints> ring;
-        ring->SetDataTypeToDouble();
-        constexpr int segments = 180;
-        vtkNew<vtkCellArray> line;
-        line->InsertNextCell(segments + 1);
-        for (int i = 0; i <= segments; ++i) {
-          const double t = 2.0 * 3.14159265358979323846 * i / segments;
-          line->InsertCellPoint(ring->InsertNextPoint(sp.centre[0] + sp.radius * std::cos(t),
-                                                      sp.centre[1] + sp.radius * std::sin(t), sp.centre[2]));
-        }
-        vtkNew<vtkPolyData> poly;
-        poly->SetPoints(ring);
-        poly->SetLines(line);
-        vtkNew<vtkPolyDataMapper> ringMapper;
-        ringMapper->SetInputData(poly);
-        auto ringActor = vtkSmartPointer<vtkActor>::New();
-        ringActor->SetMapper(ringMapper);
-        setColour(ringActor->GetProperty(), sp.colour);
-        ringActor->GetProperty()->SetLineWidth(1.5F);
-        ringActor->GetProperty()->LightingOff();
-        props3d.push_back(ringActor);
-      }
-    }
-    for (std::size_t k = 0; k < sc.arrows.size(); ++k) {
-      const Arrows3D& a = sc.arrows[k];
-      vtkNew<vtkPoints> pts;
-      pts->SetDataTypeToDouble();
-      vtkNew<vtkDoubleArray> vec;
-      vec->SetName("vector");
-      vec->SetNumberOfComponents(3);
-      for (std::size_t i = 0; i + 2 < a.base.size(); i += 3) {
-        const double v[3] = {a.vector[i], a.vector[i + 1], a.vector[i + 2]};
-        if (!(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]))) continue;  // undefined: not drawn
-        pts->InsertNextPoint(a.base[i], a.base[i + 1], a.base[i + 2]);
-        vec->InsertNextTuple(v);
-      }
-      if (k == 0)
-        for (std::size_t i = 0; i + 2 < a.base.size(); i += 3) anchors3d.push_back({a.base[i], a.base[i + 1], a.base[i + 2]});
-      vtkNew<vtkPolyData> poly;
-      poly->SetPoints(pts);
-      poly->GetPointData()->SetVectors(vec);
-      vtkNew<vtkArrowSource> arrow;
-      arrow->SetTipResolution(16);
-      arrow->SetShaftResolution(12);
-      // The first set (the exact field) as a wide translucent ghost, the later ones (SPH) solid and
-      // narrower inside it: where they agree the SPH arrow fills the ghost, where not both show.
-      const bool ghost = k == 0 && sc.arrows.size() > 1;
-      arrow->SetShaftRadius(ghost ? 0.055 : 0.03);
-      arrow->SetTipRadius(ghost ? 0.13 : 0.09);
-      arrow->SetTipLength(0.3);
-      vtkNew<vtkGlyph3D> glyph;
-      glyph->SetSourceConnection(arrow->GetOutputPort());
-      glyph->SetInputData(poly);
-      glyph->SetVectorModeToUseVector();
-      glyph->SetScaleModeToScaleByVector();
-      glyph->SetScaleFactor(a.scale);
-      glyph->OrientOn();
-      vtkNew<vtkPolyDataMapper> mapper;
-      mapper->SetInputConnection(glyph->GetOutputPort());
-      mapper->ScalarVisibilityOff();
-      auto prop = vtkSmartPointer<vtkActor>::New();
-      prop->SetMapper(mapper);
-      setColour(prop->GetProperty(), a.colour);
-      if (ghost) prop->GetProperty()->SetOpacity(0.35);
-      props3d.push_back(prop);
-      auto t = vtkSmartPointer<vtkTextActor>::New();
-      t->SetInput(("━━  " + a.name).c_str());
-      legend3d.push_back(t);
-    }
-    for (const std::string& note : sc.notes) {
-      auto t = vtkSmartPointer<vtkTextActor>::New();
-      t->SetInput(note.c_str());
-      legend3d.push_back(t);
-    }
-    for (const auto& prop : props3d) renderer->AddViewProp(prop);
-    for (const auto& t : legend3d) renderer->AddActor2D(t);
-    if (!camera3d || !sameCamera(*camera3d, sc.camera)) {
-      vtkCamera* cam = renderer->GetActiveCamera();
-      cam->SetPosition(sc.camera.position.data());
-      cam->SetFocalPoint(sc.camera.focalPoint.data());
-      cam->SetViewUp(sc.camera.viewUp.data());
-      cam->SetViewAngle(sc.camera.viewAngle);
-      camera3d = sc.camera;
-    }
-    renderer->ResetCameraClippingRange();
-  }
+  Scene3DProps scene3d;  // the 3-D part, when the figure has one
 
   // Sizes of the 3-D part's text and points for the window.
   void layout3d(double s) {
@@ -385,44 +215,7 @@ struct FigureView::Impl {
       t->GetTextProperty()->SetBackgroundColor(1.0, 1.0, 1.0);
       t->GetTextProperty()->SetBackgroundOpacity(figure.scene3d ? 0.85 : 0.0);
     }
-    if (!figure.scene3d) return;
-    auto px = [&](double v) { return static_cast<int>(std::lround(v * s)); };
-    for (const auto& a : pointActors) a->GetProperty()->SetPointSize(static_cast<float>(static_cast<double>(figure.scene3d->points.size) * s));
-    const std::size_t nArrows = figure.scene3d->arrows.size();
-    for (std::size_t i = 0; i < legend3d.size(); ++i) {
-      vtkTextProperty* t = legend3d[i]->GetTextProperty();
-      styleText(t, px(i < nArrows ? 15 : 13));
-      if (i < nArrows) {
-        const auto c = rgb(figure.scene3d->arrows[i].colour);
-        t->SetColor(c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
-      } else {
-        t->SetColor(0.25, 0.25, 0.25);
-      }
-      t->SetVerticalJustificationToTop();
-      t->SetBackgroundColor(1.0, 1.0, 1.0);  // readable over the points
-      t->SetBackgroundOpacity(0.85);
-      legend3d[i]->SetPosition(px(16), height - px(56) - static_cast<double>(i) * px(22));
-    }
-    colourBar->SetOrientationToVertical();
-    // A log scale labels its decades (the scene gives whole decades), a linear one four values.
-    const auto& cs = figure.scene3d->scale;
-    colourBar->SetNumberOfLabels(cs && cs->log ? std::clamp(static_cast<int>(std::lround(std::log10(cs->hi / cs->lo))) + 1, 2, 8) : 4);
-    colourBar->SetLabelFormat(figure.scene3d->scale && figure.scene3d->scale->log ? "%-.2g" : "%-.1f");
-    colourBar->SetUnconstrainedFontSize(true);
-    styleText(colourBar->GetTitleTextProperty(), px(15));
-    styleText(colourBar->GetLabelTextProperty(), px(13));
-    colourBar->GetLabelTextProperty()->SetBackgroundColor(1.0, 1.0, 1.0);
-    colourBar->GetLabelTextProperty()->SetBackgroundOpacity(0.85);
-    colourBar->GetTitleTextProperty()->SetItalic(false);
-    colourBar->GetLabelTextProperty()->SetItalic(false);
-    colourBar->GetTitleTextProperty()->SetShadow(false);
-    colourBar->GetLabelTextProperty()->SetShadow(false);
-    colourBar->SetTextPositionToPrecedeScalarBar();
-    colourBar->SetBarRatio(0.25);
-    colourBar->GetPositionCoordinate()->SetCoordinateSystemToDisplay();
-    colourBar->GetPositionCoordinate()->SetValue(width - px(215), height * 0.22);
-    colourBar->SetWidth(static_cast<double>(px(170)) / width);
-    colourBar->SetHeight(0.56);
+    if (figure.scene3d) scene3d.layout(*figure.scene3d, s, width, height);
   }
 
   // Breaks the text at spaces into lines of at most `columns` characters; returns the line count.
@@ -446,36 +239,13 @@ struct FigureView::Impl {
     return lines;
   }
 
-  // The halo at the highlighted probe's arrow base, sized by the scene (a 14th of its largest sphere).
-  void placeHalo() {
-    const bool on = figure.scene3d && !figure.scene3d->arrows.empty() &&
-                    3 * highlighted + 2 < figure.scene3d->arrows.front().base.size();
-    halo->SetVisibility(on ? 1 : 0);
-    if (!on) return;
-    const auto& b = figure.scene3d->arrows.front().base;
-    double r = 0.0;
-    for (const Sphere3D& s : figure.scene3d->spheres) r = std::max(r, s.radius);
-    haloSource->SetCenter(b[3 * highlighted], b[3 * highlighted + 1], b[3 * highlighted + 2]);
-    haloSource->SetRadius(r > 0.0 ? r / 14.0 : 0.05);
-  }
-
   Impl() {
-    haloSource->SetThetaResolution(24);
-    haloSource->SetPhiResolution(16);
-    vtkNew<vtkPolyDataMapper> haloMapper;
-    haloMapper->SetInputConnection(haloSource->GetOutputPort());
-    halo->SetMapper(haloMapper);
-    halo->GetProperty()->SetRepresentationToWireframe();
-    setColour(halo->GetProperty(), Colour::SkyBlue);
-    halo->GetProperty()->SetLineWidth(3.0F);
-    halo->SetVisibility(0);
-    renderer->AddActor(halo);
+    renderer->AddActor(scene3d.halo());
     renderer->SetBackground(1.0, 1.0, 1.0);
     renderer->AddActor(actor);
     renderer->AddActor2D(title);
     renderer->AddActor2D(footnote);
-    renderer->AddActor2D(colourBar);
-    colourBar->SetVisibility(0);
+    renderer->AddActor2D(scene3d.colourBar());
     title->GetTextProperty()->SetJustificationToCentered();
     title->GetTextProperty()->SetVerticalJustificationToTop();
     footnote->GetTextProperty()->SetJustificationToLeft();
@@ -560,7 +330,7 @@ struct FigureView::Impl {
     // The title on one line: smaller where the window (or presentation mode's font scale) would clip it.
     std::size_t chars = 0;
     for (const unsigned char ch : figure.title) chars += (ch & 0xC0U) != 0x80U ? 1U : 0U;  // code points
-    const int fits = static_cast<int>((width - px(24)) / (0.58 * std::max<std::size_t>(chars, 1)));
+    const int fits = static_cast<int>((width - px(24)) / (0.58 * static_cast<double>(std::max<std::size_t>(chars, 1))));
     styleText(title->GetTextProperty(), std::max(8, std::min(px(22), fits)), true);
     title->SetPosition(width / 2.0, height - px(10));
     styleText(footnote->GetTextProperty(), px(13));
@@ -637,9 +407,9 @@ struct FigureView::Impl {
     };
     text(title->GetTextProperty(), ink);
     text(footnote->GetTextProperty(), soft);
-    for (const auto& t : legend3d) text(t->GetTextProperty(), ink);
-    text(colourBar->GetTitleTextProperty(), ink);
-    text(colourBar->GetLabelTextProperty(), ink);
+    for (const auto& t : scene3d.legend()) text(t->GetTextProperty(), ink);
+    text(scene3d.colourBar()->GetTitleTextProperty(), ink);
+    text(scene3d.colourBar()->GetLabelTextProperty(), ink);
     for (std::size_t i = 0; i < charts.size(); ++i) {
       vtkChartXY* chart = charts[i];
       text(chart->GetTitleProperties(), ink);
@@ -657,7 +427,7 @@ struct FigureView::Impl {
       for (std::size_t k = 0; k < p.series.size() && k < static_cast<std::size_t>(chart->GetNumberOfPlots()); ++k)
         if (p.series[k].colour == Colour::Black) chart->GetPlot(static_cast<vtkIdType>(k))->SetColor(225, 225, 225, 255);
     }
-    for (const auto& prop : props3d)
+    for (const auto& prop : scene3d.props())
       if (auto* a = vtkActor::SafeDownCast(prop); a != nullptr) {
         double c[3];
         a->GetProperty()->GetColor(c);
@@ -688,14 +458,12 @@ void FigureView::setFigure(const Figure& figure) {
   } else {
     m_impl->rebuild();
   }
-  m_impl->build3d();
-  m_impl->placeHalo();
+  m_impl->scene3d.build(m_impl->renderer, m_impl->figure.scene3d);
   m_impl->layout();
 }
 
 void FigureView::setHighlight(std::size_t index) {
-  m_impl->highlighted = index;
-  m_impl->placeHalo();
+  m_impl->scene3d.setHighlight(index, m_impl->figure.scene3d);
 }
 
 void FigureView::resize(int w, int h) {
@@ -715,7 +483,7 @@ void FigureView::setStyle(const FigureStyle& style) {
   if (wasDark && !style.dark) {
     // Colours the dark pass replaced are set again by a rebuild of the same figure.
     m_impl->rebuild();
-    m_impl->build3d();
+    m_impl->scene3d.build(m_impl->renderer, m_impl->figure.scene3d);
     m_impl->applyLight();
   }
   m_impl->layout();
@@ -743,7 +511,7 @@ void FigureView::zoom(double factor) {
   const double d = cam->GetDistance(), d0 = std::sqrt([&] {
     double sum = 0.0;
     for (int i = 0; i < 3; ++i) {
-      const double v = m_impl->camera3d->position[i] - m_impl->camera3d->focalPoint[i];
+      const double v = m_impl->scene3d.camera().position[i] - m_impl->scene3d.camera().focalPoint[i];
       sum += v * v;
     }
     return sum;
@@ -759,8 +527,8 @@ FigureView::Hit FigureView::hitTest(int px, int py) const {
     const double s = std::clamp(std::sqrt(m_impl->width / 1200.0 * (m_impl->height / 800.0)), 0.7, 4.0);
     double best = 25.0 * s;
     vtkRenderer* ren = m_impl->renderer;
-    for (std::size_t i = 0; i < m_impl->anchors3d.size(); ++i) {
-      const auto& a = m_impl->anchors3d[i];
+    for (std::size_t i = 0; i < m_impl->scene3d.anchors().size(); ++i) {
+      const auto& a = m_impl->scene3d.anchors()[i];
       ren->SetWorldPoint(a[0], a[1], a[2], 1.0);
       ren->WorldToDisplay();
       const double* d = ren->GetDisplayPoint();
