@@ -16,6 +16,7 @@
 
 #include "sphx/cancel.hpp"
 #include "sphx/cost.hpp"
+#include "sphx/kernel.hpp"
 #include "sphx/probes.hpp"
 #include "sphx/sweep.hpp"
 
@@ -41,6 +42,10 @@ struct StudyParams {
   double mass = 1.0;
   double gamma = 5.0 / 3.0;
   double K = 1.0;
+  // The smoothing kernel (kernel.hpp). Changing it re-plans the grid and recounts each probe's neighbours
+  // on it, and recomputes the densities and all that follows; it re-samples nothing and sorts no
+  // neighbourhood again.
+  KernelKind kernel = KernelKind::M4;
   ProbeSpec probes = ShellProbes{};
   std::size_t hValues = 200;
   double ratio = 2.0;  // k = h_dir / h_mod
