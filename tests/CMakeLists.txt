@@ -14,6 +14,7 @@ add_executable(sphx_core_tests
   core/test_limits.cpp
   core/test_stats.cpp
   core/test_sweep.cpp
+  core/test_sweep_kernels.cpp
   core/test_study_rescaling.cpp
   core/test_huge_pages.cpp
   core/test_probes.cpp

@@ -43,7 +43,7 @@ SweepCost sweepCost(std::size_t n, std::size_t probes, const HGrid& grid, int th
   const auto bytes = [](double b) { return static_cast<std::uint64_t>(std::ceil(b)); };
   const double table = kPadded * N * 8.0;
   c.stages = {
-      {"neighbourhoods", 250.0 * kNs * P * N / t, bytes(P * (others * 52.0 + K * 8.0))},
+      {"neighbourhoods", 250.0 * kNs * P * N / t, bytes(P * (others * 52.0 + K * 4.0))},
       {"densities", (2.9 * kNs * N * N + 50.0 * kNs * N * K) / t, bytes(2.0 * table)},
       {"pressure", 16.0 * kNs * N * K / t, bytes(table)},
       {"curves", 1.4 * kNs * 0.14 * P * N * main / t, bytes(P * K * 64.0)},

@@ -97,4 +97,8 @@ KernelConstants kernelConstants(KernelKind k) {
   });
 }
 
+std::vector<double> kernelBreaks(KernelKind k) {
+  return withKernel(k, []<class K>(K) { return std::vector<double>(K::kBreaks.begin(), K::kBreaks.end()); });
+}
+
 }  // namespace sphx

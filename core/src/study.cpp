@@ -75,8 +75,9 @@ struct Study::Stages {
   SharedPositions positions;    // the particles stage's, shared by the set at M
   Stage<std::tuple<std::size_t, double, std::uint64_t, std::uint64_t>, ParticleSet> particles;
   Stage<std::tuple<std::uint64_t, double, ProbeSpec>, ProbeSet> probes;
-  Stage<std::tuple<std::uint64_t, std::size_t>, HGrid> grid;
+  Stage<std::tuple<std::uint64_t, std::size_t, KernelKind>, HGrid> grid;
   Stage<std::uint64_t, SweepGeometry> geometry;
+  std::uint64_t neighbourhoodsFor = 0;  // the probes generation whose sorted neighbourhoods the geometry holds
   Stage<std::uint64_t, DensityTable> densities;
   Stage<std::tuple<std::uint64_t, double>, PressureTable> pressure;
   // A user's exact field need not scale with M and K: then they are in the key (else 0).
@@ -116,7 +117,7 @@ void Study::setParams(const StudyParams& p) {
     throw std::invalid_argument("the neighbour window must satisfy 0 <= LO < HI <= 100 (% of N)");
   if (const auto* c = std::get_if<ModulusFromCount>(&p.modulus); c != nullptr && c->neighbours == 0)
     throw std::invalid_argument("the modulus neighbour count must be >= 1");
-  if (const auto* e = std::get_if<ModulusFromEta>(&p.modulus)) checkEtaRule(e->eta, p.n);
+  if (const auto* e = std::get_if<ModulusFromEta>(&p.modulus)) checkEtaRule(e->eta, p.n, p.kernel);
   m_params = p;
   m_stages->model = PlummerModel(p.rc, p.mass);
   m_stages->unitModel = PlummerModel(p.rc);
@@ -169,8 +170,11 @@ const ProbeSet& Study::probes() {
 
 const HGrid& Study::grid() {
   const ProbeSet& pr = probes();
-  return m_stages->grid.get(std::make_tuple(m_stages->probes.generation, m_params.hValues), m_counts.grid,
-                            [&] { return planSweepGrid(unitParticles(), pr.ids, m_params.hValues, m_control); });
+  return m_stages->grid.get(std::make_tuple(m_stages->probes.generation, m_params.hValues, m_params.kernel),
+                            m_counts.grid, [&] {
+                              return planSweepGrid(unitParticles(), pr.ids, m_params.hValues, m_params.kernel,
+                                                   m_control);
+                            });
 }
 
 SweepCost Study::cost() {
@@ -209,19 +213,31 @@ SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
 
 const SweepGeometry& Study::geometry() {
   const HGrid& g = grid();
-  return m_stages->geometry.get(m_stages->grid.generation, m_counts.geometry, [&] {
+  Stages& s = *m_stages;
+  // Another grid or kernel for the same probes: their sorted neighbourhoods are recounted, not rebuilt.
+  std::optional<SweepGeometry> held;
+  if (!s.geometry.fresh(s.grid.generation) && s.geometry.value && s.neighbourhoodsFor == s.probes.generation) {
+    held = std::move(*s.geometry.value);
+    s.geometry.value.reset();
+  }
+  return s.geometry.get(s.grid.generation, m_counts.geometry, [&] {
+    if (held) return recountSweepGeometry(std::move(*held), g, m_params.kernel);
     if (m_memoryLimit) {
       const SweepCost c = cost();
       requireMemory("the sweep of " + describeSweep(c), c.peakBytes, m_memoryLimit());
     }
-    return buildSweepGeometry(*m_stages->particles.value, m_stages->probes.value->ids, g, m_control);
+    SweepGeometry built = buildSweepGeometry(*s.particles.value, s.probes.value->ids, g, m_params.kernel, m_control);
+    s.neighbourhoodsFor = s.probes.generation;
+    ++m_counts.neighbourhoods;
+    return built;
   });
 }
 
 const DensityTable& Study::densities() {
   const SweepGeometry& g = geometry();
-  return m_stages->densities.get(m_stages->geometry.generation, m_counts.densities,
-                                 [&] { return buildDensityTable(*m_stages->particles.value, g.grid, m_control); });
+  return m_stages->densities.get(m_stages->geometry.generation, m_counts.densities, [&] {
+    return buildDensityTable(*m_stages->particles.value, g.grid, g.kernel, m_control);
+  });
 }
 
 const PressureTable& Study::pressure() {
@@ -290,16 +306,19 @@ double etaRuleAtProbe(const SweepContext& c, std::size_t p, double eta) {
   const auto& nb = c.geometry.probes[p];
   const Eigen::VectorXd& m = c.particles.masses();
   const double mi = m[nb.id];
-  const double target = std::numbers::pi * mi * eta * eta * eta;
-  const std::size_t count = etaNeighbourCount(eta, c.particles.size());
+  const KernelKind kernel = c.geometry.kernel;
+  const KernelConstants kc = kernelConstants(kernel);
+  const double target = kc.invNorm * mi * eta * eta * eta;  // Σ m f(r/h) = m η³/σ
+  const std::size_t count = etaNeighbourCount(eta, c.particles.size(), kernel);
   const std::size_t q = std::min(count, nb.r.size() - 1);
-  const double start = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
+  const double start = hForNeighbourCount(nb.r[q - 1], nb.r[q], kc.support);
   const double reach = nb.r.back();
   const double h = solveEtaRule(target, start, [&](double hh, double& S, double& D) {
-    if (!(2.0 * hh < reach) && nb.r.size() + 1 < c.particles.size()) return false;
-    S = mi;  // the particle itself, f(0) = 1
+    if (!(kc.support * hh < reach) && nb.r.size() + 1 < c.particles.size()) return false;
+    S = mi * kc.f0;  // the particle itself
     D = 0.0;
-    for (std::size_t k = 0; k < nb.r.size() && nb.r[k] < 2.0 * hh; ++k) addEtaTerm(nb.r[k], m[nb.j[k]], hh, S, D);
+    for (std::size_t k = 0; k < nb.r.size() && nb.r[k] < kc.support * hh; ++k)
+      addEtaTerm(nb.r[k], m[nb.j[k]], hh, S, D, kernel);
     return true;
   });
   if (std::isnan(h)) throw std::invalid_argument(noEtaRootMessage(static_cast<long long>(nb.id)));
@@ -370,7 +389,7 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
               const auto& nb = c.geometry.probes[p];
               const std::size_t want = std::get<ModulusFromCount>(m_params.modulus).neighbours;
               const std::size_t q = std::min(want, nb.r.size() - 1);
-              hMod = hForNeighbourCount(nb.r[q - 1], nb.r[q]);
+              hMod = hForNeighbourCount(nb.r[q - 1], nb.r[q], kernelConstants(c.geometry.kernel).support);
             }
             hMod *= m_params.modulusScale;
             out[p] = doubleKernelAt(c, p, cv[p].exact, hMod, m_params.ratio * hMod);

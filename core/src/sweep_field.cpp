@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <type_traits>
+#include <vector>
 
 #include "sphx/kernel.hpp"
 #include "sphx/sweep.hpp"
@@ -53,28 +55,90 @@ namespace {
 // One vector of kSweepBlock doubles: GCC lowers it to one AVX-512, two AVX2 or four SSE2 registers.
 using Block = double __attribute__((vector_size(kSweepBlock * sizeof(double))));
 
+// f'(v) of each kernel (kernel.hpp) on the lanes of a Block, inside the support (the callers mask the
+// rest), the piece chosen by v against its boundaries. M4's inner piece is chosen by d² < h² instead
+// (`inner`, the test its grid boundaries h_k make exactly); f' is continuous at every boundary, so either
+// test gives the same value to rounding.
+// They and the lambdas over them pass Blocks by value, always inlined into the ISA clones of their callers
+// (pressureBlock, cellSum), so no call has the ABI that -Wpsabi warns of.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+struct SlopeM4 {  // eq. (2)
+  [[gnu::always_inline]] static Block fp(Block v, auto inner) {
+    const Block t = 2.0 - v;
+    return inner ? v * (-3.0 + 2.25 * v) : -0.75 * t * t;
+  }
+};
+struct SlopeM5 {  // (5/2 − v)⁴ − 5(3/2 − v)⁴ + 10(1/2 − v)⁴
+  [[gnu::always_inline]] static Block fp(Block v, auto) {
+    const Block a = 2.5 - v, b = 1.5 - v;
+    const Block outer = -4.0 * (a * a * a);
+    return v < 0.5 ? v * (-30.0 + 24.0 * v * v) : v < 1.5 ? outer + 20.0 * (b * b * b) : outer;
+  }
+};
+struct SlopeM6 {  // (3 − v)⁵ − 6(2 − v)⁵ + 15(1 − v)⁵
+  [[gnu::always_inline]] static Block fp(Block v, auto) {
+    const Block a = 3.0 - v, b = 2.0 - v, a2 = a * a, b2 = b * b;
+    const Block outer = -5.0 * (a2 * a2);
+    return v < 1.0 ? v * (-120.0 + v * v * (120.0 - 50.0 * v)) : v < 2.0 ? outer + 30.0 * (b2 * b2) : outer;
+  }
+};
+struct SlopeC2 {  // t⁴(1 + 2v), t = 1 − v/2: f' = −5 v t³
+  [[gnu::always_inline]] static Block fp(Block v, auto) {
+    const Block t = 1.0 - 0.5 * v;
+    return -5.0 * v * (t * t * t);
+  }
+};
+struct SlopeC4 {  // t⁶(1 + 3v + 35v²/12): f' = −(7/3) v t⁵ (2 + 5v)
+  [[gnu::always_inline]] static Block fp(Block v, auto) {
+    const Block t = 1.0 - 0.5 * v, t2 = t * t;
+    return (-7.0 / 3.0) * v * (t2 * t2 * t) * (2.0 + 5.0 * v);
+  }
+};
+struct SlopeC6 {  // t⁸(1 + 4v + 25v²/4 + 4v³): f' = −(11/4) v t⁷ (2 + 7v + 8v²)
+  [[gnu::always_inline]] static Block fp(Block v, auto) {
+    const Block t = 1.0 - 0.5 * v, t2 = t * t, t4 = t2 * t2;
+    return -2.75 * v * (t4 * t2 * t) * (2.0 + v * (7.0 + 8.0 * v));
+  }
+};
+
+// f(Slope{}) for the slope of a run-time kernel: inlined into each ISA clone of its caller.
+template <class F>
+[[gnu::always_inline]] inline void withSlope(KernelKind k, F&& f) {
+  switch (k) {
+    case KernelKind::M5: f(SlopeM5{}); return;
+    case KernelKind::M6: f(SlopeM6{}); return;
+    case KernelKind::WendlandC2: f(SlopeC2{}); return;
+    case KernelKind::WendlandC4: f(SlopeC4{}); return;
+    case KernelKind::WendlandC6: f(SlopeC6{}); return;
+    case KernelKind::M4: break;
+  }
+  f(SlopeM4{});
+}
+
 // eq. (3)'s sum Σ_q (A_i + A_j) f'(r_q/h) m_j u_q at the kSweepBlock grid values k0 … k0 + 7 at once, one
 // lane per grid value, over the neighbours q < end of a probe. Each lane adds its terms in the order of
-// q, exactly as a scalar loop would; a term counts where r_q < 2h_k (d² < support2) and takes the inner
-// piece of f' where r_q < h_k (d² < core2), the same tests that define N_n and the pieces.
+// q, exactly as a scalar loop would; a term counts where r_q < ζh_k (d² < support2), the test that
+// defines N_n; M4 takes its inner piece where r_q < h_k (d² < core2).
 // `slab` is the block's slab of A = P/ρ² (k0 a multiple of kSweepBlock). Built for AVX-512, AVX2 and baseline x86-64.
 __attribute__((target_clones("avx512f", "avx2", "default"))) void pressureBlock(
-    const ProbeNeighbourhood& nb, std::size_t end, const double* slab,
+    KernelKind kernel, const ProbeNeighbourhood& nb, std::size_t end, const double* slab,
     const Block& ai, const Block& ih, const Block& support2, const Block& core2, Block out[3]) {
   Block sx = {}, sy = {}, sz = {};
   const Block zero = {};
-  for (std::size_t q = 0; q < end; ++q) {
-    Block aj;
-    __builtin_memcpy(&aj, slab + static_cast<std::size_t>(nb.j[q]) * kSweepBlock, sizeof aj);
-    const double d2 = nb.d2[q];
-    const Block v = nb.r[q] * ih;
-    const Block t = 2.0 - v;
-    const Block fp = d2 < core2 ? v * (-3.0 + 2.25 * v) : -0.75 * t * t;
-    const Block w = d2 < support2 ? (ai + aj) * fp : zero;
-    sx += w * nb.mux[q];
-    sy += w * nb.muy[q];
-    sz += w * nb.muz[q];
-  }
+  withSlope(kernel, [&](auto slope) {
+    for (std::size_t q = 0; q < end; ++q) {
+      Block aj;
+      __builtin_memcpy(&aj, slab + static_cast<std::size_t>(nb.j[q]) * kSweepBlock, sizeof aj);
+      const double d2 = nb.d2[q];
+      const Block v = nb.r[q] * ih;
+      const Block fp = slope.fp(v, d2 < core2);
+      const Block w = d2 < support2 ? (ai + aj) * fp : zero;
+      sx += w * nb.mux[q];
+      sy += w * nb.muy[q];
+      sz += w * nb.muz[q];
+    }
+  });
   out[0] = sx;
   out[1] = sy;
   out[2] = sz;
@@ -86,22 +150,23 @@ void fieldsOnGridBlock(const SweepContext& c, std::size_t p, std::size_t k0, std
                        Vec3* field) {
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
   const HGrid& grid = c.geometry.grid;
-  const auto m = static_cast<std::size_t>(grid.perOctave());
+  const KernelConstants kc = kernelConstants(c.geometry.kernel);
   Block ai, ih, support2, core2;
   for (std::size_t l = 0; l < kSweepBlock; ++l) {
     const bool used = l >= lo && l < hi;
     const std::size_t k = used ? k0 + l : k0 + lo;
+    const double s = kc.support * grid.h(k);  // ζh_k, as the geometry's counts take it
     ai[l] = used ? c.pressure.at(k, nb.id) : 0.0;
     ih[l] = 1.0 / grid.h(k);
-    support2[l] = used ? grid.bounds2()[k + m] : -1.0;  // (2h_k)²; an unused lane takes no term
+    support2[l] = used ? s * s : -1.0;  // an unused lane takes no term
     core2[l] = grid.bounds2()[k];
   }
   Block s[3];
   const double* slab = c.pressure.a.data() + c.pressure.layout.index(k0, 0);
-  pressureBlock(nb, nb.inside[k0 + hi - 1], slab, ai, ih, support2, core2, s);
+  pressureBlock(c.geometry.kernel, nb, nb.inside[k0 + hi - 1], slab, ai, ih, support2, core2, s);
   for (std::size_t l = lo; l < hi; ++l) {
     const double i = ih[l];
-    field[l] = (std::numbers::inv_pi * i * i * i * i) * Vec3(s[0][l], s[1][l], s[2][l]);  // ∂W/∂r = f'(v)/(π h⁴)
+    field[l] = (kc.norm * i * i * i * i) * Vec3(s[0][l], s[1][l], s[2][l]);  // ∂W/∂r = σ f'(v)/h⁴
   }
 }
 
@@ -116,7 +181,7 @@ Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k) {
 
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
   const ProbeNeighbourhood& nb = g.probes[p];
-  const double s2 = (2.0 * h) * (2.0 * h);
+  const double s = kernelConstants(g.kernel).support * h, s2 = s * s;
   return static_cast<std::uint32_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), s2) - nb.d2.begin());
 }
 
@@ -149,13 +214,16 @@ namespace {
 
 // Σ_q (A_i + A_q) f'(r_q/h) m_q u_q over q < count, A_q = w·(a0, as0, a1, as1)_q: lane l of one 8-lane
 // vector adds the terms q ≡ l (mod 8) in the order of q, and the lanes are added in order at the end, so
-// every ISA gives the same sum. Built for AVX-512, AVX2 and baseline x86-64.
+// every ISA adds the same terms in the same order (the clones with FMA may fuse products, a last-bit
+// difference). Built for AVX-512, AVX2 and baseline x86-64.
 __attribute__((target_clones("avx512f", "avx2", "default"))) void cellSum(
-    const ProbeNeighbourhood& nb, const CellTerms& cell, std::size_t count, double ai, const double w[4], double ih,
-    double out[3]) {
+    KernelKind kernel, const ProbeNeighbourhood& nb, const CellTerms& cell, std::size_t count, double ai,
+    const double w[4], double ih, double out[3]) {
   Block sx = {}, sy = {}, sz = {};
   const Block zero = {};
   const std::size_t full = count - count % kSweepBlock;
+  const double zeta = kernelConstants(kernel).support;
+  withSlope(kernel, [&](auto slope) {
   Block r, a0, as0, a1, as1, mx, my, mz;
   for (std::size_t q = 0; q < count; q += kSweepBlock) {
     if (q < full) {
@@ -170,7 +238,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void cellSum(
     } else {  // the last terms; the unused lanes lie outside every support (f' = 0)
       for (std::size_t l = 0; l < kSweepBlock; ++l) {
         const bool used = q + l < count;
-        r[l] = used ? nb.r[q + l] : 4.0 / ih;
+        r[l] = used ? nb.r[q + l] : 2.0 * zeta / ih;
         a0[l] = used ? cell.a0[q + l] : 0.0;
         as0[l] = used ? cell.as0[q + l] : 0.0;
         a1[l] = used ? cell.a1[q + l] : 0.0;
@@ -181,13 +249,13 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void cellSum(
       }
     }
     const Block v = r * ih;
-    const Block t = 2.0 - v;
-    const Block fp = v < 1.0 ? v * (-3.0 + 2.25 * v) : v < 2.0 ? -0.75 * t * t : zero;
+    const Block fp = v < zeta ? slope.fp(v, v < 1.0) : zero;
     const Block wt = (ai + (w[0] * a0 + w[1] * as0 + w[2] * a1 + w[3] * as1)) * fp;
     sx += wt * mx;
     sy += wt * my;
     sz += wt * mz;
   }
+  });
   out[0] = out[1] = out[2] = 0.0;
   for (std::size_t l = 0; l < kSweepBlock; ++l) {
     out[0] += sx[l];
@@ -198,6 +266,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void cellSum(
 
 }  // namespace
 
+#pragma GCC diagnostic pop
+
 Vec3 fieldInCell(const SweepContext& c, std::size_t p, const CellTerms& cell, double h) {
   const HGrid& grid = c.geometry.grid;
   const double delta = std::numbers::ln2 / grid.perOctave();
@@ -206,10 +276,10 @@ Vec3 fieldInCell(const SweepContext& c, std::size_t p, const CellTerms& cell, do
   const double e = c.eos.gamma - 2.0;
   const double w[4] = {2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * delta * e, -2 * t3 + 3 * t2, (t3 - t2) * delta * e};
   const double ih = 1.0 / h;
-  const double scale = std::numbers::inv_pi * ih * ih * ih * ih;
+  const double scale = kernelConstants(c.geometry.kernel).norm * ih * ih * ih * ih;
   const double ai = w[0] * cell.self[0] + w[1] * cell.self[1] + w[2] * cell.self[2] + w[3] * cell.self[3];
   double s[3];
-  cellSum(c.geometry.probes[p], cell, sweepNeighbours(c.geometry, p, h), ai, w, ih, s);
+  cellSum(c.geometry.kernel, c.geometry.probes[p], cell, sweepNeighbours(c.geometry, p, h), ai, w, ih, s);
   return scale * Vec3(s[0], s[1], s[2]);
 }
 
@@ -229,16 +299,19 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
 
 namespace {
 
-// |f'(v)| of eq. (2), from the kernel itself: ∂W/∂r = f'(r/h)/(π h⁴), so at h = 1 it is −π ∂W/∂r.
-double kernelSlope(double v) noexcept { return -CubicSpline::evaluate(v, 1.0).dwdr / CubicSpline::kNorm; }
+// |f'(v)| of a kernel's shape f (W = σ f(r/h)/h³): ∂W/∂r = σ f'(r/h)/h⁴, so at h = 1 it is −∂W/∂r/σ.
+template <class K>
+double kernelSlope(double v) noexcept {
+  return -K::evaluate(v, 1.0).dwdr / K::kNorm;
+}
 
-// The tail bound (README "The global optimum"). For every h ≥ H:
-//  - h³ ρ_j(h) = Σ_l m_l f(r_jl/h)/π never decreases, since f falls with r/h. So for γ < 2,
-//    A_j(h) = K ρ_j^(γ−2) ≤ A_j(H) (h/H)^(6−3γ); for γ ≥ 2, f ≤ 1 gives ρ_j ≤ M/(πh³) and
-//    A_j(h) ≤ K (M/(πh³))^(γ−2).
+// The tail bound (README "The global optimum"), for a kernel of support ζ and W = σ f(r/h)/h³. For every h ≥ H:
+//  - h³ ρ_j(h) = σ Σ_l m_l f(r_jl/h) never decreases, since f falls with r/h. So for γ < 2,
+//    A_j(h) = K ρ_j^(γ−2) ≤ A_j(H) (h/H)^(6−3γ); for γ ≥ 2, f ≤ f(0) gives ρ_j ≤ σ f(0) M/h³ and
+//    A_j(h) ≤ K (σ f(0) M/h³)^(γ−2).
 //  - Each term of eq. (3) is then at most c_j h^(2−3γ) φ(r_j/h) = c_j r_j^(2−3γ) ψ(r_j/h), with φ = |f'|,
-//    ψ(v) = v^(3γ−2) φ(v) and c_j = m_j (A_i(H) + A_j(H)) H^(3γ−6)/π (γ < 2) or 2 m_j K (M/π)^(γ−2)/π.
-//  - For γ > 1/3, ψ → 0 at v → 0 and vanishes from v = 2; it rises to one maximum at v* and then falls.
+//    ψ(v) = v^(3γ−2) φ(v) and c_j = m_j (A_i(H) + A_j(H)) H^(3γ−6) σ (γ < 2) or 2 m_j K (σ f(0) M)^(γ−2) σ.
+//  - For γ > 1/3, ψ → 0 at v → 0 and vanishes from v = ζ; it rises to one maximum at v* and then falls.
 //    Over h ≥ H, v ≤ r/H, so the term is at most c_j r^(2−3γ) ψ(min(r/H, v*)).
 // So |a(h)| ≤ U(H) for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|.
 struct TailShape {
@@ -246,18 +319,43 @@ struct TailShape {
   double vStar = 0.0, psiMax = 0.0;
 };
 
+// v* and ψ(v*). For M4 in closed form; for the other kernels from 4096 samples of ψ, the best refined by
+// golden sections. Where the samples do not rise all the way to v* (so ψ(min(r/H, v*)) might not bound
+// ψ over v ≤ r/H), v* = 0: every term takes ψ_max, a weaker bound that holds for any ψ. ψ_max is raised by
+// 1e-9 relative to cover the refinement's tolerance.
+template <class K>
 TailShape tailShape(double gamma) {
   TailShape t;
   if (!(gamma > 1.0 / 3.0)) return t;  // ψ does not vanish at v → 0: no bound
   const double a = 3.0 * gamma - 2.0;
-  // dψ/dv = 0: on the inner piece v = 4(a+1)/(3(a+2)), inside it for a < 2; else on the outer, 2a/(a+2).
-  t.vStar = a < 2.0 ? 4.0 * (a + 1.0) / (3.0 * (a + 2.0)) : 2.0 * a / (a + 2.0);
-  t.psiMax = std::pow(t.vStar, a) * kernelSlope(t.vStar);
   t.usable = true;
+  if constexpr (std::is_same_v<K, CubicSpline>) {
+    // dψ/dv = 0: on the inner piece v = 4(a+1)/(3(a+2)), inside it for a < 2; else on the outer, 2a/(a+2).
+    t.vStar = a < 2.0 ? 4.0 * (a + 1.0) / (3.0 * (a + 2.0)) : 2.0 * a / (a + 2.0);
+    t.psiMax = std::pow(t.vStar, a) * kernelSlope<K>(t.vStar);
+  } else {
+    const auto psi = [a](double v) { return std::pow(v, a) * kernelSlope<K>(v); };
+    constexpr int kSamples = 4096;
+    const double dv = K::kSupport / kSamples;
+    std::vector<double> y(kSamples);
+    for (int i = 1; i < kSamples; ++i) y[i] = psi(i * dv);
+    const int best = static_cast<int>(std::max_element(y.begin(), y.end()) - y.begin());
+    const bool rising = std::is_sorted(y.begin(), y.begin() + best + 1);
+    double lo = (best - 1) * dv, hi = (best + 1) * dv;
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    for (int it = 0; it < 100 && hi - lo > 1e-14; ++it) {
+      const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+      (psi(x1) < psi(x2) ? lo : hi) = psi(x1) < psi(x2) ? x1 : x2;
+    }
+    const double vStar = 0.5 * (lo + hi);
+    t.psiMax = std::max(psi(vStar), y[best]) * (1.0 + 1e-9);
+    t.vStar = rising ? vStar : 0.0;
+  }
   return t;
 }
 
 // U(h_k) of probe p; powR[q] = r_q^(2−3γ).
+template <class K>
 double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
                    double totalMass) {
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
@@ -276,10 +374,11 @@ double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const Ta
     return soft ? m * (ai + slab[j * kSweepBlock]) : m;
   };
   double nearSum = 0.0, farSum = 0.0;
-  for (std::size_t q = 0; q < split; ++q) nearSum += weight(q) * kernelSlope(nb.r[q] * ih);
+  for (std::size_t q = 0; q < split; ++q) nearSum += weight(q) * kernelSlope<K>(nb.r[q] * ih);
   for (std::size_t q = split; q < nb.j.size(); ++q) farSum += weight(q) * powR[q];
-  const double pre = soft ? std::pow(H, 3.0 * gamma - 6.0) * std::numbers::inv_pi
-                          : 2.0 * c.eos.K * std::pow(totalMass * std::numbers::inv_pi, gamma - 2.0) * std::numbers::inv_pi;
+  const double sigma = K::kNorm, rhoTop = totalMass * (sigma * K::f(0.0));  // h³ ρ ≤ σ f(0) M
+  const double pre = soft ? std::pow(H, 3.0 * gamma - 6.0) * sigma
+                          : 2.0 * c.eos.K * std::pow(rhoTop, gamma - 2.0) * sigma;
   return pre * (std::pow(H, 2.0 - 3.0 * gamma) * nearSum + t.psiMax * farSum);
 }
 
@@ -306,7 +405,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<
   // One unit per probe and block; a probe whose curve ends counts its remaining blocks at once.
   CancelPoll poll(control, "curves", probes * blocks);
   const std::size_t n = c.particles.size();
-  const TailShape shape = tailShape(c.eos.gamma);
+  const TailShape shape = withKernel(c.geometry.kernel, [&](auto k) { return tailShape<decltype(k)>(c.eos.gamma); });
   const double totalMass = c.particles.masses().sum();
   std::vector<ProbeCurves> out(probes);
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -321,7 +420,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<
     for (std::size_t p = 0; p < probes; ++p) {
       poll.capture([&] {
         out[p].exact = exact[p];
-        win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry.probes[p], n, window);
+        win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry, p, n, window);
         ErrorCurve& cv = out[p].curve;
         for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
         cv.nNgb.reserve(total);
@@ -381,7 +480,9 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<
             detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * c.eos.gamma, 1.0);
             powFor = p;
           }
-          const double u = tailBoundAt(c, p, k, shape, powR.data(), totalMass);
+          const double u = withKernel(c.geometry.kernel, [&](auto kk) {
+            return tailBoundAt<decltype(kk)>(c, p, k, shape, powR.data(), totalMass);
+          });
           if (u <= target * (1.0 - 1e-12)) {
             done[p] = 1;
             poll.advance(left);

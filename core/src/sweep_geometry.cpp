@@ -10,6 +10,7 @@
 #include <string>
 
 #include "radix_sort.hpp"
+#include "sphx/smoothing.hpp"
 #include "sphx/sweep.hpp"
 #include "vector_math.hpp"
 
@@ -61,17 +62,30 @@ void distancesToOthers(const PositionsView& x, ParticleId i, std::vector<double>
   }
 }
 
+// inside[k] = the neighbours with d² < (ζh_k)², the test sweepNeighbours and the field's lanes make.
+// For M4 (ζ = 2) ζh_k is the grid boundary h_{k+m} bit for bit.
+void countInside(ProbeNeighbourhood& nb, const HGrid& grid, double zeta) {
+  const std::size_t total = grid.size(), keep = nb.d2.size();
+  nb.inside.resize(total);
+  for (std::size_t k = 0, q = 0; k < total; ++k) {
+    const double s = zeta * grid.h(k), s2 = s * s;
+    while (q < keep && nb.d2[q] < s2) ++q;
+    nb.inside[k] = static_cast<std::uint32_t>(q);
+  }
+}
+
 }  // namespace
 
-HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::size_t hValues, KernelKind kernel,
                     const WorkControl& control) {
   const std::size_t n = particles.size();
   checkSweepInput(n, probes, hValues);
   CancelPoll poll(control, "planning the h grid", probes.size());
   // Per probe, from its distances to the others: just below the first (non-coincident) neighbour's
-  // entry (no neighbour there, E_r = 1); the h for 50 % of N; and every other particle inside 2h, and
-  // four doublings more (where |e| is small, far out, the tail bound holds only once |a| has fallen well
+  // entry into the support ζh (no neighbour there, E_r = 1); the h for 50 % of N; and every other particle
+  // inside ζh, and four doublings more (where |e| is small, far out, the tail bound holds only once |a| has fallen well
   // below it). Order statistics, so O(N) per probe and no neighbourhood is kept.
+  const double zeta = kernelConstants(kernel).support;
   std::vector<double> hLow(probes.size()), hHalf(probes.size()), hAll(probes.size());
   const std::size_t count = std::clamp<std::size_t>(n / 2, 1, n - 2);  // as hForCount's clamp to N − 1 others
 #pragma omp parallel
@@ -87,12 +101,12 @@ HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::siz
           if (v > 0.0 && v < nearest) nearest = v;
           farthest = std::max(farthest, v);
         }
-        hLow[p] = nearest < std::numeric_limits<double>::infinity() ? 0.99 * 0.5 * std::sqrt(nearest) : 0.0;
+        hLow[p] = nearest < std::numeric_limits<double>::infinity() ? (0.99 / zeta) * std::sqrt(nearest) : 0.0;
         const auto kth = d2.begin() + static_cast<std::ptrdiff_t>(count - 1);
         std::nth_element(d2.begin(), kth, d2.end());
         const double below = *kth, above = *std::min_element(kth + 1, d2.end());
-        hHalf[p] = hForNeighbourCount(std::sqrt(below), std::sqrt(above));
-        hAll[p] = 16.0 * 0.5 * std::sqrt(farthest);
+        hHalf[p] = hForNeighbourCount(std::sqrt(below), std::sqrt(above), zeta);
+        hAll[p] = (16.0 / zeta) * std::sqrt(farthest);
       });
     }
   }
@@ -108,19 +122,17 @@ HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::siz
 }
 
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, const HGrid& grid,
-                                 const WorkControl& control) {
+                                 KernelKind kernel, const WorkControl& control) {
   const std::size_t n = particles.size();
   checkSweepInput(n, probes, grid.mainSize());
   CancelPoll poll(control, "neighbourhoods", probes.size());
   const PositionsView x = particles.positions();
-  const std::size_t total = grid.size();
-  const auto m = static_cast<std::size_t>(grid.perOctave());
-  const std::vector<double>& b2 = grid.bounds2();
-  const double support2 = b2[total - 1 + m];
+  const double zeta = kernelConstants(kernel).support;
 
-  // Every probe's distances to every other particle within the largest support, sorted.
+  // Every probe's distances to every other particle, sorted.
   SweepGeometry g;
   g.grid = grid;
+  g.kernel = kernel;
   g.probes.resize(probes.size());
 #pragma omp parallel
   {
@@ -136,7 +148,6 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
         key.reserve(n - 1);
         id.reserve(n - 1);
         for (std::size_t q = 0; q < d2.size(); ++q) {
-          if (!(d2[q] < support2)) continue;
           // the order a kd-tree uses, so N_n agrees bit for bit
           key.push_back(std::bit_cast<std::uint64_t>(d2[q]));
           id.push_back(static_cast<ParticleId>(q < nb.id ? q : q + 1));
@@ -163,15 +174,7 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
           nb.muy[q] = mu.y();
           nb.muz[q] = mu.z();
         }
-        nb.inside.resize(total);
-        nb.core.resize(total);
-        for (std::size_t k = 0, q = 0, c = 0; k < total; ++k) {
-          const double s2 = b2[k + m];  // (2 h_k)²
-          while (q < keep && nb.d2[q] < s2) ++q;
-          while (c < keep && nb.d2[c] < b2[k]) ++c;
-          nb.inside[k] = static_cast<std::uint32_t>(q);
-          nb.core[k] = static_cast<std::uint32_t>(c);
-        }
+        countInside(nb, grid, zeta);
       });
     }
   }
@@ -180,21 +183,33 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
 }
 
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
-                                 const WorkControl& control) {
-  return buildSweepGeometry(particles, probes, planSweepGrid(particles, probes, hValues, control), control);
+                                 KernelKind kernel, const WorkControl& control) {
+  return buildSweepGeometry(particles, probes, planSweepGrid(particles, probes, hValues, kernel, control), kernel,
+                            control);
 }
 
-HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const NeighbourWindow& w) {
+SweepGeometry recountSweepGeometry(SweepGeometry geometry, const HGrid& grid, KernelKind kernel) {
+  geometry.grid = grid;
+  geometry.kernel = kernel;
+  const double zeta = kernelConstants(kernel).support;
+#pragma omp parallel for schedule(static)
+  for (std::size_t p = 0; p < geometry.probes.size(); ++p) countInside(geometry.probes[p], grid, zeta);
+  return geometry;
+}
+
+HInterval windowInterval(const SweepGeometry& g, std::size_t p, std::size_t n, const NeighbourWindow& w) {
+  const ProbeNeighbourhood& nb = g.probes[p];
+  const double zeta = kernelConstants(g.kernel).support;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   HInterval out{0.0, kInf};
   const double count = static_cast<double>(n);
   // N_n ≥ lo % of N from the entry of the ⌈lo·N/100⌉-th neighbour; N_n ≤ hi % until the next one after ⌊hi·N/100⌋.
   const auto nLo = static_cast<std::size_t>(std::ceil(w.lo * count / 100.0 - 1e-9));
   const auto nHi = static_cast<std::size_t>(std::floor(w.hi * count / 100.0 + 1e-9));
-  // A margin of 1e-12 relative keeps the test d² < (2h)² on the window's side of each end despite the
+  // A margin of 1e-12 relative keeps the test d² < (ζh)² on the window's side of each end despite the
   // rounding of r = √d².
-  if (nLo > 0) out.from = nLo <= nb.r.size() ? 0.5 * nb.r[nLo - 1] * (1.0 + 1e-12) : kInf;
-  if (nHi < nb.r.size()) out.to = 0.5 * nb.r[nHi] * (1.0 - 1e-12);
+  if (nLo > 0) out.from = nLo <= nb.r.size() ? nb.r[nLo - 1] / zeta * (1.0 + 1e-12) : kInf;
+  if (nHi < nb.r.size()) out.to = nb.r[nHi] / zeta * (1.0 - 1e-12);
   return out;
 }
 

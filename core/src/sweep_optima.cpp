@@ -4,8 +4,8 @@
 //
 // The curves run from below the first neighbour until the tail bound proves that no larger h gives a lower
 // E_r (computeCurves), so a minimum over the evaluated range is a minimum over every h > 0. Between grid
-// values the field is smooth except at events (a neighbour entering the support at r = 2h, or crossing
-// the kernel's piece boundary at r = h). Where many neighbours make events dense, one term changes the sum
+// values the field is smooth except at events (a neighbour entering the support at r = ζh, or crossing
+// one of the kernel's piece boundaries at r = βh). Where many neighbours make events dense, one term changes the sum
 // little and the field is smooth on the scale of a cell: a cubic model of a(h) through the nodes says
 // which cells could hold a value below the lowest found, and only those are refined. Where few neighbours
 // make events sparse, one term can swing the sum within a fraction of a cell: every interval between
@@ -59,7 +59,8 @@ class ProbeSearch {
  public:
   ProbeSearch(const SweepContext& c, std::size_t p, const ProbeCurves& pc, detail::CellTerms (&cells)[2])
       : m_pc(pc), m_nb(c.geometry.probes[p]), m_grid(c.geometry.grid), m_fieldAt(c, p, cells),
-        m_ne(pc.exact.norm()), m_n(pc.curve.computed) {
+        m_ne(pc.exact.norm()), m_n(pc.curve.computed), m_zeta(kernelConstants(c.geometry.kernel).support),
+        m_breaks(kernelBreaks(c.geometry.kernel)) {
     buildSamples();
     buildModels();
   }
@@ -180,8 +181,12 @@ class ProbeSearch {
       const double h0 = m_grid.h(k), h1 = m_grid.h(k + 1);
       events.clear();
       events.push_back(h0);
-      for (std::size_t q = m_nb.inside[k]; q < m_nb.inside[k + 1]; ++q) events.push_back(0.5 * m_nb.r[q]);  // r = 2h
-      for (std::size_t q = m_nb.core[k]; q < m_nb.core[k + 1]; ++q) events.push_back(m_nb.r[q]);            // r = h
+      for (std::size_t q = m_nb.inside[k]; q < m_nb.inside[k + 1]; ++q) events.push_back(m_nb.r[q] / m_zeta);  // r = ζh
+      for (const double beta : m_breaks) {  // r = βh
+        const auto from = std::lower_bound(m_nb.r.begin(), m_nb.r.end(), beta * h0);
+        const auto to = std::lower_bound(from, m_nb.r.end(), beta * h1);
+        for (auto q = from; q != to; ++q) events.push_back(*q / beta);
+      }
       events.push_back(h1);
       std::sort(events.begin(), events.end());
       for (std::size_t e = 0; e + 1 < events.size(); ++e) {
@@ -233,6 +238,8 @@ class ProbeSearch {
   detail::ProbeFieldAt m_fieldAt;
   double m_ne;
   std::size_t m_n;
+  double m_zeta;
+  std::vector<double> m_breaks;
   std::vector<Sample> m_samples;
   std::vector<CellModel> m_models;
 };
@@ -353,7 +360,7 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
         o.byEmod = o.globalEmod;
         return;
       }
-      const HInterval w = windowInterval(c.geometry.probes[p], c.particles.size(), options.window);
+      const HInterval w = windowInterval(c.geometry, p, c.particles.size(), options.window);
       const double lo = std::max(search.low(), w.from), hi = std::min(search.high(), w.to);
       if (!(lo <= hi)) {  // no h evaluated has N_n in the window (it needs more neighbours than exist, or none)
         o.byEr = o.byEmod = undefinedOptimum(pc);

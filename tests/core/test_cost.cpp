@@ -39,9 +39,9 @@ TEST(Cost, ThePlannedGridIsTheSweepsGrid) {
   for (const std::size_t n : {3, 4, 7, 500, 3000}) {
     const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(0.25), n, 3), 1.0);
     IdList probes = {0, static_cast<ParticleId>(n - 1), static_cast<ParticleId>(n / 2)};
-    const HGrid plan = planSweepGrid(ps, probes, 50);
+    const HGrid plan = planSweepGrid(ps, probes, 50, KernelKind::M4);
     // The old path: every distance sorted, the ends read off the sorted list.
-    const SweepGeometry g = buildSweepGeometry(ps, probes, 50);
+    const SweepGeometry g = buildSweepGeometry(ps, probes, 50, KernelKind::M4);
     ASSERT_EQ(plan.size(), g.grid.size()) << n;
     EXPECT_EQ(plan.perOctave(), g.grid.perOctave()) << n;
     EXPECT_EQ(plan.h(0), g.grid.h(0)) << n;
@@ -65,7 +65,7 @@ TEST(Cost, TheMemoryEstimateIsWhatTheStagesHold) {
   double geometry = 0.0;
   for (const ProbeNeighbourhood& nb : study.geometry().probes)
     geometry += bytesOf(nb.j) + bytesOf(nb.d2) + bytesOf(nb.r) + bytesOf(nb.mux) + bytesOf(nb.muy) + bytesOf(nb.muz) +
-                bytesOf(nb.lnR) + bytesOf(nb.inside) + bytesOf(nb.core);
+                bytesOf(nb.lnR) + bytesOf(nb.inside);
   const double densities = bytesOf(study.densities().lnRho) + bytesOf(study.densities().slope);
   const double pressure = bytesOf(study.pressure().a);
   double curves = 0.0;

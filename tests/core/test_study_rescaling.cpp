@@ -65,7 +65,7 @@ struct FullComputation {
       : eos{p.gamma, p.K},
         particles(ParticleSet::equalMass(samplePlummer(PlummerModel(p.rc, p.mass), p.n, p.seed), p.mass)),
         probes(selectProbes(particles.positions(), p.rc, p.probes)),
-        geometry(buildSweepGeometry(particles, probes.ids, planSweepGrid(particles, probes.ids, p.hValues))),
+        geometry(buildSweepGeometry(particles, probes.ids, planSweepGrid(particles, probes.ids, p.hValues, KernelKind::M4), KernelKind::M4)),
         densities(buildDensityTable(particles, geometry.grid)),
         pressure(buildPressureTable(densities, eos)),
         curves(computeCurves(context(), PlummerModel(p.rc, p.mass), p.optimum.window)),

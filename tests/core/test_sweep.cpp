@@ -30,7 +30,7 @@ TEST(Sweep, NeighbourhoodsAreSortedByDistanceThenId) {
   for (Eigen::Index k = 0; k < 40; ++k) x.col(200 + k) = 2.0 * x.col(0) - x.col(300 + k);  // mirrored about 0
   const ParticleSet ps = ParticleSet::equalMass(x, 1.0);
   const IdList probes = {0, 5, 100, 401};
-  const SweepGeometry g = buildSweepGeometry(ps, probes, 40);
+  const SweepGeometry g = buildSweepGeometry(ps, probes, 40, KernelKind::M4);
   for (std::size_t p = 0; p < probes.size(); ++p) {
     std::vector<std::pair<double, ParticleId>> expected;
     for (Eigen::Index j = 0; j < x.cols(); ++j) {
@@ -326,6 +326,7 @@ TEST(Study, EachParameterRecomputesOnlyWhatDependsOnIt) {
   c = s.counts();
   EXPECT_EQ(c.particles, 1);
   EXPECT_EQ(c.geometry, 2);
+  EXPECT_EQ(c.neighbourhoods, 1);  // the same probes: N_n recounted on the new grid, no distance sorted
   EXPECT_EQ(c.densities, 2);
 
   p.rc = 0.5;

@@ -30,45 +30,54 @@ struct Spline {  // Σ c_k max(0, b_k − v)ⁿ
   std::vector<std::pair<double, double>> terms;  // (c_k, b_k)
   double sigma;
 };
-Spline splineOf(KernelKind k) {
-  const double pi = std::numbers::pi;
-  if (k == KernelKind::M5) return {4, {{1.0, 2.5}, {-5.0, 1.5}, {10.0, 0.5}}, 1.0 / (20.0 * pi)};
-  return {5, {{1.0, 3.0}, {-6.0, 2.0}, {15.0, 1.0}}, 1.0 / (120.0 * pi)};
+const Spline& splineOf(KernelKind k) {
+  static const double pi = std::numbers::pi;
+  static const Spline m5{4, {{1.0, 2.5}, {-5.0, 1.5}, {10.0, 0.5}}, 1.0 / (20.0 * pi)};
+  static const Spline m6{5, {{1.0, 3.0}, {-6.0, 2.0}, {15.0, 1.0}}, 1.0 / (120.0 * pi)};
+  return k == KernelKind::M5 ? m5 : m6;
 }
 struct Wendland {  // σ (1 − v/2)ⁿ Σ p_k v^k
   int n;
   std::vector<double> p;
   double sigma;
 };
-Wendland wendlandOf(KernelKind k) {
-  const double pi = std::numbers::pi;
-  if (k == KernelKind::WendlandC2) return {4, {1.0, 2.0}, 21.0 / (16.0 * pi)};
-  if (k == KernelKind::WendlandC4) return {6, {1.0, 3.0, 35.0 / 12.0}, 495.0 / (256.0 * pi)};
-  return {8, {1.0, 4.0, 25.0 / 4.0, 4.0}, 1365.0 / (512.0 * pi)};
+const Wendland& wendlandOf(KernelKind k) {
+  static const double pi = std::numbers::pi;
+  static const Wendland c2{4, {1.0, 2.0}, 21.0 / (16.0 * pi)};
+  static const Wendland c4{6, {1.0, 3.0, 35.0 / 12.0}, 495.0 / (256.0 * pi)};
+  static const Wendland c6{8, {1.0, 4.0, 25.0 / 4.0, 4.0}, 1365.0 / (512.0 * pi)};
+  return k == KernelKind::WendlandC2 ? c2 : k == KernelKind::WendlandC4 ? c4 : c6;
 }
 bool isSpline(KernelKind k) { return k == KernelKind::M5 || k == KernelKind::M6; }
+
+// xⁿ by repeated multiplication (n ≥ 0).
+double ipow(double x, int n) {
+  double y = 1.0;
+  for (int i = 0; i < n; ++i) y *= x;
+  return y;
+}
 
 // {f(v), f'(v)} of the shape, σ left out.
 std::pair<double, double> shapeOf(KernelKind k, double v) {
   if (isSpline(k)) {
-    const Spline s = splineOf(k);
+    const Spline& s = splineOf(k);
     double f = 0.0, fp = 0.0;
     for (const auto& [c, b] : s.terms)
       if (v < b) {
-        f += c * std::pow(b - v, s.n);
-        fp -= c * s.n * std::pow(b - v, s.n - 1);
+        f += c * ipow(b - v, s.n);
+        fp -= c * s.n * ipow(b - v, s.n - 1);
       }
     return {f, fp};
   }
-  const Wendland w = wendlandOf(k);
+  const Wendland& w = wendlandOf(k);
   if (!(v < 2.0)) return {0.0, 0.0};
   double poly = 0.0, dpoly = 0.0;
   for (std::size_t i = 0; i < w.p.size(); ++i) {
-    poly += w.p[i] * std::pow(v, static_cast<double>(i));
-    if (i > 0) dpoly += static_cast<double>(i) * w.p[i] * std::pow(v, static_cast<double>(i) - 1.0);
+    poly += w.p[i] * ipow(v, static_cast<int>(i));
+    if (i > 0) dpoly += static_cast<double>(i) * w.p[i] * ipow(v, static_cast<int>(i) - 1);
   }
   const double t = 1.0 - 0.5 * v;
-  return {std::pow(t, w.n) * poly, std::pow(t, w.n) * dpoly - 0.5 * w.n * std::pow(t, w.n - 1) * poly};
+  return {ipow(t, w.n) * poly, ipow(t, w.n) * dpoly - 0.5 * w.n * ipow(t, w.n - 1) * poly};
 }
 double sigmaOf(KernelKind k) { return isSpline(k) ? splineOf(k).sigma : wendlandOf(k).sigma; }
 
@@ -90,12 +99,12 @@ double supportOf(KernelKind k) {
 
 double kernelW(KernelKind k, double r, double h) {
   if (k == KernelKind::M4) return kernelW(r, h);
-  return sigmaOf(k) / std::pow(h, 3) * shapeOf(k, r / h).first;
+  return sigmaOf(k) / (h * h * h) * shapeOf(k, r / h).first;
 }
 
 double kernelDwdr(KernelKind k, double r, double h) {
   if (k == KernelKind::M4) return kernelDwdr(r, h);
-  return sigmaOf(k) / std::pow(h, 4) * shapeOf(k, r / h).second;
+  return sigmaOf(k) / (h * h * h * h) * shapeOf(k, r / h).second;
 }
 
 std::vector<double> fixedNeighbourH(const Positions& x, std::size_t count, KernelKind k) {
@@ -175,9 +184,9 @@ Positions monteCarlo(const Positions& x, const Eigen::VectorXd& m, double h, dou
 namespace sphx::oracle {
 
 UniformHScan::UniformHScan(const Positions& x, const Eigen::VectorXd& m, std::vector<std::size_t> probes,
-                           double gamma, double K)
+                           double gamma, double K, KernelKind kernel)
     : m_n(static_cast<std::size_t>(x.cols())), m_x(x), m_m(m), m_probes(std::move(probes)), m_gamma(gamma), m_K(K),
-      m_r(m_n * m_n) {
+      m_kernel(kernel), m_zeta(supportOf(kernel)), m_r(m_n * m_n) {
   for (std::size_t i = 0; i < m_n; ++i)
     for (std::size_t j = 0; j < m_n; ++j) {
       m_r[i * m_n + j] = std::sqrt(dist2(x, static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)));
@@ -204,14 +213,15 @@ std::vector<Vec3> UniformHScan::fieldAt(double h, const std::vector<std::size_t>
     const std::size_t p = m_probes[q];
     needed[p] = 1;
     for (std::size_t j = 0; j < m_n; ++j)
-      if (m_r[p * m_n + j] < 2.0 * h) needed[j] = 1;
+      if (m_r[p * m_n + j] < m_zeta * h) needed[j] = 1;
   }
   std::vector<double> a(m_n, 0.0);  // P/ρ² = K ρ^γ / ρ²
   for (std::size_t j = 0; j < m_n; ++j) {
     if (needed[j] == 0) continue;
     double rho = 0.0;
     for (std::size_t k = 0; k < m_n; ++k)
-      if (m_r[j * m_n + k] < 2.0 * h) rho += m_m[static_cast<Eigen::Index>(k)] * kernelW(m_r[j * m_n + k], h);
+      if (m_r[j * m_n + k] < m_zeta * h)
+        rho += m_m[static_cast<Eigen::Index>(k)] * kernelW(m_kernel, m_r[j * m_n + k], h);
     a[j] = m_K * std::pow(rho, m_gamma) / (rho * rho);
   }
   std::vector<Vec3> out;
@@ -220,8 +230,8 @@ std::vector<Vec3> UniformHScan::fieldAt(double h, const std::vector<std::size_t>
     Vec3 f = Vec3::Zero();
     for (std::size_t j = 0; j < m_n; ++j) {
       const double r = m_r[i * m_n + j];
-      if (j == i || !(r < 2.0 * h) || r == 0.0) continue;
-      f += m_m[static_cast<Eigen::Index>(j)] * (a[i] + a[j]) * kernelDwdr(r, h) *
+      if (j == i || !(r < m_zeta * h) || r == 0.0) continue;
+      f += m_m[static_cast<Eigen::Index>(j)] * (a[i] + a[j]) * kernelDwdr(m_kernel, r, h) *
            (m_x.col(static_cast<Eigen::Index>(i)) - m_x.col(static_cast<Eigen::Index>(j))) / r;
     }
     out.push_back(f);
@@ -245,7 +255,7 @@ std::size_t UniformHScan::neighboursAt(std::size_t probe, double h) const {
   std::size_t c = 0;
   const std::size_t i = m_probes[probe];
   for (std::size_t j = 0; j < m_n; ++j)
-    if (j != i && m_r[i * m_n + j] < 2.0 * h) ++c;
+    if (j != i && m_r[i * m_n + j] < m_zeta * h) ++c;
   return c;
 }
 

@@ -47,18 +47,19 @@ namespace sphx::oracle {
 
 // eq. (3) with one h shared by every particle, at a few probes, for many h: the pair distances are
 // tabulated once (N² doubles); every evaluation then sums eq. (4) over all pairs and eq. (3) over every
-// other particle, in index order, P = K ρ^γ. For dense scans of E(h) that share no code with the sweep.
+// other particle, in index order, P = K ρ^γ, with the kernels written out above. For dense scans of E(h)
+// that share no code with the sweep.
 class UniformHScan {
  public:
   UniformHScan(const Positions& x, const Eigen::VectorXd& m, std::vector<std::size_t> probes, double gamma,
-               double K = 1.0);
+               double K = 1.0, KernelKind kernel = KernelKind::M4);
   // The field at each probe (in the order given) for this h.
   std::vector<Vec3> fieldAt(double h) const;
   Vec3 fieldAtProbe(std::size_t probe, double h) const;  // one probe only (its neighbours' densities)
   // The exact ∇P/ρ of a Plummer sphere of radius rc and mass M at each probe, written out again:
   // ∇P/ρ = K γ ρ^(γ−2) ∇ρ with ρ = ρ0 (1 + r²/rc²)^(−5/2) and ∇ρ = −5 ρ x/(rc² + r²).
   std::vector<Vec3> exactPlummer(double rc, double mass) const;
-  std::size_t neighboursAt(std::size_t probe, double h) const;  // others with r < 2h
+  std::size_t neighboursAt(std::size_t probe, double h) const;  // others with r < ζh
   double largestDistance() const noexcept { return m_largest; }
   double smallestProbeDistance() const noexcept { return m_smallest; }  // nearest other to any probe
 
@@ -69,6 +70,8 @@ class UniformHScan {
   Eigen::VectorXd m_m;
   std::vector<std::size_t> m_probes;
   double m_gamma, m_K;
+  KernelKind m_kernel;
+  double m_zeta;
   std::vector<double> m_r;  // m_r[i·N + j]
   double m_largest = 0.0, m_smallest = 0.0;
 };

@@ -92,6 +92,7 @@ struct Case {
   double rc, gamma;
   std::uint64_t seed;
   std::vector<double> radii;  // probes: the particle nearest to each r/r_c (repeats take the next nearest)
+  KernelKind kernel = KernelKind::M4;
 };
 
 struct Checked {
@@ -101,8 +102,9 @@ struct Checked {
 // The sweep's E_r optimum of every probe against the brute force: E_r there (by the brute force) is within
 // 1e-3 relative of the scan's minimum, and the reported E_r is the brute force's at the reported h.
 Checked checkAgainstBruteForce(const Positions& x, double rc, double gamma, const IdList& ids,
-                               std::size_t hValues = 200) {
+                               std::size_t hValues = 200, KernelKind kernel = KernelKind::M4) {
   StudyParams params;
+  params.kernel = kernel;
   params.hValues = hValues;
   params.rc = rc;
   params.gamma = gamma;
@@ -110,7 +112,7 @@ Checked checkAgainstBruteForce(const Positions& x, double rc, double gamma, cons
   Study study(params);
   study.setParticles(x);
   const auto& optima = study.optima();
-  const oracle::UniformHScan scan(x, study.particles().masses(), {ids.begin(), ids.end()}, gamma);
+  const oracle::UniformHScan scan(x, study.particles().masses(), {ids.begin(), ids.end()}, gamma, 1.0, kernel);
   const std::vector<Vec3> exact = scan.exactPlummer(rc, 1.0);
   const std::vector<BruteMinimum> brute = bruteMinima(scan, exact, 2500);
   Checked c;
@@ -187,11 +189,11 @@ class GlobalOptimum : public ::testing::TestWithParam<Case> {};
 TEST_P(GlobalOptimum, ReportedOptimumIsTheGlobalMinimumOfADenseBruteForceScan) {
   const Case& k = GetParam();
   const Positions x = samplePlummer(PlummerModel(k.rc), k.n, k.seed);
-  const Checked c = checkAgainstBruteForce(x, k.rc, k.gamma, nearestToRadii(x, k.rc, k.radii));
+  const Checked c = checkAgainstBruteForce(x, k.rc, k.gamma, nearestToRadii(x, k.rc, k.radii), 200, k.kernel);
   RecordProperty("probes", std::to_string(c.probes));
   RecordProperty("descending_tail", std::to_string(c.tail));
   EXPECT_EQ(c.failures, 0U) << "of " << c.probes << " probes";
-  if (k.name == "paper") {
+  if (k.name == "paper" || k.name == "paper_wendland_c6") {
     EXPECT_GT(c.tail, 0U) << "the paper's setting has outer probes whose optimum lies past 50 % of N";
   }
   if (k.name == "far_out") {
@@ -204,26 +206,43 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"paper", 1000, 0.25, 5.0 / 3.0, 1, {0, 0, 0, 1, 1, 1, 2, 2, 2, 2, 2, 2}},
                       Case{"far_out", 800, 1.0, 1.4, 5, {0.5, 2, 3, 5, 6, 8, 10}},
                       Case{"stiff", 600, 0.5, 2.5, 9, {0, 1, 2, 4}},
-                      Case{"soft", 700, 0.25, 1.1, 23, {0, 1, 1, 2, 3}}),
+                      Case{"soft", 700, 0.25, 1.1, 23, {0, 1, 1, 2, 3}},
+                      // Every other kernel (issue 14): its support ζh in the grid, the counts and the scan, its
+                      // pieces' boundaries as events, its own tail bound.
+                      Case{"paper_m5", 600, 0.25, 5.0 / 3.0, 3, {0, 1, 1, 2, 2, 2}, KernelKind::M5},
+                      Case{"stiff_m6", 500, 0.5, 2.5, 9, {0, 1, 2, 4}, KernelKind::M6},
+                      Case{"soft_wendland_c2", 500, 0.25, 1.1, 23, {0, 1, 2, 3}, KernelKind::WendlandC2},
+                      Case{"far_out_wendland_c4", 500, 1.0, 1.4, 5, {0.5, 2, 5, 8}, KernelKind::WendlandC4},
+                      Case{"paper_wendland_c6", 800, 0.25, 5.0 / 3.0, 1, {0, 1, 1, 2, 2, 2}, KernelKind::WendlandC6}),
     [](const ::testing::TestParamInfo<Case>& param) { return param.param.name; });
 
 // A few-neighbour dip: with one to three neighbours, E_r can fall sharply between two grid values where a
 // single pair term's modulus crosses the exact one. Every particle of a small sample is a probe; those whose
 // brute-force optimum has at most three neighbours must exist, and be found.
-class GlobalOptimumFewNeighbours : public ::testing::TestWithParam<std::size_t> {};
+class GlobalOptimumFewNeighbours : public ::testing::TestWithParam<std::pair<std::size_t, KernelKind>> {};
 
 TEST_P(GlobalOptimumFewNeighbours, DipsBetweenGridValuesAreFound) {
   const Positions x = samplePlummer(PlummerModel(0.25), 300, 2);
   IdList ids(300);
   for (std::size_t j = 0; j < ids.size(); ++j) ids[j] = static_cast<ParticleId>(j);
-  const Checked c = checkAgainstBruteForce(x, 0.25, 5.0 / 3.0, ids, GetParam());
+  const Checked c = checkAgainstBruteForce(x, 0.25, 5.0 / 3.0, ids, GetParam().first, GetParam().second);
   EXPECT_GT(c.fewNeighbours, 0U) << "the sample has a probe whose optimum has at most three neighbours";
   EXPECT_EQ(c.failures, 0U) << "of " << c.probes << " probes";
 }
 
 // The default grid (about 28 values per doubling of h), and a coarse one (about 7) on which more dips fall
-// between grid values.
-INSTANTIATE_TEST_SUITE_P(Grids, GlobalOptimumFewNeighbours, ::testing::Values(200, 50));
+// between grid values; the B-splines with three pieces, whose inner boundaries are events too.
+INSTANTIATE_TEST_SUITE_P(Grids, GlobalOptimumFewNeighbours,
+                         ::testing::Values(std::pair{std::size_t{200}, KernelKind::M4},
+                                           std::pair{std::size_t{50}, KernelKind::M4},
+                                           std::pair{std::size_t{50}, KernelKind::M5},
+                                           std::pair{std::size_t{50}, KernelKind::M6}),
+                         [](const auto& param) {
+                           return std::to_string(param.param.first) + "_" +
+                                  std::string(param.param.second == KernelKind::M4   ? "m4"
+                                              : param.param.second == KernelKind::M5 ? "m5"
+                                                                                     : "m6");
+                         });
 
 }  // namespace
 }  // namespace sphx

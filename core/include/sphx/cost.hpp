@@ -2,7 +2,7 @@
 // What a sweep will cost before it runs, and what memory this process may still take.
 //
 // Memory is the sum of the arrays each stage allocates, exact once the grid is planned (planSweepGrid):
-//   neighbourhoods  P · (N−1) · 52 B (id, d², r, m u⃗/r, ln r) + P · K · 8 B (N_n and core counts)
+//   neighbourhoods  P · (N−1) · 52 B (id, d², r, m u⃗/r, ln r) + P · K · 4 B (N_n counts)
 //   densities       2 tables of ⌈K/8⌉·8 · N doubles (ln ρ and its slope), pressure one more
 //   curves          P · K · 64 B
 // with the particles and the largest transient (each thread's sort buffers). The Study keeps every

@@ -247,6 +247,8 @@ struct KernelConstants {
   double support, norm, invNorm, f0;
 };
 KernelConstants kernelConstants(KernelKind k);
+// The inner boundaries of the pieces, in units of h (M4: 1; M5: 0.5, 1.5; M6: 1, 2; Wendland: none).
+std::vector<double> kernelBreaks(KernelKind k);
 
 // ∇_i W(r_i − r_j, h) for d = r_i − r_j: (∂W/∂r) d / |d|, and exactly 0 at d = 0 (coincident particles).
 template <SmoothingKernel K>

@@ -56,7 +56,10 @@ struct StudyParams {
 };
 
 struct StageCounts {
-  int particles = 0, probes = 0, grid = 0, geometry = 0, densities = 0, pressure = 0, curves = 0, optima = 0,
+  // geometry counts every (re)count of N_n on the grid; neighbourhoods only the sorts of each probe's
+  // distances, which a new grid or kernel for the same probes does not redo.
+  int particles = 0, probes = 0, grid = 0, neighbourhoods = 0, geometry = 0, densities = 0, pressure = 0, curves = 0,
+      optima = 0,
       doubleKernel = 0;
 };
 

@@ -20,6 +20,7 @@
 #include "sphx/errors.hpp"
 #include "sphx/estimators.hpp"
 #include "sphx/huge_pages.hpp"
+#include "sphx/kernel.hpp"
 #include "sphx/plummer.hpp"
 #include "sphx/types.hpp"
 
@@ -52,7 +53,8 @@ class HGrid {
   std::vector<double> m_bound, m_bound2;
 };
 
-// A probe's neighbours up to the largest support, nearest first.
+// A probe's neighbours, nearest first: every other particle (the lists depend on no kernel and no grid;
+// only `inside` does).
 struct ProbeNeighbourhood {
   ParticleId id = 0;
   std::vector<ParticleId> j;         // the other particles, by increasing distance
@@ -60,18 +62,18 @@ struct ProbeNeighbourhood {
   std::vector<double> r;             // |x_i − x_j|
   // m_j (x_i − x_j)/r by component (0 for coincident particles), the vector weight of each term of eq. (3)
   std::vector<double> mux, muy, muz;
-  std::vector<std::uint32_t> inside;  // inside[k]: neighbours with r < 2h_k (N_n at h_k)
-  std::vector<std::uint32_t> core;    // core[k]: neighbours with r < h_k (the inner piece of eq. (2))
+  std::vector<std::uint32_t> inside;  // inside[k]: neighbours with r < ζh_k, the kernel's support (N_n at h_k)
   std::vector<double> lnR;            // ln r, for the tail bound's powers of r
 };
 
 struct SweepGeometry {
   HGrid grid;
+  KernelKind kernel = KernelKind::M4;  // the support ζ that `inside` counts within, and every later stage's kernel
   std::vector<ProbeNeighbourhood> probes;
 };
 
 // The grid runs log-spaced from just below the first neighbour of any probe (no neighbour: E_r = 1) to the
-// largest h that gives a probe 50 % of N, in `hValues` values, then on at the same spacing until every
+// largest h that gives a probe 50 % of N (both within the kernel's support ζh), in `hValues` values, then on at the same spacing until every
 // particle lies inside the support of every probe (the extension where optima at very large h are found;
 // the curves stop earlier, where the tail bound proves that E_r cannot fall lower). Every probe keeps all
 // the other particles. Throws for N < 3 or hValues < 2.
@@ -79,12 +81,15 @@ struct SweepGeometry {
 //
 // planSweepGrid finds the grid alone, in O(N) memory (what a cost estimate needs before anything large
 // is allocated); buildSweepGeometry(…, grid) then sorts each probe's neighbourhood.
-HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
+HGrid planSweepGrid(const ParticleSet& particles, const IdList& probes, std::size_t hValues, KernelKind kernel,
                     const WorkControl& control = {});
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, const HGrid& grid,
-                                 const WorkControl& control = {});
+                                 KernelKind kernel, const WorkControl& control = {});
 SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& probes, std::size_t hValues,
-                                 const WorkControl& control = {});
+                                 KernelKind kernel, const WorkControl& control = {});
+// The same neighbourhoods on another grid or for another kernel: only the counts `inside` are redone
+// (O(P·(N + K))), no distance is computed or sorted again.
+SweepGeometry recountSweepGeometry(SweepGeometry geometry, const HGrid& grid, KernelKind kernel);
 
 // Grid values are handled in blocks of kSweepBlock (one 8-lane vector of doubles). A table over
 // (grid value k, particle j) stores each block of grid values as its own slab, particle after particle:
@@ -148,12 +153,12 @@ struct NeighbourWindow {
   bool operator==(const NeighbourWindow&) const = default;
 };
 // The h interval [from, to] of a probe whose N_n lies in the window (to = ∞ for hi = 100 %): N_n(h) steps
-// up by one where 2h passes each neighbour's distance.
+// up by one where the support ζh passes each neighbour's distance.
 struct HInterval {
   double from = 0.0, to = 0.0;
   bool contains(double h) const noexcept { return h >= from && h <= to; }
 };
-HInterval windowInterval(const ProbeNeighbourhood& nb, std::size_t n, const NeighbourWindow& w);
+HInterval windowInterval(const SweepGeometry& g, std::size_t p, std::size_t n, const NeighbourWindow& w);
 // "LO:HI" in % of N (decimals), 0 ≤ LO < HI ≤ 100; throws std::invalid_argument saying what is wrong.
 NeighbourWindow parseNeighbourWindow(const std::string& text);
 std::string windowText(const NeighbourWindow& w);  // "0:100"
@@ -216,7 +221,7 @@ Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k);
 // at the nodes (error bounded in the tests).
 // NaN outside [h_0, h_{size−1}).
 Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h);
-// N_n: other particles within 2h of probe p.
+// N_n: other particles within the support ζh of probe p.
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
 
 // The curves of every probe, at least over the main grid and then on until the tail bound holds for the
