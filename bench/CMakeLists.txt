@@ -12,3 +12,8 @@ set_source_files_properties(bench_kernels.cpp PROPERTIES COMPILE_OPTIONS "-ffp-c
 add_executable(sphx_bench_scenes bench_scenes.cpp)
 target_link_libraries(sphx_bench_scenes PRIVATE sphx_scenes benchmark::benchmark)
 sphx_set_warnings(sphx_bench_scenes)
+
+# The sweep from scratch per kernel, stage by stage.
+add_executable(sphx_bench_sweep bench_sweep.cpp)
+target_link_libraries(sphx_bench_sweep PRIVATE sphx_core benchmark::benchmark)
+sphx_set_warnings(sphx_bench_sweep)

@@ -12,7 +12,12 @@
 // 5/2) holds each bin's moments about its own lower edge. From one grid value to the next each piece's
 // moments slide: the centre moves by μ(h_{k+1} − h_k) (a binomial shift by a few % of h), one bin enters at
 // the top and one leaves at the bottom, each shifted from its lower edge to the centre (a short,
-// well-conditioned shift). The slope uses d/dh [h⁻³ f(r/h)] = −h⁻⁴ (3f + v f'), expanded the same way.
+// well-conditioned shift). The moments are kept in units of h_k, R_p = Σ m ((r − μh_k)/h_k)^p, so that a
+// step is a constant matrix: u' = (r − μh_{k+1})/h_{k+1} = ρ u − μ(1 − ρ) with ρ = h_k/h_{k+1}, and a bin
+// entering with its lower edge e = β h_k has u' = ρ x/h_k + (e − μh_{k+1})/h_{k+1}. Both coefficients
+// repeat exactly every m steps (h_{k+m} = 2h_k exactly), so m matrices per piece serve the whole grid, each
+// built from the grid's own values: no drift. The slope uses d/dh [h⁻³ f(r/h)] = −h⁻⁴ (3f + v f'),
+// expanded the same way.
 #include <omp.h>
 
 #include <algorithm>
@@ -57,29 +62,46 @@ Edge edgeOf(double beta, Families& f) {
   return {i, e, false};
 }
 
+// The first P moments, padded to whole vectors of 4 (the binning fills the padding with higher powers,
+// which nothing reads).
+constexpr std::size_t paddedMoments(int P) { return (static_cast<std::size_t>(P) + 3) / 4 * 4; }
 template <int P>
 struct MomentsOf {
-  std::array<double, P> s{};
+  std::array<double, paddedMoments(P)> s{};
 };
 
+using Quad = double __attribute__((vector_size(4 * sizeof(double))));
+
 // Each distance into its exact bin (the guess raised against the boundaries) and its moments
-// m (r − lower edge)^p into one of kCopies interleaved histograms.
-constexpr std::size_t kCopies = 4;
-template <int P>
-void binMomentsOf(const double* d2buf, const double* rbuf, const std::int32_t* guess, const double* mass,
-                  double unitMass, std::size_t n, const double* upper, const double* lowerEdge, std::int32_t nbi,
-                  MomentsOf<P>* copies) {
+// m (r − lower edge)^p, p < 4·quads, into one of kCopies interleaved histograms of `stride` doubles per
+// bin: the powers as (m, m x, m x², m x³) times 1, x⁴, x⁸, one vector each. Built for AVX-512, AVX2 and
+// baseline x86-64.
+// Two copies: successive distances that land in one bin do not wait on each other's stores, and a
+// particle's histogram (≈ 530 bins × 96 B for wendland-c6) stays half the size of four copies' (measured at
+// N = 10⁴, one thread: the wendland-c6 sweep 0.79–0.85 s with 2, 0.86–0.91 s with 1, 1.08–1.12 s with 4).
+constexpr std::size_t kCopies = 2;
+__attribute__((target_clones("avx512f", "avx2", "default"))) void binMomentsOf(
+    std::size_t quads, const double* d2buf, const double* rbuf, const std::int32_t* guess, const double* mass,
+    double unitMass, std::size_t n, const double* upper, const double* lowerEdge, std::int32_t nbi, double* copies) {
+  const std::size_t stride = 4 * quads;
   for (std::size_t l = 0; l < n; ++l) {
     const double d2 = d2buf[l];
     auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
     while (d2 >= upper[i]) ++i;
     if (i == static_cast<std::size_t>(nbi)) continue;  // beyond the largest edge: no piece holds it
-    MomentsOf<P>& h = copies[i * kCopies + (l % kCopies)];
+    double* h = copies + (i * kCopies + (l % kCopies)) * stride;
     const double x = rbuf[l] - lowerEdge[i];
-    double w = mass != nullptr ? mass[l] : unitMass;
-    for (int p = 0; p < P; ++p) {
-      h.s[static_cast<std::size_t>(p)] += w;
-      w *= x;
+    const double w = mass != nullptr ? mass[l] : unitMass;
+    const double x2 = x * x, wx = w * x;
+    const Quad low = {w, wx, w * x2, wx * x2};
+    Quad scale = low;
+    const double x4 = x2 * x2;
+    for (std::size_t q = 0; q < quads; ++q) {
+      Quad acc;
+      __builtin_memcpy(&acc, h + 4 * q, sizeof acc);
+      acc += scale;
+      __builtin_memcpy(h + 4 * q, &acc, sizeof acc);
+      scale *= x4;
     }
   }
 }
@@ -117,6 +139,29 @@ MomentsOf<P> shifted(const MomentsOf<P>& in, double delta, const std::array<std:
     out.s[p] = s;
   }
   return out;
+}
+
+// A step matrix, column-major (M[q][p] takes moment q to moment p), zero-padded to kMaxMoments.
+using Matrix = std::array<std::array<double, kMaxMoments>, kMaxMoments>;
+
+// One step of a piece's moments, the first P of them: out = S run + T_in (scale ∘ in) − T_out (scale ∘ leave)
+// (leave may be null: no bin leaves). Columns of 4 doubles at a time; built for AVX-512, AVX2 and baseline.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void slideStep(
+    std::size_t P, const Matrix& S, const Matrix& tIn, const Matrix& tOut, const double* run, const double* in,
+    const double* leave, const double* scale, double* out) {
+  Quad acc[kMaxMoments / 4] = {};
+  const std::size_t blocks = (P + 3) / 4;
+  for (std::size_t q = 0; q < P; ++q) {
+    const double r = run[q], a = in[q] * scale[q], b = leave != nullptr ? leave[q] * scale[q] : 0.0;
+    for (std::size_t k = 0; k < blocks; ++k) {
+      Quad s, ti, to;
+      __builtin_memcpy(&s, &S[q][4 * k], sizeof s);
+      __builtin_memcpy(&ti, &tIn[q][4 * k], sizeof ti);
+      __builtin_memcpy(&to, &tOut[q][4 * k], sizeof to);
+      acc[k] += s * r + ti * a - to * b;
+    }
+  }
+  for (std::size_t p = 0; p < P; ++p) out[p] = acc[p / 4][p % 4];
 }
 
 template <int P>
@@ -192,11 +237,33 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
       cg[i][q] = (3.0 + static_cast<double>(q)) * d[q] + (q + 1 < d.size() ? mid[i] * static_cast<double>(q + 1) * d[q + 1] : 0.0);
     }
   }
-  // Each bin's lower edge per family (0 for the bin below the first boundary).
+  // Each bin's lower edge per family (0 for the bin below the first boundary): φ B, the very product
+  // β h_k of the edge it starts at.
   std::vector<std::vector<double>> lowerEdge(fam.phi.size(), std::vector<double>(nBounds + 1, 0.0));
   for (std::size_t f = 0; f < fam.phi.size(); ++f)
-    for (std::size_t i = 1; i <= nBounds; ++i) lowerEdge[f][i] = std::sqrt(upper[f][i - 1]);
+    for (std::size_t i = 1; i <= nBounds; ++i) lowerEdge[f][i] = fam.phi[f] * boundary(bLo + static_cast<int>(i) - 1);
   const auto binom = binomials<P>();
+  // The step matrices into grid value k, indexed by s = (k − 1) mod m, column-major (M[q][p] takes
+  // moment q to moment p): per piece, the run's own (u' = ρu + c) and its entering and leaving bins'
+  // (u' = ρ x/h_{k−1} + a, the bin's moments already scaled by h_{k−1}^(−q)).
+  const auto mat = [&](double rho, double c) {
+    Matrix out{};
+    std::array<double, P> rp{}, cp{};
+    rp[0] = cp[0] = 1.0;
+    for (std::size_t q = 1; q < static_cast<std::size_t>(P); ++q) rp[q] = rp[q - 1] * rho, cp[q] = cp[q - 1] * c;
+    for (std::size_t p = 0; p < static_cast<std::size_t>(P); ++p)
+      for (std::size_t q = 0; q <= p; ++q) out[q][p] = binom[p][q] * rp[q] * cp[p - q];
+    return out;
+  };
+  const auto steps = static_cast<std::size_t>(m);
+  std::vector<std::vector<Matrix>> stepRun(pieces.size()), stepIn(pieces.size()), stepOut(pieces.size());
+  for (std::size_t i = 0; i < pieces.size(); ++i)
+    for (std::size_t st = 0; st < std::min(steps, kCount - 1); ++st) {
+      const double h0 = grid.h(st), h1 = grid.h(st + 1), rho = h0 / h1, c1 = mid[i] * h1;
+      stepRun[i].push_back(mat(rho, (mid[i] * h0 - c1) / h1));
+      stepIn[i].push_back(mat(rho, (pieces[i].hi * h0 - c1) / h1));
+      stepOut[i].push_back(mat(rho, (pieces[i].lo * h0 - c1) / h1));
+    }
 #pragma omp parallel
   {
     Buffers& mine = buffers[static_cast<std::size_t>(omp_get_thread_num())];
@@ -209,8 +276,8 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
       for (std::size_t f = 0; f < fam.phi.size(); ++f) {
         std::fill(mine.copies.begin(), mine.copies.end(), MomentsOf<P>{});
         detail::binGuesses(mine.d2buf.data(), n, 1.0 / upper[f][0], halfM, mine.guess.data());
-        binMomentsOf<P>(mine.d2buf.data(), mine.rbuf.data(), mine.guess.data(), massd, mass[0], n, upper[f].data(),
-                        lowerEdge[f].data(), nbi, mine.copies.data());
+        binMomentsOf(paddedMoments(P) / 4, mine.d2buf.data(), mine.rbuf.data(), mine.guess.data(), massd, mass[0], n,
+                     upper[f].data(), lowerEdge[f].data(), nbi, mine.copies.data()->s.data());
         std::vector<MomentsOf<P>>& hist = mine.hist[f];
         for (std::size_t i = 0; i <= nBounds; ++i) {
           MomentsOf<P> sum;
@@ -230,7 +297,7 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
         const std::vector<MomentsOf<P>>& hiHist = mine.hist[hi.family];
         const std::vector<double>& hiEdge = lowerEdge[hi.family];
         MomentsOf<P> run;
-        double centre = mid[i] * grid.h(0);
+        const double centre = mid[i] * grid.h(0);
         {
           // At k = 0: every bin from the lower edge (or 0) to the upper, each shifted to the centre.
           const std::size_t from = lo.zero ? 0 : binAt(lo, 0);
@@ -246,24 +313,29 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
             for (std::size_t b = 0; b < from; ++b) accumulate(run, shifted<P>(fromHist[b], centre - fromEdge[b], binom), -1.0);
           }
         }
+        {  // in units of h_0
+          const double ih = 1.0 / grid.h(0);
+          double scale = 1.0;
+          for (std::size_t p = 0; p < static_cast<std::size_t>(P); ++p) run.s[p] *= scale, scale *= ih;
+        }
+        std::array<double, P> binScale{};  // h_{k−1}^(−q)
+        binScale[0] = 1.0;
         for (std::size_t k = 0; k < kCount; ++k) {
           if (k > 0) {
-            const double next = mid[i] * grid.h(k);
-            run = shifted<P>(run, next - centre, binom);
-            centre = next;
-            const std::size_t in = binAt(hi, k) - 1;  // the bin [hi h_{k−1}, hi h_k)
-            accumulate(run, shifted<P>(hiHist[in], centre - hiEdge[in], binom));
-            if (!lo.zero) {
-              const std::size_t out = binAt(lo, k) - 1;  // the bin [lo h_{k−1}, lo h_k)
-              accumulate(run, shifted<P>(mine.hist[lo.family][out], centre - lowerEdge[lo.family][out], binom), -1.0);
-            }
+            const std::size_t st = (k - 1) % steps;
+            const double ih = 1.0 / grid.h(k - 1);
+            for (std::size_t q = 1; q < static_cast<std::size_t>(P); ++q) binScale[q] = binScale[q - 1] * ih;
+            // [hi h_{k−1}, hi h_k) enters, [lo h_{k−1}, lo h_k) leaves
+            const double* leave = lo.zero ? nullptr : mine.hist[lo.family][binAt(lo, k) - 1].s.data();
+            MomentsOf<P> next;
+            slideStep(static_cast<std::size_t>(P), stepRun[i][st], stepIn[i][st], stepOut[i][st], run.s.data(),
+                      hiHist[binAt(hi, k) - 1].s.data(), leave, binScale.data(), next.s.data());
+            run = next;
           }
-          const double ih = 1.0 / grid.h(k);
-          double fp = 0.0, gp = 0.0, scale = 1.0;
+          double fp = 0.0, gp = 0.0;
           for (std::size_t p = 0; p < static_cast<std::size_t>(P); ++p) {
-            fp += cf[i][p] * run.s[p] * scale;
-            gp += cg[i][p] * run.s[p] * scale;
-            scale *= ih;
+            fp += cf[i][p] * run.s[p];
+            gp += cg[i][p] * run.s[p];
           }
           mine.F[k] = (i == 0 ? 0.0 : mine.F[k]) + fp;
           mine.G[k] = (i == 0 ? 0.0 : mine.G[k]) + gp;

@@ -129,7 +129,7 @@ TEST(Sweep, DensityTableOfEveryKernelMatchesOracle) {
           worstSlope = std::max(worstSlope, std::abs(t.slopeAt(k, j) - fd) / (1.0 + std::fabs(fd)));
         }
       }
-      RecordProperty("worst_" + kernelName(kernel), std::to_string(worst));
+      RecordProperty("worst_" + kernelName(kernel), ::testing::PrintToString(worst));
       EXPECT_LT(worst, 1e-12) << kernelName(kernel);  // 5e-15 (M5, M6) … 3e-13 (C4, C6) measured
       EXPECT_LT(worstSlope, 1e-6) << kernelName(kernel);
     }
@@ -196,7 +196,7 @@ TEST(Sweep, FieldBetweenGridValuesIsCloseToDirectEvaluation) {
       EXPECT_LE((sweepFieldAt(c, p, g.grid.h(k)) - sweepFieldOnGrid(c, p, k)).norm(),
                 1e-14 * sweepFieldOnGrid(c, p, k).norm() + 1e-300);
   }
-  RecordProperty("worst_interpolation_error", std::to_string(worst));
+  RecordProperty("worst_interpolation_error", ::testing::PrintToString(worst));
   EXPECT_LT(worst, 1e-6) << "relative to the sum of |terms|";
 }
 

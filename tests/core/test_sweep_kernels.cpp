@@ -47,7 +47,7 @@ TEST_P(SweepKernel, FieldOnGridMatchesOracle) {
       EXPECT_EQ(g.probes[p].inside[k], o.neighbours[i]) << kernelName(kernel) << " k " << k;
     }
   }
-  RecordProperty("worst", std::to_string(worst));
+  RecordProperty("worst", ::testing::PrintToString(worst));
 }
 
 // Between grid values: against the whole-field engine (k-d tree, cluster kernels) at the same h, and N_n.
@@ -68,7 +68,7 @@ TEST_P(SweepKernel, FieldBetweenGridValuesIsCloseToTheEngine) {
       EXPECT_EQ(sweepNeighbours(g, p, h), direct.neighbours[p]) << kernelName(kernel) << " h " << h;
     }
   }
-  RecordProperty("worst_interpolation_error", std::to_string(worst));
+  RecordProperty("worst_interpolation_error", ::testing::PrintToString(worst));
   EXPECT_LT(worst, 1e-6) << kernelName(kernel) << ", relative to the sum of |terms|";
 }
 
