@@ -73,6 +73,7 @@ SceneParams paramsFrom(const json& j, const std::string& origin) {
     else if (key == "rc") p.rc = number(v, origin, key);
     else if (key == "gamma") p.gamma = number(v, origin, key);
     else if (key == "seed") p.seed = count(v, origin, key);
+    else if (key == "kernel") p.kernel = parsedString(v, origin, key, parseKernel);
     else if (key == "method") p.method = parsedString(v, origin, key, parseMethod);
     else if (key == "ratio") p.ratio = number(v, origin, key);
     else if (key == "h_ratio") p.hRatio = number(v, origin, key);
@@ -183,6 +184,7 @@ std::string toJson(const Preset& preset) {
                  {"rc", p.rc},
                  {"gamma", p.gamma},
                  {"seed", p.seed},
+                 {"kernel", kernelName(p.kernel)},
                  {"method", methodName(p.method)},
                  {"ratio", p.ratio},
                  {"h_ratio", p.hRatio},

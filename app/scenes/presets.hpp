@@ -1,7 +1,7 @@
 #pragma once
 // Presets and sessions: a scene name and its parameters as JSON. The paper's figures live in
 // resources/presets/fig1.json … fig13.json; the GUI saves sessions in the same form.
-//   {"scene": "overlay", "title": "Fig. 3 …", "params": {"N": 10000, "rc": 0.25, "gamma": "5/3", …}}
+//   {"scene": "overlay", "title": "Fig. 3 …", "params": {"N": 10000, "rc": 0.25, "gamma": "5/3", "kernel": "m4", …}}
 // Numbers may be given as JSON numbers or as strings with a fraction ("5/3").
 #include <filesystem>
 #include <string>

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "scenes_all.hpp"
+#include "sphx/smoothing.hpp"
 
 namespace sphx::scenes {
 
@@ -24,6 +25,18 @@ Method parseMethod(const std::string& name) {
                               "' (expected er-optimal, double-kernel, fixed-count or eta-rule)");
 }
 
+std::string kernelLabel(KernelKind k) {
+  switch (k) {
+    case KernelKind::M4: return "cubic-spline kernel";
+    case KernelKind::M5: return "quartic-spline kernel M5";
+    case KernelKind::M6: return "quintic-spline kernel M6";
+    case KernelKind::WendlandC2: return "Wendland C2 kernel";
+    case KernelKind::WendlandC4: return "Wendland C4 kernel";
+    case KernelKind::WendlandC6: return "Wendland C6 kernel";
+  }
+  return kernelName(k) + " kernel";
+}
+
 namespace {
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
@@ -39,6 +52,9 @@ void validate(const SceneParams& p) {
   require(positive(p.hRatio) && p.hRatio <= 16.0, "h/h_opt must lie in (0, 16]");
   require(positive(p.neighbourPercent) && p.neighbourPercent < 100.0, "the neighbour percentage must lie in (0, 100)");
   require(std::isfinite(p.eta) && p.eta > 0.69 && p.eta <= 10.0, "eta must lie in (0.69, 10] (the eta rule has no h below pi^(-1/3))");
+  // The kernel's own lower end of η (above 0.69 for the Wendland kernels), where the η rule is used.
+  require(static_cast<std::size_t>(p.kernel) < kKernelKinds.size(), "unknown kernel");
+  if (p.method == Method::EtaRule) checkEtaRule(p.eta, p.n, p.kernel);
   require(p.perShell >= 1 && p.perShell * 3 <= p.n, "probes per shell must lie in [1, N/3]");
   require(p.spread >= 2 && p.spread <= p.n, "the radial spread needs 2 to N probes");
   require(p.curveProbes >= 1 && p.curveProbes <= 20, "error-vs-h draws 1 to 20 particles");

@@ -22,11 +22,17 @@ enum class Method : std::uint8_t {
 std::string methodName(Method m);
 Method parseMethod(const std::string& name);  // throws std::invalid_argument listing the names
 
+// The kernel as a figure's footnote names it: "cubic-spline kernel" for M4 (the paper's words),
+// "quartic-spline kernel M5", "Wendland C2 kernel", …
+std::string kernelLabel(KernelKind k);
+
 struct SceneParams {
   std::size_t n = 10000;
   double rc = 0.25;
   double gamma = 5.0 / 3.0;
   std::uint64_t seed = 1;
+  // The smoothing kernel of every study and whole-field run of the scene (sphx/kernel.hpp).
+  KernelKind kernel = KernelKind::M4;
   Method method = Method::ErOptimal;
   double ratio = 2.0;             // k = h_dir / h_mod (the GUI's h/h_opt for the double kernel)
   // t = h/h_opt for every other method: the E_r-optimal method evaluates eq. (3) at t·h_opt(E_r), the

@@ -14,6 +14,7 @@ StudyParams shellStudy(const SceneParams& p) {
   s.rc = p.rc;
   s.seed = p.seed;
   s.gamma = p.gamma;
+  s.kernel = p.kernel;
   s.probes = ShellProbes{p.perShell, {0.0, 1.0, 2.0}};
   s.hValues = p.hValues;
   s.ratio = p.ratio;
@@ -153,7 +154,7 @@ std::string gammaText(double gamma) {
 
 std::string footnote(const SceneParams& p, bool withMethod) {
   std::string s = "Plummer sphere, N = " + std::to_string(p.n) + ", r_c = " + fixed(p.rc, 4) + ", γ = " +
-                  gammaText(p.gamma) + ", seed " + std::to_string(p.seed) + ", cubic-spline kernel";
+                  gammaText(p.gamma) + ", seed " + std::to_string(p.seed) + ", " + kernelLabel(p.kernel);
   if (withMethod) s += "; " + methodLabel(p);
   if (!p.window.whole()) s += "; optima within N_n = " + fixed(p.window.lo, 4) + "–" + fixed(p.window.hi, 4) + " % of N";
   return s;

@@ -56,7 +56,9 @@ Workbench::Workbench() = default;
 Workbench::~Workbench() = default;
 
 // r_c is not part of the key: a sample at another r_c is this one scaled (Rescaling), so the study stays
-// at the r_c it was made with and its results are rescaled to the one asked for.
+// at the r_c it was made with and its results are rescaled to the one asked for. Nor is the kernel: the
+// Study itself redoes what a kernel changes (the grid, the counts, the densities and what follows) and
+// keeps the sample and its sorted neighbourhoods.
 Workbench::SampleKey Workbench::keyOf(const StudyParams& p) { return {p.n, p.seed, p.probes, p.hValues}; }
 
 Study& Workbench::studyFor(const StudyParams& p) {
@@ -149,14 +151,14 @@ namespace {
 // has k³ times the neighbours, in the cheaper symmetric form where h_dir is uniform). Measured on the
 // reference machine (README "Cost estimates") per thread.
 // The neighbours of each particle a field need's h gives (for the η rule, those of a uniform density).
-double fieldNeighbours(const FieldNeed& f, std::size_t n) {
-  return static_cast<double>(f.kind == FieldNeed::Kind::Eta ? etaNeighbourCount(f.eta, n)
+double fieldNeighbours(const FieldNeed& f, std::size_t n, KernelKind kernel) {
+  return static_cast<double>(f.kind == FieldNeed::Kind::Eta ? etaNeighbourCount(f.eta, n, kernel)
                                                             : neighboursFor(f.neighbourPercent, n));
 }
 
-double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
+double fieldSeconds(const FieldNeed& f, std::size_t n, KernelKind kernel, int threads) {
   const bool eta = f.kind == FieldNeed::Kind::Eta;
-  const double nn = fieldNeighbours(f, n);
+  const double nn = fieldNeighbours(f, n, kernel);
   const double N = static_cast<double>(n);
   const double dir = f.kind == FieldNeed::Kind::Double ? f.ratio * f.ratio * f.ratio * nn : 0.0;
   return (N * (eta ? 12e-6 : 6.5e-6) + N * nn * 9e-9 + N * dir * 4e-9) / std::max(threads, 1);
@@ -165,8 +167,8 @@ double fieldSeconds(const FieldNeed& f, std::size_t n, int threads) {
 // Its peak memory: the pair lists of its widest pass (one j-cluster of 8 per entry, about 1.5 times
 // the neighbours' worth per i-cluster of 4 at most every j-cluster; measured: 190 MB at N = 10⁵ with
 // 10⁴ neighbours) and about 200 B per particle of positions, h, ρ, the field and their copies.
-std::uint64_t fieldBytes(const FieldNeed& f, std::size_t n) {
-  const double nn = fieldNeighbours(f, n);
+std::uint64_t fieldBytes(const FieldNeed& f, std::size_t n, KernelKind kernel) {
+  const double nn = fieldNeighbours(f, n, kernel);
   const double widest = f.kind == FieldNeed::Kind::Double ? std::max(1.0, f.ratio * f.ratio * f.ratio) * nn : nn;
   const double N = static_cast<double>(n);
   const double entries = std::min(N / 8.0 + 1.0, 1.5 * widest / 8.0 + 16.0);
@@ -196,11 +198,12 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
   if (!needs.studies.empty() && (!needs.fields.empty() || needs.timeOracle)) {
     Study& base = studyFor(needs.studies.front().params);
     const std::size_t n = base.particles().size();
+    const KernelKind kernel = needs.studies.front().params.kernel;
     double fields = 0.0;
     std::uint64_t fieldPeak = 0;  // the runs follow one another: the widest is the peak
     for (const FieldNeed& f : needs.fields) {
-      fields += repeat * fieldSeconds(f, n, threads);
-      fieldPeak = std::max(fieldPeak, fieldBytes(f, n));
+      fields += repeat * fieldSeconds(f, n, kernel, threads);
+      fieldPeak = std::max(fieldPeak, fieldBytes(f, n, kernel));
     }
     e.bytes += fieldPeak;
     if (!needs.fields.empty()) e.plan.push_back({"whole field", fields});
@@ -259,8 +262,8 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
         // Cancellable inside each run; no progress (the runs report as one stage, run by run).
         const WorkControl cancel{control.cancelled};
         est = f.kind == FieldNeed::Kind::Double
-                  ? doubleKernelField(particles, eos, rule, f.ratio, cancel)
-                  : sphPressureField(particles, eos, rule, allParticles(particles.size()), cancel);
+                  ? doubleKernelField(particles, eos, rule, f.ratio, cancel, base.kernel)
+                  : sphPressureField(particles, eos, rule, allParticles(particles.size()), base.kernel, cancel);
       }));
       ++m_wholeFieldRuns;
       m_wholeFieldPairs += est.pairs;

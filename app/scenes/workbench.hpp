@@ -1,7 +1,8 @@
 #pragma once
 // What scenes ask for and the object that computes it. A scene lists studies (a sample, its probes, and
 // how far down the stages it needs to go) and timed whole-field runs; the workbench keeps one Study
-// per sample and probe set, so a later request that changes only γ or k reuses every stage above it.
+// per sample and probe set, so a later request that changes only γ, k or the kernel reuses every stage
+// above it (the kernel is not part of the key: the Study's own stages redo what it changes).
 #include <cstdint>
 #include <exception>
 #include <functional>
@@ -30,7 +31,8 @@ struct StudyNeed {
   bool positions = false;           // every particle's position (the 3-D view)
 };
 
-// A whole-field evaluation at all N particles of a study's sample, timed, with its errors at the probes.
+// A whole-field evaluation at all N particles of a study's sample, timed, with its errors at the probes,
+// with the kernel of that study (StudyParams::kernel of Needs::studies[0]).
 struct FieldNeed {
   enum class Kind : std::uint8_t { Single, Double, Eta };
   Kind kind = Kind::Single;
