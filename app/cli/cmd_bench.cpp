@@ -92,11 +92,12 @@ void benchCost(const BenchArgs& a) {
   p.seed = a.seed;
   p.probes = ShellProbes{a.perShell};
   p.hValues = a.hValues;
+  p.kernel = kernelOption(a.kernel);
   Study study(p);
   const auto t0 = Clock::now();
   const SweepCost est = study.cost();  // samples, selects the probes and plans the grid
   const double planS = std::chrono::duration<double>(Clock::now() - t0).count();
-  Report r{"cost", n, 0, {}, {}, {}};
+  Report r{"cost", n, 0, {}, {}, kernelName(p.kernel)};
   std::vector<double> measured;
   const auto stage = [&](auto&& f) {
     const auto s0 = Clock::now();
@@ -181,7 +182,8 @@ void benchSweep(const BenchArgs& a) {
   p.gamma = a.gamma;
   p.probes = ShellProbes{a.perShell};
   p.hValues = a.hValues;
-  Report r{"sweep", static_cast<std::size_t>(x.cols()), 0, {}, {}, {}};
+  p.kernel = kernelOption(a.kernel);
+  Report r{"sweep", static_cast<std::size_t>(x.cols()), 0, {}, {}, kernelName(p.kernel)};
   std::unique_ptr<Study> study;
   // The sweep reports its stages as sphx sweep does (--quiet: no sink at all), so the timings show
   // what progress costs.
@@ -269,6 +271,7 @@ void addBenchCommand(CLI::App& app) {
   sweep->add_option("--gamma", args->gamma, "polytropic exponent")->required()->transform(positiveReal());
   sweep->add_option("--probes-per-shell", args->perShell, "probes per shell")->capture_default_str();
   sweep->add_option("--h-values", args->hValues, "grid values")->check(CLI::Range(2, 100000))->capture_default_str();
+  addKernelOption(*sweep, args->kernel);
   repeat(sweep);
   sweep->callback([args] { benchSweep(*args); });
 
@@ -280,6 +283,7 @@ void addBenchCommand(CLI::App& app) {
   cost->add_option("--probes-per-shell", args->perShell, "probes per shell")->capture_default_str();
   cost->add_option("--h-values", args->hValues, "grid values")->check(CLI::Range(2, 100000))->capture_default_str();
   cost->add_option("--seed", args->seed, "sample seed")->capture_default_str();
+  addKernelOption(*cost, args->kernel);
   cost->callback([args] { benchCost(*args); });
 
   CLI::App* usual = bench->add_subcommand("usual", "usual SPH: per-particle h for a neighbour count, then rho and force");

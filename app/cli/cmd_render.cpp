@@ -20,7 +20,7 @@ namespace sphx::cli {
 namespace {
 
 struct RenderArgs {
-  std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice, colouring;
+  std::string scene, preset, method, size = "1200x800", out, data, cost, window, emodChoice, colouring, kernel;
   std::size_t n = 0, perShell = 0, hValues = 0, seed = 0;
   double rc = 0, gamma = 0, ratio = 0, kernelRatio = 0, percent = 0, eta = 0;
   int repeat = 0;
@@ -59,6 +59,7 @@ void runRender(const RenderArgs& a, const CLI::App& cmd) {
   if (given("--rc")) p.rc = a.rc;
   if (given("--gamma")) p.gamma = a.gamma;
   if (given("--seed")) p.seed = a.seed;
+  if (given("--kernel")) p.kernel = kernelOption(a.kernel);
   if (given("--kernel-ratio")) p.ratio = a.kernelRatio;
   if (given("--neighbour-percent")) p.neighbourPercent = a.percent;
   if (given("--eta")) p.eta = a.eta;
@@ -143,6 +144,7 @@ void addRenderCommand(CLI::App& app) {
                   "(E_r); the last two take one whole-field run at --neighbour-percent")
       ->check(CLI::IsMember({"r", "grey", "density-error", "er"}));
   addOptimumOptions(*cmd, args->window, args->emodChoice);
+  addKernelOption(*cmd, args->kernel);
   cmd->add_option("--size", args->size, "Image size WxH in pixels")->capture_default_str();
   cmd->add_option("--out", args->out, "Output PNG (written whole or not at all)");
   cmd->add_option("--data", args->data, "Also write the numbers behind the picture as CSV");

@@ -42,6 +42,7 @@ struct ReproduceArgs {
   bool quick = false;
   std::size_t seeds = 0, n = 0;
   std::string window = "0:100", emodChoice = "nearest-er";
+  std::string kernel;
   RunOptions run;
 };
 
@@ -107,6 +108,7 @@ void runReproduce(const ReproduceArgs& a) {
   cfg.hValues = a.quick ? 100 : 200;
   cfg.repeat = a.quick ? 1 : 3;
   cfg.optimum = optimumOptions(a.window, a.emodChoice);
+  cfg.kernel = kernelOption(a.kernel);
 
   // The folder: created if needed, and proven writable before any work.
   const fs::path dir(a.out);
@@ -160,6 +162,7 @@ void runReproduce(const ReproduceArgs& a) {
       p.params.hValues = cfg.hValues;
       p.params.window = cfg.optimum.window;
       p.params.emodChoice = cfg.optimum.modulus;
+      p.params.kernel = cfg.kernel;
       char step[64];
       std::snprintf(step, sizeof step, "[%2d/%d] %s", i, totalFigures, file.c_str());
       meter.setContext(step);
@@ -234,6 +237,8 @@ void runReproduce(const ReproduceArgs& a) {
                {"seeds", std::to_string(cfg.seeds.size()) + " (1 … " + std::to_string(cfg.seeds.size()) + ")"},
                {"r_c", "0.25, 0.5, 1"},
                {"γ", "5/3 (figs 1-2 also 7/5 and 2)"},
+               {"kernel", kernelName(cfg.kernel) + " (" + scenes::kernelLabel(cfg.kernel) +
+                              "; the Monte-Carlo claim and the stiff cases use the cubic spline)"},
                {"probes", std::to_string(cfg.perShell) + " per shell r/r_c = 0, 1, 2; 100 spread in radius (figs 1-2)"},
                {"h grid", std::to_string(cfg.hValues) +
                               " values from ~1 neighbour to 50 % of N, extended until every minimum is interior"},
@@ -312,6 +317,7 @@ void addReproduceCommand(CLI::App& app) {
   cmd->add_option("--seeds", args->seeds, "Number of seeds (default 5, quick 2)")->check(CLI::Range(1, 50));
   cmd->add_option("--N", args->n, "Particles (default 10000, quick 3000)")->check(CLI::Range(1000, 200000));
   addOptimumOptions(*cmd, args->window, args->emodChoice);
+  addKernelOption(*cmd, args->kernel);
   addRunOptions(*cmd, args->run);
   cmd->callback([args] { runReproduce(*args); });
 }

@@ -103,9 +103,14 @@ StudyConfig readConfig(const std::string& file) {
     else if (key == "kernel") {
       c.kernel.clear();
       for (const json& e : v.is_array() ? v : json::array({v})) {
-        if (!e.is_string() || e.get<std::string>() != "m4") bad(file, key, "must name kernels among: m4");
-        c.kernel.push_back(e.get<std::string>());
+        if (!e.is_string()) bad(file, key, "must name kernels among: " + kernelNames());
+        try {
+          c.kernel.push_back(kernelName(parseKernel(e.get<std::string>())));
+        } catch (const std::invalid_argument&) {
+          bad(file, key, "must name kernels among: " + kernelNames() + ", not " + e.dump());
+        }
       }
+      if (c.kernel.empty()) bad(file, key, "is an empty list");
     } else if (key == "probes_per_shell") c.perShell = wholes(v, file, key, 1, 100000).front();
     else if (key == "h_values") c.hValues = wholes(v, file, key, 2, 100000).front();
     else if (key == "nn_window") {
@@ -148,6 +153,7 @@ StudyParams studyParamsOf(const StudyConfig& c, const Task& t) {
   p.seed = t.seed;
   p.rc = t.rc;
   p.gamma = t.gamma;
+  p.kernel = parseKernel(t.kernel);
   p.hValues = c.hValues;
   p.probes = ShellProbes{c.perShell};
   p.optimum = optimumOptions(c.window, c.emodChoice);
@@ -163,7 +169,7 @@ void runTask(const StudyConfig& c, const Task& t, const fs::path& dir, const Run
   const auto& optima = study.optima();
   for (std::size_t q = 0; q < optima.size(); ++q) {
     out.stream() << taskCells(t) << ',';
-    writeOptimaRow(out.stream(), study, q);
+    writeOptimaRow(out.stream(), study, q, KernelColumn::Omit);  // the task's columns name the kernel
     out.stream() << '\n';
   }
   out.commit();

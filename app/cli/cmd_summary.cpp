@@ -25,6 +25,7 @@ struct SummaryArgs {
   double gamma = 5.0 / 3.0;
   double h = 0.0;
   std::size_t neighbours = 64;
+  std::string kernel;
 };
 
 struct Zone {
@@ -40,22 +41,26 @@ void runSummary(const SummaryArgs& a) {
   const auto n = static_cast<std::size_t>(a.n);
   const ParticleSet particles = ParticleSet::equalMass(samplePlummer(model, n, a.seed), a.model.mass);
   const SmoothingRule rule = a.h > 0.0 ? SmoothingRule{UniformH{a.h}} : FixedNeighbours{a.neighbours};
+  const KernelKind kernel = kernelOption(a.kernel);
   try {
-    checkSmoothingRule(rule, n);
+    checkSmoothingRule(rule, n, kernel);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
-  const FieldEstimate f = sphPressureField(particles, eos, rule, allParticles(n));
+  const FieldEstimate f = sphPressureField(particles, eos, rule, allParticles(n), kernel);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
   std::printf("sphx summary: Plummer sphere, eq. (12): N = %zu, r_c = %g, M = %g, seed %llu%s\n", n, a.model.rc,
               a.model.mass, static_cast<unsigned long long>(a.seed),
               model.truncated() ? (", truncated at r_t = " + std::to_string(a.model.truncation)).c_str() : "");
   std::printf("  polytrope P = K rho^gamma, K = 1, gamma = %.6g; rho0 = %.6g\n", a.gamma, model.rho0());
+  const double support = kernelConstants(kernel).support;
   if (a.h > 0.0)
-    std::printf("  SPH eq. (3) with one h = %g for every particle\n", a.h);
+    std::printf("  SPH eq. (3) with one h = %g for every particle, kernel %s (support %gh)\n", a.h,
+                kernelName(kernel).c_str(), support);
   else
-    std::printf("  usual SPH, eq. (3): per-particle h with %zu neighbours within 2h\n", a.neighbours);
+    std::printf("  usual SPH, eq. (3): per-particle h with %zu neighbours within %gh, kernel %s\n", a.neighbours,
+                support, kernelName(kernel).c_str());
   std::printf("\n  %-10s %9s %8s %10s %12s %10s %10s %10s %10s\n", "r/r_c", "particles", "N_n", "h",
               "|rho/rho-1|", "E_r", "E_r p90", "E_mod", "E_dir");
   const Zone zones[] = {{"[0, 0.5)", 0.0, 0.5}, {"[0.5, 1.5)", 0.5, 1.5}, {"[1.5, 2.5)", 1.5, 2.5},
@@ -86,6 +91,7 @@ void runSummary(const SummaryArgs& a) {
   sp.rc = a.model.rc;
   sp.mass = a.model.mass;
   sp.gamma = a.gamma;
+  sp.kernel = kernel;
   sp.probes = ShellProbes{std::min<std::size_t>(30, n / 3)};
   sp.ratio = 2.0;
   Study study(sp);
@@ -130,10 +136,12 @@ void addSummaryCommand(CLI::App& app) {
       ->capture_default_str();
   auto* h = cmd->add_option("--h", args->h, "one kernel size for every particle instead of --neighbours")
                 ->transform(positiveReal());
-  auto* nn = cmd->add_option("--neighbours", args->neighbours, "neighbours within 2h per particle (usual SPH)")
+  auto* nn = cmd->add_option("--neighbours", args->neighbours,
+                             "neighbours within the kernel's support per particle (2h for m4; usual SPH)")
                  ->check(CLI::PositiveNumber)
                  ->capture_default_str();
   h->excludes(nn);
+  addKernelOption(*cmd, args->kernel);
   cmd->callback([args] { runSummary(*args); });
 }
 

@@ -27,6 +27,7 @@ struct SweepArgs {
   std::string crossings;
   std::string window = "0:100";
   std::string emodChoice = "nearest-er";
+  std::string kernel;
   RunOptions run;
 };
 
@@ -39,6 +40,7 @@ void runSweep(const SweepArgs& a) {
   p.gamma = a.gamma;
   p.mass = a.mass;
   p.hValues = a.hValues;
+  p.kernel = kernelOption(a.kernel);
   p.optimum = optimumOptions(a.window, a.emodChoice);
   if (n < 3) throw UsageError(a.particles + " has " + std::to_string(n) + " particles; a sweep needs at least 3");
   if (!a.probes.empty()) {
@@ -131,6 +133,7 @@ void addSweepCommand(CLI::App& app) {
   cmd->add_option("--crossings", args->crossings,
                   "CSV of every crossing |a| = |e| (E_mod = 0) of each probe: id,h,n_ngb,E_r,E_dir");
   addOptimumOptions(*cmd, args->window, args->emodChoice);
+  addKernelOption(*cmd, args->kernel);
   addRunOptions(*cmd, args->run);
   cmd->callback([args] { runSweep(*args); });
 }

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "sphx/kernel.hpp"
 
 namespace {
 
@@ -64,6 +65,10 @@ int main(int argc, char** argv) {
         "bad arguments or work refused because it cannot fit in memory.\n"
      << ".SH SUBCOMMANDS\n";
   subcommands(os, app, "sphx");
+  os << ".SH KERNELS\nThe \\-\\-kernel option (and the key \"kernel\" of presets, sessions and study configs) "
+        "takes one of: " << esc(sphx::kernelNames()) << ". m4 is the paper's cubic spline, eq. (2), with support 2h; "
+        "m5 and m6 are the quartic and quintic B\\-splines with support 2.5h and 3h; the Wendland kernels have "
+        "support 2h. N_n counts the neighbours inside the support. An unknown name exits 2 with this list.\n";
   os << ".SH ENVIRONMENT\n.TP\n.B SPHX_PRESETS\nA folder of preset .json files instead of the installed ones.\n"
      << ".TP\n.B SPHX_ISA\navx512, avx2 or sse2: the whole\\-field kernels to use instead of the best this "
         "processor runs.\n"

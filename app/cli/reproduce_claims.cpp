@@ -41,6 +41,7 @@ scenes::SceneParams sceneParams(const ClaimsConfig& cfg, double rc, std::uint64_
   p.rc = rc;
   p.seed = seed;
   p.gamma = cfg.gamma;
+  p.kernel = cfg.kernel;
   p.perShell = cfg.perShell;
   p.hValues = cfg.hValues;
   p.window = cfg.optimum.window;
@@ -408,7 +409,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
   for (Claim& c : out.claims)
     if (c.definition.empty()) c.definition = definitionText(cfg.optimum.window, cfg.optimum.modulus);
   out.claims.push_back(measureMonteCarlo(cfg, next));
-  out.claims.back().definition = "no optimum: one h = r_c/2 (Sect. 4)";
+  out.claims.back().definition = "no optimum: one h = r_c/2 (Sect. 4); cubic-spline kernel";
   return out;
 }
 

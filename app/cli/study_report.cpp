@@ -113,7 +113,7 @@ void assembleStudy(const StudyConfig& c, const std::vector<Task>& tasks, const f
   AtomicOutput md(dir / "report.md");
   AtomicOutput html(dir / "report.html");
   AtomicOutput png(dir / "scaling.png");
-  results.stream() << taskColumns() << ',' << optimaHeader() << '\n';
+  results.stream() << taskColumns() << ',' << optimaHeader(KernelColumn::Omit) << '\n';
   // Column indices in a results row: 6 task columns, then the optima columns.
   constexpr std::size_t kShell = 7, kHEr = 10, kNnEr = 11, kErAtEr = 12, kHEmod = 17, kNnEmod = 18, kErAtEmod = 19;
   std::vector<std::vector<Row>> rows(tasks.size());
@@ -266,7 +266,11 @@ void assembleStudy(const StudyConfig& c, const std::vector<Task>& tasks, const f
     for (const std::size_t n : c.n) t += (t.empty() ? "" : ", ") + std::to_string(n);
     return t;
   }() + "; " + std::to_string(c.seeds.size()) + " seed(s); " + std::to_string(c.rc.size()) + " r_c; " +
-                std::to_string(c.gamma.size()) + " γ; kernel " + c.kernel.front() + "), " + std::to_string(c.perShell) +
+                std::to_string(c.gamma.size()) + " γ; kernel " + [&] {
+    std::string k;
+    for (const std::string& name : c.kernel) k += (k.empty() ? "" : ", ") + name;
+    return k;
+  }() + "), " + std::to_string(c.perShell) +
                 " probes per shell, the " + (byEmod ? "E_mod" : "E_r") + "-optimal h of each probe (global optimum" +
                 (c.window == "0:100" ? "" : " within N_n " + c.window + " % of N") + "). Computed in " +
                 formatSeconds(seconds) + " of this run (resumed tasks not counted).");
