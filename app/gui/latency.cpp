@@ -1,5 +1,6 @@
 #include "latency.hpp"
 
+#include <QComboBox>
 #include <QElapsedTimer>
 #include <QEventLoop>
 #include <QJsonArray>
@@ -7,6 +8,7 @@
 #include <QJsonObject>
 #include <QTimer>
 #include <algorithm>
+#include <functional>
 #include <vector>
 
 #include "main_window.hpp"
@@ -45,6 +47,33 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
     worstGap = std::max(worstGap, gap);
     sliderGap = std::max(sliderGap, gap);
   });
+  // `count` changes made by move(i), each timed from the change to the frame that shows its result.
+  const auto measure = [&](const QString& name, const QString& view, int count, const std::function<void(int)>& move) {
+    std::vector<double> ms, compute;
+    sliderGap = 0;
+    for (int i = 0; i < count; ++i) {
+      QElapsedTimer t;
+      t.start();
+      move(i);
+      if (!waitForView(window, 60000)) break;
+      ms.push_back(static_cast<double>(t.nsecsElapsed()) / 1e6);
+      compute.push_back(1000.0 * window.shown()->seconds);
+    }
+    std::sort(compute.begin(), compute.end());
+    std::vector<double> sorted = ms;
+    std::sort(sorted.begin(), sorted.end());
+    return QJsonObject{{"slider", name},
+                       {"view", view},
+                       {"median_ms", sorted.empty() ? -1.0 : sorted[sorted.size() / 2]},
+                       {"min_ms", sorted.empty() ? -1.0 : sorted.front()},
+                       {"max_ms", sorted.empty() ? -1.0 : sorted.back()},
+                       {"compute_median_ms", compute.empty() ? -1.0 : compute[compute.size() / 2]},
+                       {"event_loop_max_gap_ms", static_cast<double>(sliderGap)},
+                       {"moves", static_cast<int>(ms.size())}};
+  };
+  const auto line = [&lines](const QJsonObject& o) {
+    lines << QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
+  };
   struct Slider {
     const char* name;
     SliderSpin* widget;
@@ -61,8 +90,22 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
   waitForView(window, 120000);
   sinceTick.start();
   ticker.start();
-  // The window's own figure first, then the same sliders on the 3-D view (from where the first pass
-  // left them, each move again to a new value).
+  // The kernel selector first, while N is still the figure's own: the shown kernel → wendland-c6 and back,
+  // `moves` times (every switch recomputes the densities and what follows: a Study keeps one kernel's).
+  {
+    QComboBox* kernel = p->kernel();
+    const int from = kernel->currentIndex();
+    int to = kernel->findData(QString::fromStdString(kernelName(KernelKind::WendlandC6)));
+    if (to == from) to = kernel->findData(QString::fromStdString(kernelName(KernelKind::M4)));
+    QJsonObject o = measure("kernel", QString::fromStdString(window.current().scene), 2 * moves,
+                            [&](int i) { kernel->setCurrentIndex(i % 2 == 0 ? to : from); });
+    o["from"] = kernel->itemData(from).toString();
+    o["to"] = kernel->itemData(to).toString();
+    o["N"] = static_cast<double>(window.current().params.n);
+    line(o);
+  }
+  // The window's own figure, then the same sliders on the 3-D view (from where the first pass left them,
+  // each move again to a new value).
   std::vector<std::pair<QString, std::vector<Slider>>> passes{{QString::fromStdString(window.current().scene), slidersNow()}};
   for (std::size_t pass = 0; pass < 2; ++pass) {
     if (pass == 1) {
@@ -70,35 +113,13 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
       waitForView(window, 120000);
       passes.emplace_back("particles-3d", slidersNow());
     }
-  for (const Slider& s : passes[pass].second) {
-    std::vector<double> ms, compute;
-    sliderGap = 0;
-    for (int i = 0; i < moves; ++i) {
-      QElapsedTimer t;
-      t.start();
+    for (const Slider& s : passes[pass].second)
       // A new value every move: nothing may come from a cache of an earlier value.
-      s.widget->setValue(s.a + (s.b - s.a) * (i + 1) / moves);
-      if (!waitForView(window, 60000)) break;
-      ms.push_back(static_cast<double>(t.nsecsElapsed()) / 1e6);
-      compute.push_back(1000.0 * window.shown()->seconds);
-    }
-    std::sort(compute.begin(), compute.end());
-    std::vector<double> sorted = ms;
-    std::sort(sorted.begin(), sorted.end());
-    QJsonObject o{{"slider", s.name},
-                  {"view", passes[pass].first},
-                  {"median_ms", sorted.empty() ? -1.0 : sorted[sorted.size() / 2]},
-                  {"min_ms", sorted.empty() ? -1.0 : sorted.front()},
-                  {"max_ms", sorted.empty() ? -1.0 : sorted.back()},
-                  {"compute_median_ms", compute.empty() ? -1.0 : compute[compute.size() / 2]},
-                  {"event_loop_max_gap_ms", static_cast<double>(sliderGap)},
-                  {"moves", static_cast<int>(ms.size())}};
-    lines << QString::fromUtf8(QJsonDocument(o).toJson(QJsonDocument::Compact));
-  }
+      line(measure(s.name, passes[pass].first, moves,
+                   [&](int i) { s.widget->setValue(s.a + (s.b - s.a) * (i + 1) / moves); }));
   }
   ticker.stop();
-  lines << QString::fromUtf8(
-      QJsonDocument(QJsonObject{{"event_loop_max_gap_ms", static_cast<double>(worstGap)}}).toJson(QJsonDocument::Compact));
+  line(QJsonObject{{"event_loop_max_gap_ms", static_cast<double>(worstGap)}});
   return lines;
 }
 

@@ -1,7 +1,7 @@
 #pragma once
-// `sphx-gui --latency-report`: moves each slider programmatically and times the interval from the value
-// change to the new frame being painted; prints one JSON line per slider and the longest stall of the
-// event loop meanwhile.
+// `sphx-gui --latency-report`: switches the kernel selector (to wendland-c6 and back) and moves each
+// slider programmatically, and times the interval from the change to the new frame being painted;
+// prints one JSON line per control and the longest stall of the event loop meanwhile.
 #include <QObject>
 #include <QString>
 

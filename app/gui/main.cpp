@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   const QCommandLineOption preset("preset", "Start on a preset (fig1 ... fig13) or a session .json file.", "name", "fig3");
   const QCommandLineOption session("session", "Open a saved session file.", "file");
   const QCommandLineOption shot("screenshot", "Grab the whole window after the first computation, then exit.", "file");
-  const QCommandLineOption latency("latency-report", "Move each slider, print the latency per slider as JSON, exit.");
+  const QCommandLineOption latency("latency-report", "Switch the kernel and move each slider, print the latency of each as JSON, exit.");
   const QCommandLineOption dark("dark", "Use the dark palette and dark figures for this run.");
   const QCommandLineOption present("presentation", "Start in presentation mode (F11): full screen, large fonts, the caption.");
   const QCommandLineOption memory("memory-limit",

@@ -85,6 +85,7 @@ ParamPanel::ParamPanel(QWidget* parent)
       m_seed(new QSpinBox),
       m_perShell(new QSpinBox),
       m_method(new QComboBox),
+      m_kernel(new QComboBox),
       m_percent(new QDoubleSpinBox),
       m_eta(new QDoubleSpinBox),
       m_windowLo(new QDoubleSpinBox),
@@ -111,6 +112,13 @@ ParamPanel::ParamPanel(QWidget* parent)
                           "kernel with h_mod minimising E_mod (eq. 11) and h_dir = k·h_mod; h_mod giving a "
                           "fixed N_n (usual SPH when k = 1); or h_mod from the η rule of GADGET, SWIFT and "
                           "Phantom, h = η (m/ρ)^(1/3) with ρ at that h"));
+  for (const KernelKind k : kKernelKinds)
+    m_kernel->addItem(QString::fromStdString(kernelName(k) + " (" + scenes::kernelLabel(k) + ")"),
+                      QString::fromStdString(kernelName(k)));
+  m_kernel->setToolTip(tr("The smoothing kernel W(r, h) of eqs. (3) and (4): the paper's cubic spline M4 (eq. 2, "
+                          "support 2h), the quartic and quintic B-splines M5 (2.5h) and M6 (3h), or the Wendland "
+                          "C2, C4 and C6 kernels (2h). N_n counts the neighbours inside the support. A new kernel "
+                          "recomputes the densities and what follows, never the sample"));
   m_eta->setRange(0.7, 4.0);
   m_eta->setDecimals(2);
   m_eta->setSingleStep(0.05);
@@ -120,7 +128,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_percent->setDecimals(1);
   m_percent->setSuffix(" %");
   m_percent->setToolTip(tr("N_n as a percentage of N for the fixed-count method: N_n counts the other particles "
-                           "within 2h, the support of the cubic spline, eq. (2)"));
+                           "within the kernel's support (2h for the cubic spline, eq. (2))"));
   for (QDoubleSpinBox* w : {m_windowLo, m_windowHi}) {
     w->setDecimals(1);
     w->setToolTip(tr("The optima are taken over the h whose N_n lies in this window (% of N); the global optimum "
@@ -153,6 +161,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   form->addRow(m_ratioLabel, m_ratio);
   form->addRow(tr("Seed"), m_seed);
   form->addRow(tr("Method"), m_method);
+  form->addRow(tr("Kernel"), m_kernel);
   form->addRow(tr("N_n (fixed count)"), m_percent);
   form->addRow(tr("η (η rule)"), m_eta);
   form->addRow(tr("N_n window (%)"), window);
@@ -176,6 +185,7 @@ ParamPanel::ParamPanel(QWidget* parent)
   });
   connect(m_emodChoice, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
   connect(m_colouring, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
+  connect(m_kernel, &QComboBox::currentIndexChanged, this, &ParamPanel::parametersChanged);
   connect(m_method, &QComboBox::currentIndexChanged, this, [this] {
     m_percent->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::FixedCount));
     m_eta->setEnabled(m_method->currentData().toInt() == static_cast<int>(scenes::Method::EtaRule));
@@ -205,7 +215,8 @@ void ParamPanel::setParams(const scenes::SceneParams& p) {
   m_percent->setEnabled(p.method == scenes::Method::FixedCount);
   m_eta->setValue(p.eta);
   m_eta->setEnabled(p.method == scenes::Method::EtaRule);
-  const QSignalBlocker b1(m_windowLo), b2(m_windowHi), b3(m_emodChoice), b4(m_colouring);
+  const QSignalBlocker b1(m_windowLo), b2(m_windowHi), b3(m_emodChoice), b4(m_colouring), b5(m_kernel);
+  m_kernel->setCurrentIndex(std::max(0, m_kernel->findData(QString::fromStdString(kernelName(p.kernel)))));
   m_colouring->setCurrentIndex(std::max(0, m_colouring->findData(QString::fromStdString(p.colouring))));
   m_windowLo->setRange(0.0, p.window.hi - 0.1);
   m_windowHi->setRange(p.window.lo + 0.1, 100.0);
@@ -239,6 +250,7 @@ scenes::SceneParams ParamPanel::params() const {
   p.window = NeighbourWindow{m_windowLo->value(), m_windowHi->value()};
   p.emodChoice = static_cast<ModulusChoice>(m_emodChoice->currentData().toInt());
   p.colouring = m_colouring->currentData().toString().toStdString();
+  p.kernel = parseKernel(m_kernel->currentData().toString().toStdString());
   return p;
 }
 

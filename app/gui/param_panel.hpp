@@ -1,6 +1,6 @@
 #pragma once
 // The parameter panel: a slider with a spin box for r_c, γ, N and h/h_opt, and the seed, method,
-// neighbour percentage and probe set. It only edits SceneParams; it computes nothing.
+// kernel, neighbour percentage and probe set. It only edits SceneParams; it computes nothing.
 #include <QWidget>
 
 #include "scene.hpp"
@@ -51,6 +51,7 @@ class ParamPanel : public QWidget {
   QDoubleSpinBox* windowHi() const { return m_windowHi; }
   QComboBox* emodChoice() const { return m_emodChoice; }
   QComboBox* colouring() const { return m_colouring; }
+  QComboBox* kernel() const { return m_kernel; }
 
  signals:
   void parametersChanged();
@@ -63,6 +64,7 @@ class ParamPanel : public QWidget {
   void showMethod(scenes::Method m);
   QSpinBox *m_seed, *m_perShell;
   QComboBox* m_method;
+  QComboBox* m_kernel;  // the smoothing kernel (kernelName of each KernelKind as its data)
   QDoubleSpinBox* m_percent;
   QDoubleSpinBox* m_eta;
   QDoubleSpinBox *m_windowLo, *m_windowHi;  // the optima's window of N_n, % of N
