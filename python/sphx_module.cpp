@@ -620,6 +620,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("h_values", &StudyParams::hValues)
       .def_readwrite("ratio", &StudyParams::ratio)
       .def_property(
+          "kernel", [](const StudyParams& p) { return kernelName(p.kernel); },
+          [](StudyParams& p, const std::string& k) { p.kernel = parseKernel(k); })
+      .def_property(
           "per_shell",
           [](const StudyParams& p) -> py::object {
             if (const auto* s = std::get_if<ShellProbes>(&p.probes)) return py::int_(s->perShell);

@@ -149,6 +149,8 @@ class Study:
                        "smallest-h"
       ratio, modulus   the double kernel: h_dir = ratio * h_mod, h_mod from ("emod", None),
                        ("neighbours", N) or ("eta", ETA)
+      kernel           the smoothing kernel, one of SWEEP_KERNELS (default "m4"); changing it reruns
+                       the grid, the densities and what follows, never the sample
       exact            f(x, gamma, K) -> (m, 3): the exact field at the probes (default: Plummer's)
       memory_limit     bytes (or "4G") a sweep may use; default: what this machine has free
       progress         progress(stage, fraction), called during long stages
@@ -159,7 +161,7 @@ class Study:
     error and h stays (with exact=f the curves and optima rerun, f called with the new K).
     """
 
-    _SPECIAL = ("exact", "memory_limit", "progress", "kernel")
+    _SPECIAL = ("exact", "memory_limit", "progress")
     _WHOLE = {"n": 3, "seed": 0, "per_shell": 1, "h_values": 2}
 
     def __init__(self, positions=None, **params):
@@ -182,7 +184,7 @@ class Study:
         if getattr(self, "_own", False) and ("n" in params or "seed" in params):
             raise ValueError("n and seed choose a Plummer sample; this Study studies the positions given")
         if "kernel" in params:
-            _check_kernel(params["kernel"])
+            _check_kernel(params["kernel"], SWEEP_KERNELS)
         if params.get("exact") is not None and not callable(params["exact"]):
             raise TypeError("exact must be a callable f(x, gamma, K) or None")
         if "progress" in params:
@@ -258,11 +260,12 @@ class Study:
         m = len(out["id"])
         out["nn_window"] = _np.full(m, p.nn_window)
         out["emod_choice"] = _np.full(m, p.emod_choice)
+        out["kernel"] = _np.full(m, p.kernel)
         order = ["id", "shell", "r", "r_over_rc"]
         for s in ("Er", "Emod"):
             order += [f"h_{s}", f"n_ngb_{s}", f"E_r_at_{s}", f"E_mod_at_{s}", f"E_dir_at_{s}", f"cos_theta_at_{s}",
                       f"flags_{s}"]
-        order += ["nn_window", "emod_choice", "h_Er_global", "n_ngb_Er_global", "E_r_at_Er_global", "h_Emod_global",
+        order += ["nn_window", "emod_choice", "kernel", "h_Er_global", "n_ngb_Er_global", "E_r_at_Er_global", "h_Emod_global",
                   "n_ngb_Emod_global", "crossings"]
         return {k: out[k] for k in order}
 
@@ -293,12 +296,13 @@ def sweep(positions, rc, gamma, probes=None, per_shell=30, h_values=200, mass=1.
     """E_r, E_mod, E_dir and N_n against one h shared by all particles, and the optimal h per probe.
 
     The options and columns of ``sphx sweep``: probes (explicit indices) or per_shell probes nearest each
-    shell r/rc = 0, 1, 2; h_values; nn_window; emod_choice. Returns a dict: grid (every h), curves (one
-    row per probe and h), optima (one row per probe) and crossings, each a dict of arrays.
+    shell r/rc = 0, 1, 2; h_values; nn_window; emod_choice; kernel (one of SWEEP_KERNELS). Returns a dict:
+    grid (every h), curves (one row per probe and h), optima (one row per probe) and crossings, each a dict
+    of arrays.
     """
     _check_kernel(kernel, SWEEP_KERNELS)
     params = dict(rc=rc, gamma=gamma, mass=mass, K=K, h_values=h_values, nn_window=nn_window,
-                  emod_choice=emod_choice, exact=exact, memory_limit=memory_limit, progress=progress)
+                  emod_choice=emod_choice, kernel=kernel, exact=exact, memory_limit=memory_limit, progress=progress)
     if probes is not None:
         params["probes"] = probes
     else:
