@@ -269,16 +269,18 @@ TEST_F(Cli, SweepTakesAWindowAndWritesEveryCrossing) {
   study.setParticles(readParticlesCsv(file("p.csv")));
   const auto optima = split(slurp(file("o.csv")), '\n');
   const auto head = split(optima[0], ',');
-  ASSERT_EQ(head.size(), 26U);
+  ASSERT_EQ(head.size(), 27U);
   EXPECT_EQ(head[18], "nn_window");
+  EXPECT_EQ(head[20], "kernel");
   int outside = 0;
   for (std::size_t q = 0; q < study.optima().size(); ++q) {
     const auto o = split(optima[q + 1], ',');
     const ProbeOptima& po = study.optima()[q];
     EXPECT_EQ(o[18], "2:8");
     EXPECT_EQ(o[19], "smallest-h");
+    EXPECT_EQ(o[20], "m4");
     EXPECT_EQ(std::stod(o[4]), po.byEr.h);
-    EXPECT_EQ(std::stod(o[20]), po.globalEr.h);
+    EXPECT_EQ(std::stod(o[21]), po.globalEr.h);
     EXPECT_GE(100.0 * po.byEr.nNgb / 800.0, 2.0 - 1e-9);
     EXPECT_LE(100.0 * po.byEr.nNgb / 800.0, 8.0 + 1e-9);
     const bool flagged = o[10].find("outside_window") != std::string::npos;
@@ -286,7 +288,7 @@ TEST_F(Cli, SweepTakesAWindowAndWritesEveryCrossing) {
     EXPECT_EQ(flagged, pct < 2.0 || pct > 8.0) << o[10] << " global at " << pct << " %";
     outside += flagged;
     EXPECT_LE(po.globalEr.errors.eR, po.byEr.errors.eR);
-    EXPECT_EQ(std::stoul(o[25]), po.crossings.size());
+    EXPECT_EQ(std::stoul(o[26]), po.crossings.size());
   }
   EXPECT_GT(outside, 0) << "some global optima lie outside 2-8 % of N";
   const auto crossings = split(slurp(file("x.csv")), '\n');
@@ -314,6 +316,78 @@ TEST_F(Cli, SweepRefusesBadInput) {
   }
 }
 
+// The sweep with another kernel: the optima CSV names it, and E_r at each probe's optimal h is what eq. (3)
+// gives there with that kernel (the probe path of the field estimate, not the sweep's tables), and not
+// what it gives with M4; the optima differ from M4's on the same sample.
+TEST_F(Cli, SweepWithAKernelFindsThatKernelsOptima) {
+  ASSERT_EQ(sphx("sample --N 800 --rc 0.25 --seed 5 --out " + file("p.csv").string()).code, 0);
+  const auto optimaOf = [&](const std::string& kernel) {
+    const CliRun r = sphx("sweep --particles " + file("p.csv").string() +
+                          " --rc 0.25 --gamma 5/3 --probes-per-shell 3 --h-values 40 --kernel " + kernel + " --out " +
+                          file("c.csv").string() + " --optima " + file(kernel + ".csv").string());
+    EXPECT_EQ(r.code, 0) << r.err;
+    return split(slurp(file(kernel + ".csv")), '\n');
+  };
+  const auto m4 = optimaOf("m4");
+  const auto c6 = optimaOf("wendland-c6");
+  ASSERT_EQ(c6.size(), 10U);
+  ASSERT_EQ(m4.size(), c6.size());
+  const auto head = split(c6[0], ',');
+  const auto col = [&head](const char* name) {
+    return static_cast<std::size_t>(std::find(head.begin(), head.end(), name) - head.begin());
+  };
+  ASSERT_LT(col("kernel"), head.size());
+  const ParticleSet ps = ParticleSet::equalMass(readParticlesCsv(file("p.csv")), 1.0);
+  const PlummerModel model(0.25);
+  const Polytrope eos{5.0 / 3.0};
+  int moved = 0, m4Differs = 0;
+  for (std::size_t q = 1; q < c6.size(); ++q) {
+    const auto row = split(c6[q], ','), rowM4 = split(m4[q], ',');
+    EXPECT_EQ(row[col("kernel")], "wendland-c6");
+    EXPECT_EQ(rowM4[col("kernel")], "m4");
+    ASSERT_EQ(row[col("id")], rowM4[col("id")]);  // the same probes
+    const double h = std::stod(row[col("h_Er")]), eR = std::stod(row[col("E_r_at_Er")]);
+    moved += h != std::stod(rowM4[col("h_Er")]);
+    if (!std::isfinite(eR)) continue;  // the centre: |e| = 0
+    const IdList id{static_cast<ParticleId>(std::stoul(row[col("id")]))};
+    const Vec3 e = exactPressureField(model, eos, ps.positions().col(id[0]));
+    const auto erWith = [&](KernelKind k) {
+      return decomposeError(e, sphPressureField(ps, eos, UniformH{h}, id, k).field.col(0)).eR;
+    };
+    EXPECT_NEAR(erWith(KernelKind::WendlandC6), eR, 1e-9 * std::max(eR, 1e-3)) << "probe " << id[0];
+    m4Differs += std::abs(erWith(KernelKind::M4) - eR) > 1e-6 * eR;
+  }
+  EXPECT_GT(moved, 0) << "wendland-c6 gave M4's optimal h at every probe";
+  EXPECT_GT(m4Differs, 0) << "M4 gives the same E_r at wendland-c6's optima";
+}
+
+// Every command that takes --kernel refuses an unknown name alike: exit 2, one line, the list of names,
+// and nothing written.
+TEST_F(Cli, EveryCommandRefusesAnUnknownKernelWithTheNames) {
+  ASSERT_EQ(sphx("sample --N 300 --rc 0.25 --out " + file("p.csv").string()).code, 0);
+  std::string names;
+  for (const KernelKind k : kKernelKinds) names += (names.empty() ? "" : ", ") + kernelName(k);
+  const std::string P = file("p.csv").string(), O = file("out").string();
+  for (const std::string& args : std::vector<std::string>{
+           "field --particles " + P + " --rc 0.25 --gamma 5/3 --h 0.1 --out " + O,
+           "sweep --particles " + P + " --rc 0.25 --gamma 5/3 --out " + O,
+           "summary --N 1000",
+           "render --scene overlay --out " + O + ".png",
+           "reproduce --quick --out " + O,
+           "bench field --particles " + P + " --gamma 5/3 --h 0.1",
+           "bench eta --particles " + P,
+           "bench usual --N 1000",
+           "bench sweep --particles " + P + " --rc 0.25 --gamma 5/3",
+           "bench cost --N 1000"}) {
+    const auto before = listing();
+    const CliRun r = sphx(args + " --kernel gaussian");
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("unknown kernel 'gaussian'; the kernels are " + names), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(listing(), before) << args << ": something was written";
+  }
+}
+
 TEST_F(Cli, BenchPrintsOneJsonObjectLast) {
   ASSERT_EQ(sphx("sample --N 500 --rc 0.25 --out " + file("p.csv").string()).code, 0);
   const CliRun r = sphx("bench field --particles " + file("p.csv").string() + " --gamma 5/3 --h 0.05 --repeat 2");
@@ -331,6 +405,27 @@ TEST_F(Cli, SummaryRunsTheDefaultJob) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("N = 2000"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("[0.5, 1.5)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("32 neighbours within 2h, kernel m4"), std::string::npos) << r.out;
+}
+
+// summary --kernel: each particle's h puts the kernel's support midway between its 32nd and 33rd
+// neighbours, so with M6 (support 3h) every h is 2/3 of M4's (support 2h) and so is the median.
+TEST_F(Cli, SummaryTakesAKernelAndCountsInsideItsSupport) {
+  const auto run = [&](const std::string& kernel, std::string& out) {
+    const CliRun r = sphx("summary --N 2000 --neighbours 32 --kernel " + kernel);
+    EXPECT_EQ(r.code, 0) << r.err;
+    out = r.out;
+    std::istringstream all(out.substr(out.find("\n  all ") + 1));
+    std::string label;
+    double particles = 0, nn = 0, h = 0;
+    all >> label >> particles >> nn >> h;
+    EXPECT_EQ(nn, 32.0) << out;
+    return h;
+  };
+  std::string m4, m6;
+  const double h4 = run("m4", m4), h6 = run("m6", m6);
+  EXPECT_NE(m6.find("32 neighbours within 3h, kernel m6"), std::string::npos) << m6;
+  EXPECT_NEAR(h6 / h4, 2.0 / 3.0, 1e-3) << m4 << m6;  // the table prints 4 digits
 }
 
 }  // namespace

@@ -4,6 +4,9 @@
 
 #include "cli_fixture.hpp"
 #include "image.hpp"
+#include "sphx/sampler.hpp"
+
+#include <sstream>
 
 namespace sphx::cli {
 namespace {
@@ -78,6 +81,56 @@ TEST_F(Cli, RenderRefusesBadInputAndWritesNothing) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("bad.json: 'rc' must be a number"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(file("x.png")));
+}
+
+// render --kernel m5: a picture, and numbers that are M5's: each probe's N_n at its optimal h counts the
+// other particles within 2.5h (M5's support; counted here from the sample itself), where M4 counts to 2h.
+// A preset keeps its kernel unless --kernel is given.
+TEST_F(Cli, RenderTakesAKernel) {
+  const std::string args = "render --scene shell-stats --N 2000 --per-shell 8 --h-values 40 --size 640x400";
+  const CliRun r = sphx(args + " --kernel m5 --out " + quote(file("m5.png").string()) + " --data " +
+                        quote(file("m5.csv").string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(isPng(file("m5.png")));
+  const Positions x = samplePlummer(PlummerModel(0.25), 2000, 1);
+  std::istringstream csv(slurp(file("m5.csv")));
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line, "shell,index,id,r_over_rc,h,e_r,e_mod,e_dir,cos_theta,n_ngb_percent");
+  int rows = 0, differFromM4 = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cell;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cell.push_back(c);
+    ASSERT_EQ(cell.size(), 10U) << line;
+    const auto id = static_cast<Eigen::Index>(std::stol(cell[2]));
+    const double h = std::stod(cell[4]);
+    int within25 = 0, within2 = 0;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+      if (j == id) continue;
+      const double d = (x.col(j) - x.col(id)).norm();
+      within25 += d < 2.5 * h;
+      within2 += d < 2.0 * h;
+    }
+    EXPECT_EQ(std::llround(std::stod(cell[9]) * 2000 / 100.0), within25) << line;
+    differFromM4 += within2 != within25;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 3 * 8);
+  EXPECT_GT(differFromM4, 0);
+  const CliRun m4 = sphx(args + " --out " + quote(file("m4.png").string()) + " --data " + quote(file("m4.csv").string()));
+  ASSERT_EQ(m4.code, 0) << m4.err;
+  EXPECT_NE(slurp(file("m4.csv")), slurp(file("m5.csv")));
+  // A session or preset's kernel is kept, and --kernel overrides it.
+  write("k.json", R"({"scene": "shell-stats", "params": {"N": 2000, "per_shell": 8, "h_values": 40, "kernel": "m5"}})");
+  const CliRun p = sphx("render --preset " + quote(file("k.json").string()) + " --size 640x400 --out " +
+                        quote(file("p.png").string()) + " --data " + quote(file("p.csv").string()));
+  ASSERT_EQ(p.code, 0) << p.err;
+  EXPECT_EQ(slurp(file("p.csv")), slurp(file("m5.csv")));
+  const CliRun o = sphx("render --preset " + quote(file("k.json").string()) + " --kernel m4 --size 640x400 --out " +
+                        quote(file("o.png").string()) + " --data " + quote(file("o.csv").string()));
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(slurp(file("o.csv")), slurp(file("m4.csv")));
 }
 
 TEST_F(Cli, RenderListsScenesAndPresets) {

@@ -48,6 +48,24 @@ grep -q "$((16 - done_before)) of 16 tasks to run here" <<<"$out" || fail "resum
 cmp "$tmp/ref/results.csv" "$tmp/killed/results.csv" || fail "kill + --resume gave other results.csv bytes"
 "$sphx" study --config "$tmp/c.json" --out "$tmp/killed" --resume --quiet 2>/dev/null && fail "resume with another config"
 
+# Kernels: a list gives a task per kernel, each row names its own in the one kernel column, and their
+# optima differ; an unknown kernel exits 2 naming the key and the kernels.
+cat >"$tmp/k.json" <<'JSON'
+{"N": [1000], "seeds": 1, "rc": 0.25, "gamma": "5/3", "kernel": ["m4", "wendland-c2"], "probes_per_shell": 5, "h_values": 60}
+JSON
+"$sphx" study --config "$tmp/k.json" --out "$tmp/k" --quiet
+[ "$(head -1 "$tmp/k/results.csv" | tr , '\n' | grep -c '^kernel$')" -eq 1 ] || fail "results.csv needs one kernel column"
+[ "$(tail -n +2 "$tmp/k/results.csv" | awk -F, '{print $1 ":" $6}' | sort | uniq -c | awk '{print $1 "x" $2}' | tr '\n' ' ')" = \
+  "15x0:m4 15x1:wendland-c2 " ] || fail "expected 15 rows of task 0 with m4 and of task 1 with wendland-c2"
+[ "$(awk -F, '$1 == 0 {print $11}' "$tmp/k/results.csv")" != "$(awk -F, '$1 == 1 {print $11}' "$tmp/k/results.csv")" ] ||
+  fail "wendland-c2 gave the optimal h of m4 at every probe"
+echo '{"N": [1000], "seeds": 1, "rc": 0.25, "gamma": 1.4, "kernel": ["m4", "gauss"]}' >"$tmp/badk.json"
+set +e
+msg=$("$sphx" study --config "$tmp/badk.json" --out "$tmp/badk" 2>&1); rc=$?
+set -e
+[ "$rc" -eq 2 ] && grep -q "'kernel'" <<<"$msg" && grep -q "wendland-c6" <<<"$msg" || fail "bad kernel: exit $rc: $msg"
+[ ! -e "$tmp/badk" ] || fail "a bad kernel created its --out"
+
 # A bad config: exit 2 naming the key, nothing created.
 echo '{"N": [1000], "seeds": 1, "rc": 0.25, "gamma": 1.4, "probes": 5}' >"$tmp/bad.json"
 set +e

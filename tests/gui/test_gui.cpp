@@ -2,6 +2,7 @@
 // shown in the expected direction, cancelling works, a saved session reopens to the same view, bad
 // sessions are refused in the window, and the view's framebuffer matches `sphx render`.
 #include <QApplication>
+#include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QSignalSpy>
 #include <QStandardPaths>
@@ -88,10 +89,20 @@ class GuiTest : public QObject {
     gui::MainWindow w(small());
     w.show();
     const QStringList lines = gui::runLatencyReport(w, 1);
-    QCOMPARE(lines.size(), 9);
+    QCOMPARE(lines.size(), 10);
+    // The kernel selector first, at the figure's own N: to wendland-c6 and back.
+    const QJsonObject k = QJsonDocument::fromJson(lines[0].toUtf8()).object();
+    QCOMPARE(k["slider"].toString(), QString("kernel"));
+    QCOMPARE(k["view"].toString(), QString("overlay"));
+    QCOMPARE(k["from"].toString(), QString("m4"));
+    QCOMPARE(k["to"].toString(), QString("wendland-c6"));
+    QCOMPARE(k["N"].toDouble(), 3000.0);
+    QCOMPARE(k["moves"].toInt(), 2);
+    QVERIFY(k["median_ms"].toDouble() > 0.0);
+    QCOMPARE(w.current().params.kernel, KernelKind::M4);
     const QStringList sliders = {"gamma", "h_ratio", "rc", "N"};
     for (int i = 0; i < 8; ++i) {
-      const QJsonObject o = QJsonDocument::fromJson(lines[i].toUtf8()).object();
+      const QJsonObject o = QJsonDocument::fromJson(lines[i + 1].toUtf8()).object();
       QCOMPARE(o["slider"].toString(), sliders[i % 4]);
       QCOMPARE(o["view"].toString(), QString(i < 4 ? "overlay" : "particles-3d"));
       QCOMPARE(o["moves"].toInt(), 1);
@@ -174,6 +185,58 @@ class GuiTest : public QObject {
     QCOMPARE(w.shown()->counts.stages.particles, samples + 1);
     for (const double nn : column(w, "n_ngb")) QVERIFY(nn < 4000);
     QVERIFY(w.statusText().contains("last computation"));
+  }
+
+  // The kernel selector beside the method: the view is recomputed with that kernel (its footnote says so,
+  // the optima move), the sample is kept, and a session keeps the kernel.
+  void kernelSelectorRecomputesWithTheKernelAndKeepsTheSample() {
+    QTemporaryDir dir;
+    gui::MainWindow w(small());
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const int samples = w.shown()->counts.stages.particles, densities = w.shown()->counts.stages.densities;
+    const auto h0 = column(w, "h");
+    QComboBox* kernel = w.params()->kernel();
+    QCOMPARE(kernel->count(), static_cast<int>(kKernelKinds.size()));
+    QCOMPARE(kernel->currentData().toString(), QString("m4"));
+    kernel->setCurrentIndex(kernel->findData(QString("m6")));
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.shown()->preset.params.kernel, KernelKind::M6);
+    QCOMPARE(w.shown()->counts.stages.particles, samples);
+    QCOMPARE(w.shown()->counts.stages.densities, densities + 1);
+    QVERIFY2(w.shown()->rendered.figure.footnote.find("quintic-spline kernel M6") != std::string::npos,
+             w.shown()->rendered.figure.footnote.c_str());
+    QVERIFY(column(w, "h") != h0);
+    const QString path = dir.filePath("k.json");
+    QVERIFY(w.saveSession(path));
+    kernel->setCurrentIndex(kernel->findData(QString("m4")));
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.current().params.kernel, KernelKind::M4);
+    QVERIFY(column(w, "h") == h0);
+    QVERIFY(w.openSession(path));
+    QVERIFY(gui::waitForView(w, 60000));
+    QCOMPARE(w.current().params.kernel, KernelKind::M6);
+    QCOMPARE(kernel->currentData().toString(), QString("m6"));
+  }
+
+  // A kernel the parameters do not allow (the η rule below the kernel's lowest η) is refused inline, and
+  // the view keeps the kernel it has.
+  void aKernelThatCannotApplyIsRefusedInline() {
+    scenes::Preset p = small();
+    p.params.method = scenes::Method::EtaRule;
+    p.params.eta = 0.8;  // above M4's π^(-1/3) = 0.683, below Wendland C6's (1365/(512π))^(1/3) = 0.947
+    gui::MainWindow w(p);
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    QVERIFY(w.message().isEmpty());
+    QComboBox* kernel = w.params()->kernel();
+    kernel->setCurrentIndex(kernel->findData(QString("wendland-c6")));
+    QVERIFY2(w.message().contains("wendland-c6") && w.message().contains("eta"), qPrintable(w.message()));
+    QCOMPARE(w.current().params.kernel, KernelKind::M4);
+    kernel->setCurrentIndex(kernel->findData(QString("m5")));  // M5's lowest η is 0.611: accepted
+    QVERIFY(gui::waitForView(w, 60000));
+    QVERIFY(w.message().isEmpty());
+    QCOMPARE(w.shown()->preset.params.kernel, KernelKind::M5);
   }
 
   void cancellingStopsALongComputation() {

@@ -138,6 +138,42 @@ def test_sweep_gives_the_cli_bytes(particles, tmp_path, opts, cli_opts):
         assert mine == theirs.read_text(), theirs.name
 
 
+@pytest.mark.parametrize("kernel", sphx.KERNELS)
+def test_sweep_gives_the_cli_bytes_for_every_kernel(particles, tmp_path, kernel):
+    path, x = particles
+    outs = [tmp_path / n for n in ("c.csv", "o.csv", "x.csv")]
+    run_cli("sweep", "--particles", path, "--rc", RC, "--gamma", "5/3", "--probes-per-shell", 3, "--h-values", 40,
+            "--kernel", kernel, "--out", outs[0], "--optima", outs[1], "--crossings", outs[2])
+    s = sphx.sweep(x, RC, GAMMA, per_shell=3, h_values=40, kernel=kernel)
+    assert list(s["optima"]["kernel"]) == [kernel] * 9
+    for mine, theirs in zip(sweep_csvs(s), outs):
+        assert mine == theirs.read_text(), theirs.name
+
+
+def test_study_kernel_redoes_the_densities_but_not_the_sample():
+    """A new kernel keeps the sample and the probes; each probe's N_n at its optimum counts the others within
+    the kernel's support (M6: 3h), counted here in NumPy; back at M4 the numbers are M4's again."""
+    x = sphx.sample(2000, RC, seed=21)
+    st = sphx.Study(x, rc=RC, gamma=GAMMA, per_shell=4, h_values=60)
+    o4 = st.optima()
+    before = st.counts()
+    st.set(kernel="m6")
+    assert st.params["kernel"] == "m6"
+    o6 = st.optima()
+    c = st.counts()
+    for stage in ("particles", "probes"):
+        assert c[stage] == before[stage], stage
+    assert c["densities"] == before["densities"] + 1
+    assert not np.array_equal(o6["h_Er"], o4["h_Er"], equal_nan=True)
+    for q, i in enumerate(o6["id"]):
+        d = np.linalg.norm(x - x[i], axis=1)
+        assert o6["n_ngb_Er"][q] == np.count_nonzero(d < 3.0 * o6["h_Er"][q]) - 1, q
+    st.set(kernel="m4")
+    again = st.optima()
+    for k in o4:
+        assert np.array_equal(again[k], o4[k], equal_nan=again[k].dtype.kind == "f"), k
+
+
 # ---- an oracle that shares no code with the core ---------------------------------------------------------
 
 
@@ -368,7 +404,9 @@ def test_progress_callback_hears_stages_and_can_stop():
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, probes=[0, 1000]), ValueError, "probe 1000"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, kernel="gauss"), ValueError,
      "the kernels are: m4, m5, m6, wendland-c2, wendland-c4, wendland-c6"),
-    (lambda x: sphx.sweep(x, RC, GAMMA, kernel="wendland-c2"), ValueError, "the sweep takes only the kernels m4"),
+    (lambda x: sphx.sweep(x, RC, GAMMA, kernel="gauss"), ValueError,
+     "the kernels are: m4, m5, m6, wendland-c2, wendland-c4, wendland-c6"),
+    (lambda x: sphx.Study(x, kernel="M4"), ValueError, "unknown kernel 'M4'"),
     (lambda x: sphx.field(np.where(x > 0.3, np.nan, x), RC, GAMMA, h=0.1), ValueError, "finite"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: p[:, :2]), ValueError, "(m, 3)"),
     (lambda x: sphx.field(x, RC, GAMMA, h=0.1, exact=lambda p, g, k: 1 / 0), ZeroDivisionError, "division"),

@@ -75,6 +75,34 @@ TEST(SceneNeeds, ChangingOnlyTheKernelRatioRedoesOnlyTheDoubleKernel) {
   EXPECT_EQ(after.stages.doubleKernel, before.stages.doubleKernel + 1);
 }
 
+// The kernel is not part of the workbench's sample key: a new kernel keeps the sample and the probes,
+// the Study recomputes the densities and what follows, and the numbers shown change.
+TEST(SceneNeeds, ChangingOnlyTheKernelKeepsTheSampleAndRedoesTheDensities) {
+  Workbench bench;
+  SceneParams p = small();
+  const Rendered m4 = run("overlay", p, bench);
+  const WorkCounts before = bench.counts();
+  p.kernel = KernelKind::WendlandC6;
+  const Rendered c6 = run("overlay", p, bench);
+  const WorkCounts after = bench.counts();
+  EXPECT_EQ(after.stages.particles, before.stages.particles);
+  EXPECT_EQ(after.stages.probes, before.stages.probes);
+  EXPECT_EQ(after.stages.densities, before.stages.densities + 1);
+  EXPECT_EQ(after.stages.optima, before.stages.optima + 1);
+  ASSERT_EQ(c6.probes.size(), m4.probes.size());
+  int moved = 0;
+  for (std::size_t i = 0; i < m4.probes.size(); ++i) {
+    EXPECT_EQ(c6.probes[i].id, m4.probes[i].id);
+    moved += c6.probes[i].hOptEr != m4.probes[i].hOptEr;
+  }
+  EXPECT_GT(moved, 0) << "the E_r optima did not move with the kernel";
+  // Back to M4: the same numbers as at first (a recomputation, not a stale copy of C6's).
+  p.kernel = KernelKind::M4;
+  const Rendered again = run("overlay", p, bench);
+  EXPECT_EQ(bench.counts().stages.particles, before.stages.particles);
+  for (std::size_t i = 0; i < m4.probes.size(); ++i) EXPECT_EQ(again.probes[i].hOptEr, m4.probes[i].hOptEr);
+}
+
 TEST(SceneNeeds, ErrorVsTimeRunsEachWholeFieldMethodOncePerRepeat) {
   Workbench bench;
   SceneParams p = small();
@@ -357,7 +385,9 @@ TEST(Presets, RoundTripThroughJsonKeepsEveryParameter) {
   p.params.method = Method::FixedCount;
   p.params.neighbourPercent = 12.5;
   p.params.rcs = {0.25, 1.0};
+  p.params.kernel = KernelKind::WendlandC4;
   const Preset q = parsePreset(toJson(p), "roundtrip");
+  EXPECT_EQ(q.params.kernel, KernelKind::WendlandC4);
   EXPECT_EQ(q.scene, p.scene);
   EXPECT_EQ(q.params.rc, p.params.rc);
   EXPECT_EQ(q.params.gamma, p.params.gamma);
@@ -384,7 +414,96 @@ TEST(Presets, BadFilesAreRefusedWithAClearMessage) {
   EXPECT_NE(message(R"({"scene": "overlay", "params": {"colour": 1}})").find("unknown parameter"), std::string::npos);
   EXPECT_NE(message(R"({"scene": "overlay", "params": {"N": 2.5}})").find("whole number"), std::string::npos);
   EXPECT_EQ(parsePreset(R"({"scene": "overlay", "params": {"gamma": "7/5"}})", "x").params.gamma, 7.0 / 5.0);
+  // An unknown kernel names the file and lists the kernels.
+  const std::string k = message(R"({"scene": "overlay", "params": {"kernel": "gaussian"}})");
+  EXPECT_NE(k.find("bad.json"), std::string::npos) << k;
+  EXPECT_NE(k.find("unknown kernel 'gaussian'"), std::string::npos) << k;
+  for (const KernelKind kind : kKernelKinds) EXPECT_NE(k.find(kernelName(kind)), std::string::npos) << k;
+  EXPECT_NE(message(R"({"scene": "overlay", "params": {"kernel": 4}})").find("'kernel' must be a string"),
+            std::string::npos);
 }
+
+// Every kernel by its name in a preset, and the default is the paper's M4 (a preset without the key).
+TEST(Presets, EveryKernelIsReadByItsName) {
+  EXPECT_EQ(loadPreset("fig3").params.kernel, KernelKind::M4);
+  for (const KernelKind k : kKernelKinds) {
+    const Preset p =
+        parsePreset(R"({"scene": "overlay", "params": {"kernel": ")" + kernelName(k) + R"("}})", "k.json");
+    EXPECT_EQ(p.params.kernel, k) << kernelName(k);
+    EXPECT_NE(toJson(p).find(R"("kernel": ")" + kernelName(k) + '"'), std::string::npos) << toJson(p);
+  }
+}
+
+// Each figure's footnote names its kernel: the paper's words for M4, the family and order for the others.
+TEST(Figures, TheFootnoteNamesTheKernel) {
+  const std::vector<std::pair<KernelKind, std::string>> words = {
+      {KernelKind::M4, "cubic-spline kernel"},   {KernelKind::M5, "quartic-spline kernel M5"},
+      {KernelKind::M6, "quintic-spline kernel M6"}, {KernelKind::WendlandC2, "Wendland C2 kernel"},
+      {KernelKind::WendlandC4, "Wendland C4 kernel"}, {KernelKind::WendlandC6, "Wendland C6 kernel"}};
+  for (const auto& [k, w] : words) {
+    SceneParams p;
+    p.kernel = k;
+    EXPECT_NE(footnote(p, true).find(w), std::string::npos) << footnote(p, true);
+    for (const auto& [other, ow] : words)
+      if (other != k) EXPECT_EQ(footnote(p, false).find(ow), std::string::npos) << footnote(p, false);
+  }
+  // And a figure made with a kernel says so.
+  Workbench bench;
+  SceneParams p = small();
+  p.kernel = KernelKind::M6;
+  for (const char* scene : {"overlay", "error-vs-h"}) {
+    const Rendered r = run(scene, p, bench);
+    EXPECT_NE(r.figure.footnote.find("quintic-spline kernel M6"), std::string::npos) << scene << ": " << r.figure.footnote;
+  }
+}
+
+// The η rule has no h below η = (σ f(0))^(1/3): for the Wendland C6 kernel σ f(0) = 1365/(512π), η ≈ 0.947,
+// well above M4's π^(−1/3) ≈ 0.683. Only the η rule asks (another method does not use η).
+TEST(SceneParamsCheck, TheEtaRuleIsCheckedAgainstTheKernel) {
+  const double lowest = std::cbrt(1365.0 / (512.0 * std::numbers::pi));
+  SceneParams p;
+  p.method = Method::EtaRule;
+  p.kernel = KernelKind::WendlandC6;
+  p.eta = 0.99 * lowest;
+  EXPECT_THROW(validate(p), std::invalid_argument);
+  p.eta = 1.01 * lowest;
+  EXPECT_NO_THROW(validate(p));
+  p.eta = 0.99 * lowest;
+  p.kernel = KernelKind::M4;
+  EXPECT_NO_THROW(validate(p));
+  p.kernel = KernelKind::WendlandC6;
+  p.method = Method::FixedCount;
+  EXPECT_NO_THROW(validate(p));
+}
+
+// A whole-field run of a scene computes with the kernel of its study.
+TEST(SceneNeeds, WholeFieldRunsUseTheStudysKernel) {
+  SceneParams p = small();
+  p.kernel = KernelKind::M6;
+  p.colouring = "density-error";
+  Workbench bench;
+  const Needs needs = makeScene("particles-3d")->needs(p);
+  ASSERT_EQ(needs.fields.size(), 1U);
+  const Results res = bench.fulfil(needs);
+  const FieldResult& f = res.fields.front();
+  const ParticleSet ps = ParticleSet::equalMass(samplePlummer(PlummerModel(p.rc), p.n, p.seed), 1.0);
+  const auto count = static_cast<std::size_t>(std::llround(p.neighbourPercent / 100.0 * static_cast<double>(p.n)));
+  const PlummerModel model(p.rc);
+  for (const KernelKind k : {KernelKind::M6, KernelKind::M4}) {
+    const FieldEstimate e = sphPressureField(ps, Polytrope{p.gamma}, FixedNeighbours{count}, allParticles(p.n), k);
+    double worst = 0.0;
+    for (std::size_t j = 0; j < p.n; j += 7) {
+      const double want = std::abs(e.rho[j] / model.density(ps.positions().col(static_cast<Eigen::Index>(j)).norm()) - 1.0);
+      worst = std::max(worst, std::abs(f.densityError[j] - want));
+    }
+    if (k == KernelKind::M6) {
+      EXPECT_LT(worst, 1e-12) << "the run is M6's";
+    } else {
+      EXPECT_GT(worst, 1e-6) << "and not M4's";
+    }
+  }
+}
+
 
 TEST(ImageCompare, CountsOnlyPixelsBeyondTheTolerance) {
   Image a;
