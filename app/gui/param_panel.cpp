@@ -122,8 +122,8 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_eta->setRange(0.7, 4.0);
   m_eta->setDecimals(2);
   m_eta->setSingleStep(0.05);
-  m_eta->setToolTip(tr("η of the η rule: h_i = η (m_i/ρ_i)^(1/3), solved per particle; N_n ≈ (4π/3)(2η)³ "
-                       "(58 at η = 1.2)"));
+  m_eta->setToolTip(tr("η of the η rule: h_i = η (m_i/ρ_i)^(1/3), solved per particle; N_n ≈ (4π/3)(ζη)³ for the "
+                       "kernel's support ζh (58 for M4 at η = 1.2); η must exceed the kernel's (σ f(0))^(1/3), 0.683 for M4"));
   m_percent->setRange(0.1, 90.0);
   m_percent->setDecimals(1);
   m_percent->setSuffix(" %");
