@@ -556,6 +556,7 @@ class PyStudy {
     out["particles"] = c.particles;
     out["probes"] = c.probes;
     out["grid"] = c.grid;
+    out["neighbourhoods"] = c.neighbourhoods;
     out["geometry"] = c.geometry;
     out["densities"] = c.densities;
     out["pressure"] = c.pressure;

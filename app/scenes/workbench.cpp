@@ -26,6 +26,7 @@ void add(StageCounts& into, const StageCounts& c) {
   into.particles += c.particles;
   into.probes += c.probes;
   into.grid += c.grid;
+  into.neighbourhoods += c.neighbourhoods;
   into.geometry += c.geometry;
   into.densities += c.densities;
   into.pressure += c.pressure;

@@ -87,6 +87,7 @@ TEST(SceneNeeds, ChangingOnlyTheKernelKeepsTheSampleAndRedoesTheDensities) {
   const WorkCounts after = bench.counts();
   EXPECT_EQ(after.stages.particles, before.stages.particles);
   EXPECT_EQ(after.stages.probes, before.stages.probes);
+  EXPECT_EQ(after.stages.neighbourhoods, before.stages.neighbourhoods);  // no neighbourhood sorted again
   EXPECT_EQ(after.stages.densities, before.stages.densities + 1);
   EXPECT_EQ(after.stages.optima, before.stages.optima + 1);
   ASSERT_EQ(c6.probes.size(), m4.probes.size());
@@ -444,8 +445,10 @@ TEST(Figures, TheFootnoteNamesTheKernel) {
     SceneParams p;
     p.kernel = k;
     EXPECT_NE(footnote(p, true).find(w), std::string::npos) << footnote(p, true);
-    for (const auto& [other, ow] : words)
-      if (other != k) EXPECT_EQ(footnote(p, false).find(ow), std::string::npos) << footnote(p, false);
+    for (const auto& [other, ow] : words) {
+      if (other == k) continue;
+      EXPECT_EQ(footnote(p, false).find(ow), std::string::npos) << footnote(p, false);
+    }
   }
   // And a figure made with a kernel says so.
   Workbench bench;
