@@ -39,8 +39,8 @@ MemoryRefused = _core.MemoryRefused
 #: The kernels sphx computes with: the paper's cubic spline M4 (eq. (2)), the quartic and quintic
 #: B-splines M5 (support 2.5h) and M6 (3h), and the Wendland C2, C4 and C6 kernels (2h).
 KERNELS = tuple(_core.kernel_names())
-#: Those the sweep (sweep, Study) takes so far: its other stages are still written for M4.
-SWEEP_KERNELS = ("m4",)
+#: Those the sweep (sweep, Study) takes: every kernel since the sweep's stages take one.
+SWEEP_KERNELS = KERNELS
 
 __all__ = ["sample", "field", "sweep", "Study", "flag_names", "Cancelled", "MemoryRefused", "KERNELS", "SWEEP_KERNELS", "isa"]
 

@@ -161,7 +161,7 @@ def test_study_kernel_redoes_the_densities_but_not_the_sample():
     assert st.params["kernel"] == "m6"
     o6 = st.optima()
     c = st.counts()
-    for stage in ("particles", "probes"):
+    for stage in ("particles", "probes", "neighbourhoods"):
         assert c[stage] == before[stage], stage
     assert c["densities"] == before["densities"] + 1
     assert not np.array_equal(o6["h_Er"], o4["h_Er"], equal_nan=True)
