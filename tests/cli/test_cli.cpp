@@ -318,7 +318,9 @@ TEST_F(Cli, SweepRefusesBadInput) {
 
 // The sweep with another kernel: the optima CSV names it, and E_r at each probe's optimal h is what eq. (3)
 // gives there with that kernel (the probe path of the field estimate, not the sweep's tables), and not
-// what it gives with M4; the optima differ from M4's on the same sample.
+// what it gives with M4; the optima differ from M4's on the same sample. Between grid values the sweep
+// interpolates P/ρ² (README: within 1e-6 of Σ|terms|; seen up to 1e-5 of E_r with every kernel, M4 too),
+// so E_r is held to 1e-4 of itself, and M4 must miss it by far more, 1e-2.
 TEST_F(Cli, SweepWithAKernelFindsThatKernelsOptima) {
   ASSERT_EQ(sphx("sample --N 800 --rc 0.25 --seed 5 --out " + file("p.csv").string()).code, 0);
   const auto optimaOf = [&](const std::string& kernel) {
@@ -354,8 +356,8 @@ TEST_F(Cli, SweepWithAKernelFindsThatKernelsOptima) {
     const auto erWith = [&](KernelKind k) {
       return decomposeError(e, sphPressureField(ps, eos, UniformH{h}, id, k).field.col(0)).eR;
     };
-    EXPECT_NEAR(erWith(KernelKind::WendlandC6), eR, 1e-9 * std::max(eR, 1e-3)) << "probe " << id[0];
-    m4Differs += std::abs(erWith(KernelKind::M4) - eR) > 1e-6 * eR;
+    EXPECT_NEAR(erWith(KernelKind::WendlandC6), eR, 1e-4 * std::max(eR, 1e-2)) << "probe " << id[0];
+    m4Differs += std::abs(erWith(KernelKind::M4) - eR) > 1e-2 * eR;
   }
   EXPECT_GT(moved, 0) << "wendland-c6 gave M4's optimal h at every probe";
   EXPECT_GT(m4Differs, 0) << "M4 gives the same E_r at wendland-c6's optima";
