@@ -47,8 +47,14 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
     worstGap = std::max(worstGap, gap);
     sliderGap = std::max(sliderGap, gap);
   });
-  // `count` changes made by move(i), each timed from the change to the frame that shows its result.
-  const auto measure = [&](const QString& name, const QString& view, int count, const std::function<void(int)>& move) {
+  const auto medianOf = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? -1.0 : v[v.size() / 2];
+  };
+  // `count` changes made by move(i), each timed from the change to the frame that shows its result (kept
+  // in `times` if given).
+  const auto measure = [&](const QString& name, const QString& view, int count, const std::function<void(int)>& move,
+                           std::vector<double>* times = nullptr) {
     std::vector<double> ms, compute;
     sliderGap = 0;
     for (int i = 0; i < count; ++i) {
@@ -59,15 +65,15 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
       ms.push_back(static_cast<double>(t.nsecsElapsed()) / 1e6);
       compute.push_back(1000.0 * window.shown()->seconds);
     }
-    std::sort(compute.begin(), compute.end());
+    if (times != nullptr) *times = ms;
     std::vector<double> sorted = ms;
     std::sort(sorted.begin(), sorted.end());
     return QJsonObject{{"slider", name},
                        {"view", view},
-                       {"median_ms", sorted.empty() ? -1.0 : sorted[sorted.size() / 2]},
+                       {"median_ms", medianOf(ms)},
                        {"min_ms", sorted.empty() ? -1.0 : sorted.front()},
                        {"max_ms", sorted.empty() ? -1.0 : sorted.back()},
-                       {"compute_median_ms", compute.empty() ? -1.0 : compute[compute.size() / 2]},
+                       {"compute_median_ms", medianOf(compute)},
                        {"event_loop_max_gap_ms", static_cast<double>(sliderGap)},
                        {"moves", static_cast<int>(ms.size())}};
   };
@@ -97,10 +103,15 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
     const int from = kernel->currentIndex();
     int to = kernel->findData(QString::fromStdString(kernelName(KernelKind::WendlandC6)));
     if (to == from) to = kernel->findData(QString::fromStdString(kernelName(KernelKind::M4)));
-    QJsonObject o = measure("kernel", QString::fromStdString(window.current().scene), 2 * moves,
-                            [&](int i) { kernel->setCurrentIndex(i % 2 == 0 ? to : from); });
+    std::vector<double> ms, there, back;
+    QJsonObject o = measure(
+        "kernel", QString::fromStdString(window.current().scene), 2 * moves,
+        [&](int i) { kernel->setCurrentIndex(i % 2 == 0 ? to : from); }, &ms);
+    for (std::size_t i = 0; i < ms.size(); ++i) (i % 2 == 0 ? there : back).push_back(ms[i]);
     o["from"] = kernel->itemData(from).toString();
     o["to"] = kernel->itemData(to).toString();
+    o["to_median_ms"] = medianOf(there);
+    o["back_median_ms"] = medianOf(back);
     o["N"] = static_cast<double>(window.current().params.n);
     line(o);
   }
