@@ -556,6 +556,7 @@ class PyStudy {
     out["particles"] = c.particles;
     out["probes"] = c.probes;
     out["grid"] = c.grid;
+    out["neighbourhoods"] = c.neighbourhoods;
     out["geometry"] = c.geometry;
     out["densities"] = c.densities;
     out["pressure"] = c.pressure;
@@ -619,6 +620,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("K", &StudyParams::K)
       .def_readwrite("h_values", &StudyParams::hValues)
       .def_readwrite("ratio", &StudyParams::ratio)
+      .def_property(
+          "kernel", [](const StudyParams& p) { return kernelName(p.kernel); },
+          [](StudyParams& p, const std::string& k) { p.kernel = parseKernel(k); })
       .def_property(
           "per_shell",
           [](const StudyParams& p) -> py::object {
