@@ -28,7 +28,21 @@ double SweepCost::seconds() const {
   return s;
 }
 
-SweepCost sweepCost(std::size_t n, std::size_t probes, const HGrid& grid, int threads) {
+namespace {
+double densityFactor(KernelKind k) {
+  switch (k) {
+    case KernelKind::M5: return 4.7;
+    case KernelKind::M6: return 3.9;
+    case KernelKind::WendlandC2: return 1.8;
+    case KernelKind::WendlandC4: return 2.1;
+    case KernelKind::WendlandC6: return 2.3;
+    case KernelKind::M4: break;
+  }
+  return 1.0;
+}
+}  // namespace
+
+SweepCost sweepCost(std::size_t n, std::size_t probes, const HGrid& grid, int threads, KernelKind kernel) {
   SweepCost c;
   c.n = n;
   c.probes = probes;
@@ -44,7 +58,7 @@ SweepCost sweepCost(std::size_t n, std::size_t probes, const HGrid& grid, int th
   const double table = kPadded * N * 8.0;
   c.stages = {
       {"neighbourhoods", 250.0 * kNs * P * N / t, bytes(P * (others * 52.0 + K * 4.0))},
-      {"densities", (2.9 * kNs * N * N + 50.0 * kNs * N * K) / t, bytes(2.0 * table)},
+      {"densities", densityFactor(kernel) * (2.9 * kNs * N * N + 50.0 * kNs * N * K) / t, bytes(2.0 * table)},
       {"pressure", 16.0 * kNs * N * K / t, bytes(table)},
       {"curves", 1.4 * kNs * 0.14 * P * N * main / t, bytes(P * K * 64.0)},
       {"optima", 25.0 * kNs * (1.0 + main / 1000.0) * P * N / t, bytes(P * 4096.0)},

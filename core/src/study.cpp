@@ -179,7 +179,8 @@ const HGrid& Study::grid() {
 
 SweepCost Study::cost() {
   const HGrid& g = grid();
-  return sweepCost(m_stages->particles.value->size(), m_stages->probes.value->ids.size(), g, omp_get_max_threads());
+  return sweepCost(m_stages->particles.value->size(), m_stages->probes.value->ids.size(), g, omp_get_max_threads(),
+                   m_params.kernel);
 }
 
 SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {

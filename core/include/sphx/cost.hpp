@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "sphx/kernel.hpp"
 #include "sphx/sweep.hpp"
 
 namespace sphx {
@@ -40,8 +41,11 @@ struct SweepCost {
   double seconds() const;
 };
 
-// For a sweep of n particles and `probes` probes over `grid`, run on `threads` threads.
-SweepCost sweepCost(std::size_t n, std::size_t probes, const HGrid& grid, int threads);
+// For a sweep of n particles and `probes` probes over `grid`, run on `threads` threads, with `kernel`:
+// its density table costs what bench/bench_sweep.cpp measured against M4's (the densities stage alone,
+// N = 10⁴, 2 threads, medians of 3): wendland-c2 1.8×, c4 2.1×, c6 2.3×, m6 3.9×, m5 4.7×.
+SweepCost sweepCost(std::size_t n, std::size_t probes, const HGrid& grid, int threads,
+                    KernelKind kernel = KernelKind::M4);
 
 // "1.6 GB", "820 MB", "12 kB"; "4.2 s", "3 min 10 s", "2 h 05 min".
 std::string formatBytes(std::uint64_t bytes);
