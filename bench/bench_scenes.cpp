@@ -10,10 +10,12 @@ namespace {
 using namespace sphx::scenes;
 
 template <class Change>
-void sliderMove(benchmark::State& state, Change change) {
+void sliderMove(benchmark::State& state, Change change, sphx::KernelKind kernel = sphx::KernelKind::M4) {
   Workbench bench;
   const auto scene = makeScene("overlay");
   SceneParams p;
+  p.kernel = kernel;
+  state.SetLabel(sphx::kernelName(kernel));
   (void)runScene(*scene, p, bench);  // warm: the sample, tree and densities exist
   int i = 0;
   for (auto _ : state) {
@@ -34,7 +36,12 @@ void BM_OverlayRc(benchmark::State& s) {
 void BM_OverlayN(benchmark::State& s) {
   sliderMove(s, [](SceneParams& p, int i) { p.n = 10000 + static_cast<std::size_t>(i); });
 }
+// The γ slider with each kernel (issue 14: ≤ 50 ms with every kernel); the argument is the KernelKind.
+void BM_OverlayGammaKernel(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.gamma = 5.0 / 3.0 + 1e-3 * i; }, static_cast<sphx::KernelKind>(s.range(0)));
+}
 BENCHMARK(BM_OverlayGamma)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_OverlayGammaKernel)->DenseRange(1, 5)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_OverlayRatio)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_OverlayRc)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_OverlayN)->Unit(benchmark::kMillisecond)->MinTime(3.0);
