@@ -188,7 +188,8 @@ void runReproduce(const ReproduceArgs& a) {
 
     // Stiff and extreme cases: finiteness, double against long double, the condition at the centre.
     const auto ts = std::chrono::steady_clock::now();
-    const std::vector<StabilityCase> grid = stabilityGrid(a.quick);
+    std::vector<StabilityCase> grid = stabilityGrid(a.quick);
+    for (StabilityCase& c : grid) c.kernel = cfg.kernel;
     std::vector<StabilityResult> stability;
     for (std::size_t i = 0; i < grid.size(); ++i) {
       checkInterrupt();
@@ -238,7 +239,7 @@ void runReproduce(const ReproduceArgs& a) {
                {"r_c", "0.25, 0.5, 1"},
                {"γ", "5/3 (figs 1-2 also 7/5 and 2)"},
                {"kernel", kernelName(cfg.kernel) + " (" + scenes::kernelLabel(cfg.kernel) +
-                              "; the Monte-Carlo claim and the stiff cases use the cubic spline)"},
+                              "; the figures, every claim and the stiff cases)"},
                {"probes", std::to_string(cfg.perShell) + " per shell r/r_c = 0, 1, 2; 100 spread in radius (figs 1-2)"},
                {"h grid", std::to_string(cfg.hValues) +
                               " values from ~1 neighbour to 50 % of N, extended until every minimum is interior"},

@@ -93,9 +93,9 @@ Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const 
   std::array<std::vector<Vec3>, 2> smooth;
   std::vector<Vec3> bias;
   for (int i = 0; i < kPoints; ++i) {
-    smooth[0].push_back(smoothedExactField(model, e2, pts.col(i), h));
-    smooth[1].push_back(smoothedExactField(model, eg, pts.col(i), h));
-    bias.push_back(sphBiasEq15(model, eg, pts.col(i), h));
+    smooth[0].push_back(smoothedExactField(model, e2, pts.col(i), h, cfg.kernel));
+    smooth[1].push_back(smoothedExactField(model, eg, pts.col(i), h, cfg.kernel));
+    bias.push_back(sphBiasEq15(model, eg, pts.col(i), h, cfg.kernel));
   }
   // By symmetry the biases are radial. Each sample gives one number per estimator: the mean over the
   // points of (estimate − S)·r̂ / |S|. The points share the sample, so only the samples are independent:
@@ -119,14 +119,15 @@ Claim measureMonteCarlo(const ClaimsConfig& cfg, const std::function<void(const 
   next("claims: Monte-Carlo against SPH over " + std::to_string(samples) + " samples");
   for (std::size_t s = 0; s < samples; ++s) {
     const ParticleSet ps = ParticleSet::equalMass(samplePlummer(model, cfg.n, 1000 + s));
-    const Positions m = monteCarloField(ps, model, eg, h, pts);
+    const Positions m =
+        withKernel(cfg.kernel, [&]<class K>(K) { return monteCarloField<K>(ps, model, eg, h, pts); });
     double dMc = 0.0, dS2 = 0.0, dS = 0.0;
     for (int i = 0; i < kPoints; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const Vec3 rhat = pts.col(i).normalized();
       dMc += (m.col(i) - smooth[1][k]).dot(rhat) / smooth[1][k].norm() / kPoints;
-      dS2 += (sphFieldAtPoint(ps, e2, h, pts.col(i)) - smooth[0][k]).dot(rhat) / smooth[0][k].norm() / kPoints;
-      dS += (sphFieldAtPoint(ps, eg, h, pts.col(i)) - smooth[1][k]).dot(rhat) / smooth[1][k].norm() / kPoints;
+      dS2 += (sphFieldAtPoint(ps, e2, h, pts.col(i), cfg.kernel) - smooth[0][k]).dot(rhat) / smooth[0][k].norm() / kPoints;
+      dS += (sphFieldAtPoint(ps, eg, h, pts.col(i), cfg.kernel) - smooth[1][k]).dot(rhat) / smooth[1][k].norm() / kPoints;
     }
     rMc.perSample.push_back(dMc);
     rS2.perSample.push_back(dS2);
@@ -409,7 +410,7 @@ ClaimsResult measureClaims(const ClaimsConfig& cfg, const std::function<void(int
   for (Claim& c : out.claims)
     if (c.definition.empty()) c.definition = definitionText(cfg.optimum.window, cfg.optimum.modulus);
   out.claims.push_back(measureMonteCarlo(cfg, next));
-  out.claims.back().definition = "no optimum: one h = r_c/2 (Sect. 4); cubic-spline kernel";
+  out.claims.back().definition = "no optimum: one h = r_c/2 (Sect. 4); " + scenes::kernelLabel(cfg.kernel);
   return out;
 }
 

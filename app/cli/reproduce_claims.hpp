@@ -20,8 +20,8 @@ struct ClaimsConfig {
   std::size_t perShell = 30;
   std::size_t hValues = 200;
   int repeat = 3;  // timed repetitions of each whole-field run
-  // The kernel of the figures' studies and of every claim but the Monte-Carlo one (the bias of eq. (15)
-  // is the cubic spline's).
+  // The kernel of the figures' studies, of every claim (Sect. 4's integrals and estimates included) and of
+  // the stiff cases.
   KernelKind kernel = KernelKind::M4;
   OptimumOptions optimum;  // the window of the optima and the E_mod choice the figures and claims use
 };

@@ -26,24 +26,25 @@ struct Compensated {
   double value() const { return sum + carry; }
 };
 
-// eq. (4) with the self term over the particles within 2h of x_j, from one neighbour search: in
-// double as the estimators compute it, and in long double from the same positions.
+// eq. (4) with the self term over the particles within the support ζh of x_j, from one neighbour search:
+// in double as the estimators compute it, and in long double from the same positions.
 struct Densities {
   double d;
   long double l;
 };
+template <class Kernel>
 Densities densityAt(const ParticleSet& ps, ParticleId j, double h, std::vector<Neighbour>& nb) {
   const PositionsView x = ps.positions();
   const Vec3 xj = x.col(static_cast<Eigen::Index>(j));
-  ps.index().withinRadius(xj, CubicSpline::kSupport * h, nb);
+  ps.index().withinRadius(xj, Kernel::kSupport * h, nb);
   Densities rho{0.0, 0.0L};
   for (const Neighbour& k : nb) {
     const Vec3 xk = x.col(static_cast<Eigen::Index>(k.index));
     const double m = ps.masses()[k.index];
-    rho.d += m * CubicSpline::evaluate((xj - xk).norm(), h).w;
+    rho.d += m * Kernel::evaluate((xj - xk).norm(), h).w;
     const LVec dl = xj.cast<long double>() - xk.cast<long double>();
     rho.l += static_cast<long double>(m) *
-             CubicSpline::evaluateAs<long double>(std::sqrt(dl.squaredNorm()), static_cast<long double>(h))[0];
+             Kernel::template evaluateAs<long double>(std::sqrt(dl.squaredNorm()), static_cast<long double>(h))[0];
   }
   return rho;
 }
@@ -55,19 +56,18 @@ double relative(const Vec3& v, const LVec& ref) {
   return static_cast<double>(d / n);
 }
 
-}  // namespace
-
-PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const PlummerModel& model, double h,
-                              ParticleId id) {
+template <class Kernel>
+PrecisionCheck checkPrecisionWith(const ParticleSet& ps, const Polytrope& eos, const PlummerModel& model, double h,
+                                  ParticleId id) {
   if (id >= ps.size()) throw std::invalid_argument("checkPrecision: particle id out of range");
   if (!(h > 0.0) || !std::isfinite(h)) throw std::invalid_argument("checkPrecision: h must be > 0");
   const PositionsView x = ps.positions();
   const Vec3 xi = x.col(static_cast<Eigen::Index>(id));
   std::vector<Neighbour> nb, scratch;
-  ps.index().withinRadius(xi, CubicSpline::kSupport * h, nb);
+  ps.index().withinRadius(xi, Kernel::kSupport * h, nb);
   const auto aD = [&](double rho) { return eos.K * std::pow(rho, eos.gamma - 2.0); };
   const auto aL = [&](long double rho) { return static_cast<long double>(eos.K) * std::pow(rho, static_cast<long double>(eos.gamma) - 2.0L); };
-  const Densities rhoI = densityAt(ps, id, h, scratch);
+  const Densities rhoI = densityAt<Kernel>(ps, id, h, scratch);
   Vec3 naive = Vec3::Zero();
   std::array<Compensated, 3> comp{};
   LVec ref = LVec::Zero();
@@ -83,19 +83,19 @@ PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const
     if (r == 0.0) continue;  // coincident: ∇W(0) = 0
     const double m = ps.masses()[j.index];
     // eq. (3): m_j (P_i/ρ_i² + P_j/ρ_j²) ∂W/∂r (x_i − x_j)/r, once in double and once in long double.
-    const Densities rhoJ = densityAt(ps, j.index, h, scratch);
-    const Vec3 t = (m * (aD(rhoI.d) + aD(rhoJ.d)) * CubicSpline::evaluate(r, h).dwdr / r) * d;
+    const Densities rhoJ = densityAt<Kernel>(ps, j.index, h, scratch);
+    const Vec3 t = (m * (aD(rhoI.d) + aD(rhoJ.d)) * Kernel::evaluate(r, h).dwdr / r) * d;
     naive += t;
     for (int c = 0; c < 3; ++c) comp[static_cast<std::size_t>(c)].add(t[c]);
     const LVec dl = xi.cast<long double>() - x.col(static_cast<Eigen::Index>(j.index)).cast<long double>();
     const long double rl = std::sqrt(dl.squaredNorm());
     const LVec tl = (static_cast<long double>(m) * (aL(rhoI.l) + aL(rhoJ.l)) *
-                     CubicSpline::evaluateAs<long double>(rl, static_cast<long double>(h))[1] / rl) * dl;
+                     Kernel::template evaluateAs<long double>(rl, static_cast<long double>(h))[1] / rl) * dl;
     ref += tl;
     absSum += tl.norm();
   }
   const Vec3 compensated(comp[0].value(), comp[1].value(), comp[2].value());
-  const FieldEstimate est = sphPressureField(ps, eos, UniformH{h}, IdList{id});
+  const FieldEstimate est = sphPressureField(ps, eos, UniformH{h}, IdList{id}, kernelKindOf<Kernel>());
   const Vec3 production = est.field.col(0);
   out.condition = ref.norm() > 0 ? static_cast<double>(absSum / ref.norm()) : (absSum > 0 ? std::numeric_limits<double>::infinity() : 1.0);
   out.relNaive = relative(naive, ref);
@@ -110,6 +110,13 @@ PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const
       (std::isfinite(e.eR) && std::isfinite(e.eMod) && std::isfinite(e.eDir)) || e.flags != kErrorOk;
   out.finite = numbersFinite && errorsFiniteOrFlagged;
   return out;
+}
+
+}  // namespace
+
+PrecisionCheck checkPrecision(const ParticleSet& ps, const Polytrope& eos, const PlummerModel& model, double h,
+                              ParticleId id, KernelKind kernel) {
+  return withKernel(kernel, [&]<class K>(K) { return checkPrecisionWith<K>(ps, eos, model, h, id); });
 }
 
 StabilityResult runStabilityCase(const StabilityCase& c) {
@@ -135,7 +142,7 @@ StabilityResult runStabilityCase(const StabilityCase& c) {
   StabilityResult res;
   res.c = c;
   for (const ParticleId id : {inner, middle, outer}) {
-    const PrecisionCheck p = checkPrecision(ps, eos, model, h, id);
+    const PrecisionCheck p = checkPrecision(ps, eos, model, h, id, c.kernel);
     res.allFiniteOrFlagged = res.allFiniteOrFlagged && p.finite;
     res.worstRelEstimator = std::max(res.worstRelEstimator, p.relEstimator);
     res.worstRelNaive = std::max(res.worstRelNaive, p.relNaive);

@@ -5,6 +5,7 @@
 // 16 ε for forming one term), c = 2.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -108,6 +109,46 @@ TEST(StabilityCases, TheConditionAtLargeHMatchesTheOracleTerms) {
               2.0 * (static_cast<double>(c.n) + 16.0) * std::numeric_limits<double>::epsilon() * expected * expected);
   EXPECT_LE(r.worstRelCompensated, r.worstRelNaive + 4 * std::numeric_limits<double>::epsilon());
 }
+
+}  // namespace
+}  // namespace sphx
+
+namespace sphx {
+namespace {
+
+// The stiff and extreme cases with every kernel: finite or flagged, and the double sums within the
+// rounding bound of the long double reference (the same template in long double).
+class KernelStability : public ::testing::TestWithParam<KernelKind> {};
+
+TEST_P(KernelStability, StiffAndExtremeCasesAreFiniteOrFlagged) {
+  for (const std::string& name : {std::string("gamma = 5"), std::string("gamma = 0.3"), std::string("r_c = 0.01"),
+                                  std::string("a particle exactly at the centre"),
+                                  std::string("coincident particles (10 on one point)"),
+                                  std::string("an outlier at r = 1000 r_c")}) {
+    StabilityCase c = named(name);
+    c.kernel = GetParam();
+    const StabilityResult r = runStabilityCase(c);
+    SCOPED_TRACE(name + ", " + kernelName(c.kernel));
+    EXPECT_TRUE(r.allFiniteOrFlagged);
+    for (const PrecisionCheck& p : r.probes) {
+      EXPECT_TRUE(p.finite);
+      EXPECT_LE(p.relEstimator, bound(p, c.gamma));
+      EXPECT_LE(p.relNaive, bound(p, c.gamma));
+    }
+    // The kernel is the one asked for: the B-splines of wider support count more neighbours at one h.
+    if (c.kernel == KernelKind::M5 || c.kernel == KernelKind::M6) {
+      StabilityCase m4 = c;
+      m4.kernel = KernelKind::M4;
+      EXPECT_GT(r.probes[1].nNgb, runStabilityCase(m4).probes[1].nNgb);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, KernelStability, ::testing::ValuesIn(kKernelKinds), [](const auto& i) {
+  std::string s = kernelName(i.param);
+  std::replace(s.begin(), s.end(), '-', '_');
+  return s;
+});
 
 }  // namespace
 }  // namespace sphx

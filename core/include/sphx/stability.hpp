@@ -26,9 +26,10 @@ struct PrecisionCheck {
 };
 
 // eq. (3) and eq. (4) at particle `id` with one h for all, in double and in long double, from the
-// same neighbour lists. Throws std::invalid_argument for an id out of range or h ≤ 0.
+// same neighbour lists, with any kernel (kernel.hpp; its long double form is the same template).
+// Throws std::invalid_argument for an id out of range or h ≤ 0.
 PrecisionCheck checkPrecision(const ParticleSet& particles, const Polytrope& eos, const PlummerModel& model, double h,
-                              ParticleId id);
+                              ParticleId id, KernelKind kernel = KernelKind::M4);
 
 struct StabilityCase {
   std::string name;
@@ -40,6 +41,7 @@ struct StabilityCase {
   bool particleAtCentre = false;  // particle 0 moved to exactly r = 0
   bool coincident = false;        // particles 1 … 9 moved onto particle 0
   bool outlier = false;           // the last particle moved to r = 1000 r_c
+  KernelKind kernel = KernelKind::M4;
 };
 
 struct StabilityResult {
