@@ -14,6 +14,7 @@ add_library(sphx_cli_lib STATIC
   cmd_render.cpp
   cmd_reproduce.cpp
   reproduce_claims.cpp
+  reproduce_kernels.cpp
   report.cpp
   progress.cpp
   app.cpp

@@ -24,6 +24,7 @@
 #include "render.hpp"
 #include "report.hpp"
 #include "reproduce_claims.hpp"
+#include "reproduce_kernels.hpp"
 #include "scene.hpp"
 #include "sphx/errors.hpp"
 #include "sphx/stability.hpp"
@@ -186,6 +187,14 @@ void runReproduce(const ReproduceArgs& a) {
     parts.push_back({"claims over " + std::to_string(cfg.seeds.size()) + " seeds", since(tc)});
     checkInterrupt();
 
+    // Every kernel: its optimum at the shell probes and its fixed-count single kernels, timed.
+    const auto tk = std::chrono::steady_clock::now();
+    const KernelComparison kernels = measureKernels(
+        cfg, [&meter](const std::string& what) { meter.note(what); }, [] { return g_interrupted.load(); });
+    writeFile(work / "kernels.csv", kernelsCsv(kernels));
+    parts.push_back({"kernels (" + std::to_string(kKernelKinds.size()) + ")", since(tk)});
+    checkInterrupt();
+
     // Stiff and extreme cases: finiteness, double against long double, the condition at the centre.
     const auto ts = std::chrono::steady_clock::now();
     std::vector<StabilityCase> grid = stabilityGrid(a.quick);
@@ -262,6 +271,7 @@ void runReproduce(const ReproduceArgs& a) {
                "E_dir p90", "E_mod median", "E_mod p90"},
               costRows);
     rep.image("error-vs-time.png", "error against run time");
+    addKernelSection(rep, kernels);
     rep.heading("Figures");
     for (const auto& [file, title] : figures) {
       rep.heading(title, 3);
@@ -295,7 +305,7 @@ void runReproduce(const ReproduceArgs& a) {
     // Into place: figures and claims first, the reports last; each rename replaces one file atomically.
     std::vector<std::string> order;
     for (const auto& [file, title] : figures) order.push_back(file);
-    for (const char* f : {"claims.csv", "stability.csv", "report.md", "report.html"}) order.emplace_back(f);
+    for (const char* f : {"claims.csv", "kernels.csv", "stability.csv", "report.md", "report.html"}) order.emplace_back(f);
     for (const std::string& f : order) {
       fs::rename(work / f, dir / f, ec);
       if (ec) throw OutputError("cannot move " + f + " into " + dir.string() + ": " + ec.message());

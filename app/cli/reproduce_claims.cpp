@@ -18,21 +18,18 @@
 
 namespace sphx::cli {
 
-namespace {
-
-constexpr std::array<const char*, 3> kShell = {"inner", "middle", "outer"};
-
-std::string num(double v, int digits = 3) {
+std::string num(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*g", digits, v);
   return buf;
 }
 
-// "m (lo–hi)": the median over seeds of a per-seed value, with its range.
-std::string spread(const std::vector<double>& perSeed, double scale = 1.0, const char* unit = "") {
+std::string spread(const std::vector<double>& perSeed, double scale, const char* unit) {
   const auto [lo, hi] = std::minmax_element(perSeed.begin(), perSeed.end());
   return num(scale * median(perSeed)) + unit + " (" + num(scale * *lo) + "–" + num(scale * *hi) + unit + ")";
 }
+
+namespace {
 
 // The paper's three-shell study (E_r-optimal method) for one r_c and seed.
 scenes::SceneParams sceneParams(const ClaimsConfig& cfg, double rc, std::uint64_t seed) {

@@ -1,6 +1,7 @@
 #pragma once
 // The paper's quantitative claims, measured over several seeds, each with a verdict. Used by
 // `sphx reproduce` for claims.csv and the report's claims table.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -48,6 +49,12 @@ struct ClaimsResult {
   std::vector<MethodCost> costs;  // seed = seeds.front()
   std::size_t threads = 1;
 };
+
+inline constexpr std::array<const char*, 3> kShell = {"inner", "middle", "outer"};
+// v to `digits` significant digits.
+std::string num(double v, int digits = 3);
+// "m (lo–hi)": the median over seeds of a per-seed value, with its range.
+std::string spread(const std::vector<double>& perSeed, double scale = 1.0, const char* unit = "");
 
 // `progress(step, total, what)` is called before each unit of work; `interrupted()` is polled between
 // units and makes the function throw std::runtime_error("interrupted"). The studies and the workbench

@@ -76,13 +76,12 @@ Vec3 sphFieldAtPoint(const ParticleSet& ps, const Polytrope& eos, double h, cons
       rhoX += ps.masses()[j.index] * K::evaluate(std::sqrt(j.dist2), h).w;  // eq. (4) at x
     }
     if (ids.empty()) return Vec3::Zero();
-    // Each neighbour's ρ_j (eq. (4), self term included) from the whole-field engine with the same kernel.
-    const FieldEstimate at = sphPressureField(ps, eos, UniformH{h}, ids, kernelKindOf<K>());
+    const std::vector<double> rho = sphDensity<K>(ps, ids, std::vector<double>(ids.size(), h));  // with self terms
     const double ax = eos.pressureOverRhoSquared(rhoX);
     Vec3 sum = Vec3::Zero();
     for (std::size_t q = 0; q < ids.size(); ++q) {
       const Vec3 d = x - ps.positions().col(static_cast<Eigen::Index>(ids[q]));
-      sum += ps.masses()[ids[q]] * (ax + eos.pressureOverRhoSquared(at.rho[q])) * kernelGradient<K>(d, h);  // eq. (3)
+      sum += ps.masses()[ids[q]] * (ax + eos.pressureOverRhoSquared(rho[q])) * kernelGradient<K>(d, h);  // eq. (3)
     }
     return sum;
   });

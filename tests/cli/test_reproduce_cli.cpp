@@ -6,17 +6,22 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <map>
+#include <sstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "cli_fixture.hpp"
+#include "sphx/kernel.hpp"
 
 namespace sphx::cli {
 namespace {
 
 const std::vector<std::string> kFiles = {"claims.csv", "error-vs-time.png", "fig01.png", "fig02.png", "fig03.png",
                                          "fig04.png", "fig05.png", "fig06.png", "fig07.png", "fig08.png", "fig09.png",
-                                         "fig10.png", "fig11.png", "fig12.png", "fig13.png", "report.html",
-                                         "report.md", "stability.csv"};
+                                         "fig10.png", "fig11.png", "fig12.png", "fig13.png", "kernels.csv",
+                                         "report.html", "report.md", "stability.csv"};
 
 std::vector<std::string> namesIn(const fs::path& dir) {
   std::vector<std::string> names;
@@ -55,6 +60,34 @@ TEST_F(Cli, ReproduceQuickWritesEveryFigureTheClaimsAndTheReport) {
   EXPECT_EQ(st.find(",no,"), std::string::npos) << st;
   for (const char* c : {"h -> 0 (no neighbours)", "a particle exactly at the centre", "coincident particles", "N = 100,"})
     EXPECT_NE(st.find(c), std::string::npos) << c;
+  // The kernel section: every kernel's optimum per shell, and its fixed-count single kernels, where a fixed
+  // count means exactly N_n others inside each particle's support, so N·N_n pairs whatever the kernel.
+  EXPECT_NE(slurp(file("out") / "report.md").find("## Kernels"), std::string::npos);
+  std::istringstream kernels(slurp(file("out") / "kernels.csv"));
+  std::string line;
+  std::getline(kernels, line);
+  EXPECT_EQ(line, "kernel,kind,shell_or_neighbours,min_er_median,neighbour_pct_median,median_s,pairs,er_median");
+  std::map<std::string, int> optimumRows, costRows;
+  while (std::getline(kernels, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    ASSERT_GE(f.size(), 7U) << line;
+    if (f[1] == "optimum") {
+      ++optimumRows[f[0]];
+      const double er = std::stod(f[3]), pct = std::stod(f[4]);
+      EXPECT_TRUE(er > 0.0 && er <= 1.0) << line;  // a global minimum is at most E_r = 1 (no neighbour)
+      EXPECT_TRUE(pct > 0.0 && pct <= 100.0) << line;
+    } else {
+      ASSERT_EQ(f[1], "fixed_count") << line;
+      ++costRows[f[0]];
+      EXPECT_EQ(std::stoull(f[6]), 2000ULL * std::stoull(f[2])) << line;
+    }
+  }
+  for (const KernelKind k : kKernelKinds) {
+    EXPECT_EQ(optimumRows[kernelName(k)], 3) << kernelName(k);
+    EXPECT_EQ(costRows[kernelName(k)], 4) << kernelName(k);  // N_n = 16, 32, 64, 128 (up to N/10)
+  }
 }
 
 TEST_F(Cli, ReproduceInterruptedChangesNothingAndASecondRunReplacesTheReport) {
