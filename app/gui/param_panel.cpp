@@ -105,16 +105,21 @@ ParamPanel::ParamPanel(QWidget* parent)
   m_seed->setRange(0, 1000000);
   m_seed->setToolTip(tr("Seed of the sampler (SplitMix64); one seed gives the same particles everywhere"));
   m_method->addItem(tr("E_r-optimal h"), static_cast<int>(scenes::Method::ErOptimal));
-  m_method->addItem(tr("double kernel (E_mod-optimal h_mod)"), static_cast<int>(scenes::Method::DoubleKernel));
-  m_method->addItem(tr("fixed neighbour count"), static_cast<int>(scenes::Method::FixedCount));
+  // Names short enough for the panel; the long form is the item's tooltip.
+  m_method->addItem(tr("double kernel"), static_cast<int>(scenes::Method::DoubleKernel));
+  m_method->setItemData(m_method->count() - 1, tr("double kernel with the E_mod-optimal h_mod"), Qt::ToolTipRole);
+  m_method->addItem(tr("fixed count"), static_cast<int>(scenes::Method::FixedCount));
+  m_method->setItemData(m_method->count() - 1, tr("fixed neighbour count N_n"), Qt::ToolTipRole);
   m_method->addItem(tr("η rule"), static_cast<int>(scenes::Method::EtaRule));
   m_method->setToolTip(tr("How the SPH vector is obtained: h minimising E_r = |e − a|/|e| (eq. 9); the double "
                           "kernel with h_mod minimising E_mod (eq. 11) and h_dir = k·h_mod; h_mod giving a "
                           "fixed N_n (usual SPH when k = 1); or h_mod from the η rule of GADGET, SWIFT and "
                           "Phantom, h = η (m/ρ)^(1/3) with ρ at that h"));
-  for (const KernelKind k : kKernelKinds)
-    m_kernel->addItem(QString::fromStdString(kernelName(k) + " (" + scenes::kernelLabel(k) + ")"),
-                      QString::fromStdString(kernelName(k)));
+  // The name alone fits the panel (the label would be cut); the footnote's words are each item's tooltip.
+  for (const KernelKind k : kKernelKinds) {
+    m_kernel->addItem(QString::fromStdString(kernelName(k)), QString::fromStdString(kernelName(k)));
+    m_kernel->setItemData(m_kernel->count() - 1, QString::fromStdString(scenes::kernelLabel(k)), Qt::ToolTipRole);
+  }
   m_kernel->setToolTip(tr("The smoothing kernel W(r, h) of eqs. (3) and (4): the paper's cubic spline M4 (eq. 2, "
                           "support 2h), the quartic and quintic B-splines M5 (2.5h) and M6 (3h), or the Wendland "
                           "C2, C4 and C6 kernels (2h). N_n counts the neighbours inside the support. A new kernel "
