@@ -7,7 +7,6 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
-#include <type_traits>
 #include <vector>
 
 #include "sphx/kernel.hpp"
@@ -297,92 +296,6 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   return fieldInCell(c, p, cell, h);
 }
 
-namespace {
-
-// |f'(v)| of a kernel's shape f (W = σ f(r/h)/h³): ∂W/∂r = σ f'(r/h)/h⁴, so at h = 1 it is −∂W/∂r/σ.
-template <class K>
-double kernelSlope(double v) noexcept {
-  return -K::evaluate(v, 1.0).dwdr / K::kNorm;
-}
-
-// The tail bound (README "The global optimum"), for a kernel of support ζ and W = σ f(r/h)/h³. For every h ≥ H:
-//  - h³ ρ_j(h) = σ Σ_l m_l f(r_jl/h) never decreases, since f falls with r/h. So for γ < 2,
-//    A_j(h) = K ρ_j^(γ−2) ≤ A_j(H) (h/H)^(6−3γ); for γ ≥ 2, f ≤ f(0) gives ρ_j ≤ σ f(0) M/h³ and
-//    A_j(h) ≤ K (σ f(0) M/h³)^(γ−2).
-//  - Each term of eq. (3) is then at most c_j h^(2−3γ) φ(r_j/h) = c_j r_j^(2−3γ) ψ(r_j/h), with φ = |f'|,
-//    ψ(v) = v^(3γ−2) φ(v) and c_j = m_j (A_i(H) + A_j(H)) H^(3γ−6) σ (γ < 2) or 2 m_j K (σ f(0) M)^(γ−2) σ.
-//  - For γ > 1/3, ψ → 0 at v → 0 and vanishes from v = ζ; it rises to one maximum at v* and then falls.
-//    Over h ≥ H, v ≤ r/H, so the term is at most c_j r^(2−3γ) ψ(min(r/H, v*)).
-// So |a(h)| ≤ U(H) for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|.
-struct TailShape {
-  bool usable = false;
-  double vStar = 0.0, psiMax = 0.0;
-};
-
-// v* and ψ(v*). For M4 in closed form; for the other kernels from 4096 samples of ψ, the best refined by
-// golden sections. Where the samples do not rise all the way to v* (so ψ(min(r/H, v*)) might not bound
-// ψ over v ≤ r/H), v* = 0: every term takes ψ_max, a weaker bound that holds for any ψ. ψ_max is raised by
-// 1e-9 relative to cover the refinement's tolerance.
-template <class K>
-TailShape tailShape(double gamma) {
-  TailShape t;
-  if (!(gamma > 1.0 / 3.0)) return t;  // ψ does not vanish at v → 0: no bound
-  const double a = 3.0 * gamma - 2.0;
-  t.usable = true;
-  if constexpr (std::is_same_v<K, CubicSpline>) {
-    // dψ/dv = 0: on the inner piece v = 4(a+1)/(3(a+2)), inside it for a < 2; else on the outer, 2a/(a+2).
-    t.vStar = a < 2.0 ? 4.0 * (a + 1.0) / (3.0 * (a + 2.0)) : 2.0 * a / (a + 2.0);
-    t.psiMax = std::pow(t.vStar, a) * kernelSlope<K>(t.vStar);
-  } else {
-    const auto psi = [a](double v) { return std::pow(v, a) * kernelSlope<K>(v); };
-    constexpr int kSamples = 4096;
-    const double dv = K::kSupport / kSamples;
-    std::vector<double> y(kSamples);
-    for (int i = 1; i < kSamples; ++i) y[i] = psi(i * dv);
-    const int best = static_cast<int>(std::max_element(y.begin(), y.end()) - y.begin());
-    const bool rising = std::is_sorted(y.begin(), y.begin() + best + 1);
-    double lo = (best - 1) * dv, hi = (best + 1) * dv;
-    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-    for (int it = 0; it < 100 && hi - lo > 1e-14; ++it) {
-      const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-      (psi(x1) < psi(x2) ? lo : hi) = psi(x1) < psi(x2) ? x1 : x2;
-    }
-    const double vStar = 0.5 * (lo + hi);
-    t.psiMax = std::max(psi(vStar), y[best]) * (1.0 + 1e-9);
-    t.vStar = rising ? vStar : 0.0;
-  }
-  return t;
-}
-
-// U(h_k) of probe p; powR[q] = r_q^(2−3γ).
-template <class K>
-double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
-                   double totalMass) {
-  const ProbeNeighbourhood& nb = c.geometry.probes[p];
-  const double H = c.geometry.grid.h(k), ih = 1.0 / H;
-  const double gamma = c.eos.gamma;
-  const bool soft = gamma < 2.0;
-  const Eigen::VectorXd& mass = c.particles.masses();
-  const double* slab = c.pressure.a.data() + c.pressure.layout.index(k - k % kSweepBlock, 0) + k % kSweepBlock;
-  const double ai = soft ? c.pressure.at(k, nb.id) : 0.0;
-  const std::size_t split =
-      static_cast<std::size_t>(std::lower_bound(nb.r.begin(), nb.r.end(), t.vStar * H) - nb.r.begin());
-  // m_j (A_i + A_j) for γ < 2, m_j for γ ≥ 2 (the A bound is then the same for every particle)
-  const auto weight = [&](std::size_t q) {
-    const std::size_t j = nb.j[q];
-    const double m = mass[static_cast<Eigen::Index>(j)];
-    return soft ? m * (ai + slab[j * kSweepBlock]) : m;
-  };
-  double nearSum = 0.0, farSum = 0.0;
-  for (std::size_t q = 0; q < split; ++q) nearSum += weight(q) * kernelSlope<K>(nb.r[q] * ih);
-  for (std::size_t q = split; q < nb.j.size(); ++q) farSum += weight(q) * powR[q];
-  const double sigma = K::kNorm, rhoTop = totalMass * (sigma * K::f(0.0));  // h³ ρ ≤ σ f(0) M
-  const double pre = soft ? std::pow(H, 3.0 * gamma - 6.0) * sigma
-                          : 2.0 * c.eos.K * std::pow(rhoTop, gamma - 2.0) * sigma;
-  return pre * (std::pow(H, 2.0 - 3.0 * gamma) * nearSum + t.psiMax * farSum);
-}
-
-}  // namespace
 
 std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel& model, const NeighbourWindow& window,
                                        const WorkControl& control) {
@@ -405,7 +318,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<
   // One unit per probe and block; a probe whose curve ends counts its remaining blocks at once.
   CancelPoll poll(control, "curves", probes * blocks);
   const std::size_t n = c.particles.size();
-  const TailShape shape = withKernel(c.geometry.kernel, [&](auto k) { return tailShape<decltype(k)>(c.eos.gamma); });
+  const detail::TailShape shape = detail::tailShape(c.geometry.kernel, c.eos.gamma);
   const double totalMass = c.particles.masses().sum();
   std::vector<ProbeCurves> out(probes);
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -480,9 +393,7 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<
             detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * c.eos.gamma, 1.0);
             powFor = p;
           }
-          const double u = withKernel(c.geometry.kernel, [&](auto kk) {
-            return tailBoundAt<decltype(kk)>(c, p, k, shape, powR.data(), totalMass);
-          });
+          const double u = detail::tailBoundAt(c, p, k, shape, powR.data(), totalMass);
           if (u <= target * (1.0 - 1e-12)) {
             done[p] = 1;
             poll.advance(left);

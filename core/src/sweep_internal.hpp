@@ -49,4 +49,23 @@ class ProbeFieldAt {
   unsigned m_next = 0;
 };
 
+// The tail bound (sweep_tail.cpp; README "The global optimum"), for a kernel of support ζ and
+// W = σ f(r/h)/h³. For every h ≥ H:
+//  - h³ ρ_j(h) = σ Σ_l m_l f(r_jl/h) never decreases, since f falls with r/h. So for γ < 2,
+//    A_j(h) = K ρ_j^(γ−2) ≤ A_j(H) (h/H)^(6−3γ); for γ ≥ 2, f ≤ f(0) gives ρ_j ≤ σ f(0) M/h³ and
+//    A_j(h) ≤ K (σ f(0) M/h³)^(γ−2).
+//  - Each term of eq. (3) is then at most c_j h^(2−3γ) φ(r_j/h) = c_j r_j^(2−3γ) ψ(r_j/h), with φ = |f'|,
+//    ψ(v) = v^(3γ−2) φ(v) and c_j = m_j (A_i(H) + A_j(H)) H^(3γ−6) σ (γ < 2) or 2 m_j K (σ f(0) M)^(γ−2) σ.
+//  - For γ > 1/3, ψ → 0 at v → 0 and vanishes from v = ζ; it rises to one maximum at v* and then falls.
+//    Over h ≥ H, v ≤ r/H, so the term is at most c_j r^(2−3γ) ψ(min(r/H, v*)).
+// So |a(h)| ≤ U(H) for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|.
+struct TailShape {
+  bool usable = false;               // γ > 1/3
+  double vStar = 0.0, psiMax = 0.0;  // v* and ψ(v*)
+};
+TailShape tailShape(KernelKind kernel, double gamma);
+// U(h_k) of probe p; powR[q] = r_q^(2−3γ); totalMass M.
+double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
+                   double totalMass);
+
 }  // namespace sphx::detail
