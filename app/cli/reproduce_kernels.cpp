@@ -1,15 +1,14 @@
 #include "reproduce_kernels.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <numeric>
 #include <stdexcept>
 
 #include "scene.hpp"
 #include "sphx/stats.hpp"
 #include "sphx/study.hpp"
+#include "workbench.hpp"
 
 namespace sphx::cli {
 
@@ -22,43 +21,12 @@ std::vector<std::size_t> neighbourCounts(std::size_t n) {
   return out;
 }
 
-double seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-// The fixed-count single kernels of every kernel on one sample: whole field timed, E_r at the probes.
-void measureCosts(const ClaimsConfig& cfg, Study& study, const std::function<bool()>& interrupted,
-                  KernelComparison& out) {
-  const ParticleSet& ps = study.particles();
-  const IdList& probes = study.probes().ids;
-  std::vector<Vec3> exact;
-  for (const ProbeCurves& pc : study.curves()) exact.push_back(pc.exact);
-  IdList all(ps.size());
-  std::iota(all.begin(), all.end(), ParticleId{0});
-  const Polytrope eos{cfg.gamma, 1.0};
-  for (const KernelKind kernel : kKernelKinds)
-    for (const std::size_t nn : neighbourCounts(ps.size())) {
-      if (interrupted()) throw std::runtime_error("interrupted");
-      std::vector<double> times;
-      FieldEstimate f;
-      for (int r = 0; r < std::max(cfg.repeat, 1); ++r) {
-        const auto t0 = std::chrono::steady_clock::now();
-        f = sphPressureField(ps, eos, FixedNeighbours{nn}, all, kernel);
-        times.push_back(seconds(t0));
-      }
-      std::vector<double> er;
-      for (std::size_t q = 0; q < probes.size(); ++q)
-        er.push_back(decomposeError(exact[q], f.field.col(static_cast<Eigen::Index>(probes[q]))).eR);
-      out.costs.push_back({kernel, nn, median(times), f.pairs, median(er)});
-    }
-}
-
 const KernelCost* findCost(const KernelComparison& k, KernelKind kernel, std::size_t nn) {
   for (const KernelCost& c : k.costs)
     if (c.kernel == kernel && c.neighbours == nn) return &c;
   return nullptr;
 }
-// Every (kernel, N_n) is measured: measureCosts runs them all.
+// Every (kernel, N_n) is measured: measureKernels times them all on the first seed.
 const KernelCost& costOf(const KernelComparison& k, KernelKind kernel, std::size_t nn) {
   const KernelCost* c = findCost(k, kernel, nn);
   if (c == nullptr) throw std::logic_error("no fixed-count run of " + kernelName(kernel) + " at " + std::to_string(nn));
@@ -135,20 +103,31 @@ KernelComparison measureKernels(const ClaimsConfig& cfg, const std::function<voi
   p.probes = ShellProbes{cfg.perShell};
   p.hValues = cfg.hValues;
   p.optimum = cfg.optimum;
+  const std::vector<std::size_t> counts = neighbourCounts(cfg.n);
+  scenes::Workbench bench;  // one sample per seed, whose sorted neighbourhoods every kernel reuses
   for (const std::uint64_t seed : cfg.seeds) {
     p.seed = seed;
-    Study study(p);  // one sample and its sorted neighbourhoods for every kernel
+    const bool timed = seed == cfg.seeds.front();
     for (std::size_t i = 0; i < kKernelKinds.size(); ++i) {
       if (interrupted()) throw std::runtime_error("interrupted");
-      progress("kernels: " + kernelName(kKernelKinds[i]) + ", seed " + std::to_string(seed));
       p.kernel = kKernelKinds[i];
-      study.setParams(p);
-      const std::vector<ProbeOptima>& opt = study.optima();
-      const ProbeSet& pr = study.probes();
+      progress("kernels: " + kernelName(p.kernel) + ", seed " + std::to_string(seed) +
+               (timed ? ", with its fixed-count single kernels timed" : ""));
+      scenes::Needs needs;
+      needs.studies.push_back({p, scenes::Depth::Optima, false, 1.0, {}, false});
+      // The fixed-count single kernels: the whole field with N_n = percent·N/100 neighbours, timed by the
+      // workbench (median of the repeats), with the errors at the study's probes.
+      if (timed)
+        for (const std::size_t nn : counts)
+          needs.fields.push_back({scenes::FieldNeed::Kind::Single,
+                                  100.0 * static_cast<double>(nn) / static_cast<double>(cfg.n), 1.0});
+      needs.repeat = std::max(cfg.repeat, 1);
+      const scenes::Results res = bench.fulfil(needs);
+      const scenes::StudyResult& st = res.studies.front();
       std::array<std::vector<double>, 3> er, nn;
-      for (std::size_t q = 0; q < opt.size(); ++q) {
-        const int s = pr.shell[q];
-        const Optimum& o = opt[q].byEr;
+      for (std::size_t q = 0; q < st.optima.size(); ++q) {
+        const int s = st.probes.shell[q];
+        const Optimum& o = st.optima[q].byEr;
         if (s < 0 || s > 2 || !std::isfinite(o.errors.eR)) continue;
         er[static_cast<std::size_t>(s)].push_back(o.errors.eR);
         nn[static_cast<std::size_t>(s)].push_back(100.0 * o.nNgb / static_cast<double>(cfg.n));
@@ -157,10 +136,11 @@ KernelComparison measureKernels(const ClaimsConfig& cfg, const std::function<voi
         out.optima[i].minEr[s].push_back(median(er[s]));
         out.optima[i].neighbourPct[s].push_back(median(nn[s]));
       }
-    }
-    if (seed == cfg.seeds.front()) {
-      progress("kernels: fixed-count single kernels, timed");
-      measureCosts(cfg, study, interrupted, out);
+      for (std::size_t f = 0; f < res.fields.size(); ++f) {
+        std::vector<double> e;
+        for (const ErrorTerms& t : res.fields[f].probeErrors) e.push_back(t.eR);
+        out.costs.push_back({p.kernel, counts[f], res.fields[f].medianS, res.fields[f].pairs, median(e)});
+      }
     }
   }
   out.ordering = orderingText(out);
