@@ -71,8 +71,9 @@ class VtkWindow : public QOpenGLWindow {
     update();
   }
   void setHighlight(std::size_t index) {
-    m_figure.setHighlight(index);
-    update();
+    // Every frame re-asserts the selected probe (MainWindow::showSelectedProbe); repainting an unchanged
+    // picture would cost a second frame per slider step and delay the next result behind it.
+    if (m_figure.setHighlight(index)) update();
   }
   bool has3d() const { return m_figure.has3d(); }
   const scenes::FigureStyle& style() const { return m_figure.style(); }

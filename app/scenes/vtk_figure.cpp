@@ -462,8 +462,8 @@ void FigureView::setFigure(const Figure& figure) {
   m_impl->layout();
 }
 
-void FigureView::setHighlight(std::size_t index) {
-  m_impl->scene3d.setHighlight(index, m_impl->figure.scene3d);
+bool FigureView::setHighlight(std::size_t index) {
+  return m_impl->scene3d.setHighlight(index, m_impl->figure.scene3d);
 }
 
 void FigureView::resize(int w, int h) {

@@ -48,8 +48,9 @@ class FigureView {
   // A new figure with the same 3-D camera keeps where the mouse left it; a different one resets it.
   bool has3d() const;
   // Marks probe `index` (the order of Scene3D::arrows[0]) with a ring-like halo in the 3-D part, or
-  // nothing for an index out of range (kept across figures, checked against each).
-  void setHighlight(std::size_t index);
+  // nothing for an index out of range (kept across figures, checked against each). Returns whether the
+  // picture changed: the caller need not redraw a frame that already shows it.
+  bool setHighlight(std::size_t index);
   void orbit(double dx, double dy);
   void zoom(double factor);
 

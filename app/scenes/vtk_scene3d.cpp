@@ -248,6 +248,19 @@ void Scene3DProps::layout(const Scene3D& sc, double s, int width, int height) {
   m_colourBar->SetHeight(0.56);
 }
 
+bool Scene3DProps::setHighlight(std::size_t index, const std::optional<Scene3D>& scene) {
+  const int wasOn = m_halo->GetVisibility();
+  std::array<double, 3> centre{};
+  m_haloSource->GetCenter(centre.data());
+  const double radius = m_haloSource->GetRadius();
+  m_highlighted = index;
+  placeHalo(scene);
+  if (m_halo->GetVisibility() != wasOn) return true;
+  std::array<double, 3> now{};
+  m_haloSource->GetCenter(now.data());
+  return wasOn != 0 && (now != centre || m_haloSource->GetRadius() != radius);
+}
+
 // The halo at the highlighted probe's arrow base, sized by the scene (a 14th of its largest sphere).
 void Scene3DProps::placeHalo(const std::optional<Scene3D>& scene) {
   const bool on = scene && !scene->arrows.empty() && 3 * m_highlighted + 2 < scene->arrows.front().base.size();

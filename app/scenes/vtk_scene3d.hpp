@@ -38,11 +38,9 @@ class Scene3DProps {
   void build(vtkRenderer* renderer, const std::optional<Scene3D>& scene);
   // Sizes of the text, points and colour bar for a window of width × height at scale s.
   void layout(const Scene3D& sc, double s, int width, int height);
-  // The halo at probe `index`'s arrow base.
-  void setHighlight(std::size_t index, const std::optional<Scene3D>& scene) {
-    m_highlighted = index;
-    placeHalo(scene);
-  }
+  // The halo at probe `index`'s arrow base; whether the picture changed (a frame need not be redrawn
+  // for the halo it already shows).
+  bool setHighlight(std::size_t index, const std::optional<Scene3D>& scene);
 
   vtkActor* halo() { return m_halo; }
   vtkScalarBarActor* colourBar() { return m_colourBar; }

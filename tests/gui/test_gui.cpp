@@ -413,6 +413,23 @@ class GuiTest : public QObject {
     QVERIFY(w.message().contains("/nonexistent-dir/v.csv"));
   }
 
+  // A slider step paints one frame: the selected probe, re-asserted after every frame, must not paint an
+  // unchanged picture again (that second frame once delayed the next result by 10–20 ms), in a 2-D figure
+  // and in the 3-D view with its halo.
+  void aSliderStepPaintsOneFrame() {
+    for (const std::string scene : {"overlay", "particles-3d"}) {
+      gui::MainWindow w(small(scene));
+      w.show();
+      QVERIFY(gui::waitForView(w, 60000));
+      QTest::qWait(300);  // whatever the first frame set off
+      QSignalSpy painted(w.view(), &gui::VtkView::framePainted);
+      w.params()->ratio()->setValue(w.params()->ratio()->value() * 1.1);
+      QVERIFY(gui::waitForView(w, 60000));
+      QTest::qWait(300);
+      QVERIFY2(painted.count() == 1, qPrintable(QString("%1: %2 frames for one step").arg(scene.c_str()).arg(painted.count())));
+    }
+  }
+
   // The main view's frame is the off-screen render of `sphx render`, pixel for pixel within tolerance.
   void viewFramebufferMatchesTheOffscreenRender() {
     scenes::Workbench bench;
