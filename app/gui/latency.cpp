@@ -112,6 +112,9 @@ QStringList runLatencyReport(MainWindow& window, int moves) {
     o["to"] = kernel->itemData(to).toString();
     o["to_median_ms"] = medianOf(there);
     o["back_median_ms"] = medianOf(back);
+    // The first switch computes the new kernel's densities and what follows; later ones may find both
+    // kernels' studies kept by the workbench, so the first is reported on its own.
+    o["first_to_ms"] = there.empty() ? -1.0 : there.front();
     o["N"] = static_cast<double>(window.current().params.n);
     line(o);
   }

@@ -100,6 +100,7 @@ class GuiTest : public QObject {
     QCOMPARE(k["moves"].toInt(), 2);
     QVERIFY(k["median_ms"].toDouble() > 0.0);
     QVERIFY(k["to_median_ms"].toDouble() > 0.0 && k["back_median_ms"].toDouble() > 0.0);
+    QVERIFY(k["first_to_ms"].toDouble() > 0.0);
     QCOMPARE(w.current().params.kernel, KernelKind::M4);
     const QStringList sliders = {"gamma", "h_ratio", "rc", "N"};
     for (int i = 0; i < 8; ++i) {
