@@ -139,6 +139,42 @@ void Study::setExactField(ExactField exact) {
 
 const PlummerModel& Study::model() const noexcept { return m_stages->model; }
 
+bool Study::hasNeighbourhoods() const noexcept {
+  const Stages& s = *m_stages;
+  return s.geometry.value.has_value() && s.probes.value.has_value() && s.neighbourhoodsFor == s.probes.generation;
+}
+
+void Study::shareSample(Study& from) {
+  if (&from == this) return;
+  const StudyParams &a = m_params, &b = from.m_params;
+  Stages &s = *m_stages, &f = *from.m_stages;
+  if (s.external || f.external || a.n != b.n || a.rc != b.rc || a.seed != b.seed || !(a.probes == b.probes))
+    throw std::invalid_argument("a study shares only the sample of a study with the same N, r_c, seed and probes");
+  const ProbeSet& probes = from.probes();  // samples and selects there, if it has not yet
+  const auto sampleKey = *f.particles.key;  // = this study's key for its own parameters
+  if (!s.particles.fresh(sampleKey)) {
+    s.particles.key.reset();
+    s.particles.value.reset();
+    s.particles.value.emplace(ParticleSet::equalMass(f.positions, 1.0));  // an O(N) vector of masses
+    s.positions = f.positions;
+    s.particles.key = sampleKey;
+    ++s.particles.generation;
+  }
+  const auto probesKey = std::make_tuple(s.particles.generation, a.rc, a.probes);
+  if (!s.probes.fresh(probesKey)) {
+    s.probes.key.reset();
+    s.probes.value = probes;
+    s.probes.key = probesKey;
+    ++s.probes.generation;
+  }
+  if (hasNeighbourhoods() || !from.hasNeighbourhoods() || s.probes.value->ids != f.probes.value->ids) return;
+  // A copy, for geometry() to recount in place (its `inside` counts are for `from`'s grid and kernel).
+  s.geometry.key.reset();
+  s.geometry.value.reset();
+  s.geometry.value.emplace(*f.geometry.value);
+  s.neighbourhoodsFor = s.probes.generation;
+}
+
 const ParticleSet& Study::unitParticles() {
   Stages& s = *m_stages;
   const bool ext = s.external.has_value();

@@ -102,6 +102,16 @@ class Study {
   // and so they do for every later change of M or K: the function is called with the actual (γ, K).
   void setExactField(ExactField exact);
 
+  // Takes `from`'s sample (the same positions, shared, not copied) and probes, and a copy of its probes'
+  // sorted neighbourhoods when it holds them and this study does not: this study, made for another
+  // kernel or grid, then samples nothing and sorts nothing, and its next geometry() only recounts N_n on
+  // its own grid and kernel (recountSweepGeometry), as a kernel change of one study does. Stages this
+  // study holds for the same sample are kept. Throws std::invalid_argument (and changes nothing) unless
+  // both studies sample alike (N, r_c, seed, probe spec; neither with setParticles).
+  void shareSample(Study& from);
+  // Whether the sorted neighbourhoods of the probes held are held (what shareSample would copy).
+  bool hasNeighbourhoods() const noexcept;
+
   const PlummerModel& model() const noexcept;  // r_c and M
   // The particles with their masses M/N (the positions are those the stages read).
   const ParticleSet& particles();
