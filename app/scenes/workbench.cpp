@@ -17,9 +17,13 @@ namespace sphx::scenes {
 
 namespace {
 
-// Samples kept for a return to an earlier value: enough for the most of any one figure (fig. 10's r_c
-// panels), few enough that the memory of an evicted study's tables (about 110 MB at N = 10⁴) is soon
-// reused by the next one rather than the kernel clearing fresh pages for every move.
+// Whole-field results kept (each a few numbers per probe).
+constexpr std::size_t kMaxCachedFields = 64;
+
+// Studies kept for a return to an earlier value: enough for the most of any one figure (the six kernels
+// of kernel-comparison), few enough that the memory of an evicted study's tables (about 160 MB at
+// N = 10⁴ with its copy of the neighbourhoods) is soon reused by the next one rather than the kernel
+// clearing fresh pages for every move.
 constexpr std::size_t kMaxCachedStudies = 6;
 
 void add(StageCounts& into, const StageCounts& c) {
@@ -33,6 +37,12 @@ void add(StageCounts& into, const StageCounts& c) {
   into.curves += c.curves;
   into.optima += c.optima;
   into.doubleKernel += c.doubleKernel;
+}
+
+// The least recently used entry of a cache (`used` gives an entry's last use).
+template <class Map, class Used>
+typename Map::iterator leastUsed(Map& m, Used used) {
+  return std::min_element(m.begin(), m.end(), [&](const auto& a, const auto& b) { return used(a.second) < used(b.second); });
 }
 
 template <class F>
@@ -57,25 +67,53 @@ Workbench::Workbench() = default;
 Workbench::~Workbench() = default;
 
 // r_c is not part of the key: a sample at another r_c is this one scaled (Rescaling), so the study stays
-// at the r_c it was made with and its results are rescaled to the one asked for. Nor is the kernel: the
-// Study itself redoes what a kernel changes (the grid, the counts, the densities and what follows) and
-// keeps the sample and its sorted neighbourhoods.
-Workbench::SampleKey Workbench::keyOf(const StudyParams& p) { return {p.n, p.seed, p.probes, p.hValues}; }
+// at the r_c it was made with and its results are rescaled to the one asked for. The kernel is: each
+// kernel keeps its own densities and optima, and takes the sample and the sorted neighbourhoods from a
+// sibling study of another kernel (Study::shareSample) instead of making them again.
+Workbench::SampleKey Workbench::keyOf(const StudyParams& p) { return {p.n, p.seed, p.probes, p.hValues, p.kernel}; }
+
+Workbench::FieldKey Workbench::fieldKey(const StudyParams& base, const FieldNeed& f, int repeat) {
+  SampleKey sample = keyOf(base);
+  std::get<KernelKind>(sample) = f.kernel.value_or(base.kernel);
+  return {sample, base.gamma, base.K, base.mass, f.kind, f.neighbourPercent, f.ratio, f.eta, repeat};
+}
+
+bool Workbench::fieldKept(const StudyParams& base, const FieldNeed& f, int repeat) const {
+  return !f.perParticle && m_fields.count(fieldKey(base, f, repeat)) > 0;
+}
+
+Study* Workbench::siblingOf(const StudyParams& p, const Study* besides) {
+  Study* found = nullptr;
+  for (auto& [key, c] : m_studies) {
+    const StudyParams& q = c.study->params();
+    if (c.study.get() == besides || q.n != p.n || q.seed != p.seed || !(q.probes == p.probes)) continue;
+    if (found == nullptr || (c.study->hasNeighbourhoods() && !found->hasNeighbourhoods())) found = c.study.get();
+  }
+  return found;
+}
 
 Study& Workbench::studyFor(const StudyParams& p) {
   const SampleKey key = keyOf(p);
   auto it = m_studies.find(key);
   if (it == m_studies.end()) {
     if (m_studies.size() >= kMaxCachedStudies) {
-      add(m_retired, m_studies.begin()->second->counts());
-      m_studies.erase(m_studies.begin());
+      const auto lru = leastUsed(m_studies, [](const Cached& c) { return c.used; });
+      add(m_retired, lru->second.study->counts());
+      m_studies.erase(lru);
     }
-    it = m_studies.emplace(key, std::make_unique<Study>(p)).first;
+    Study* sibling = siblingOf(p, nullptr);
+    StudyParams own = p;
+    if (sibling != nullptr) own.rc = sibling->params().rc;  // siblings share one r_c, and so one sample
+    auto made = std::make_unique<Study>(own);
+    if (sibling != nullptr) made->shareSample(*sibling);
+    it = m_studies.emplace(key, Cached{std::move(made), 0}).first;
   }
+  it->second.used = ++m_uses;
+  Study& s = *it->second.study;
   StudyParams own = p;
-  own.rc = it->second->params().rc;
-  it->second->setParams(own);
-  return *it->second;
+  own.rc = s.params().rc;
+  s.setParams(own);
+  return s;
 }
 
 StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
@@ -94,6 +132,11 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   // Stage by stage, so a cancel request is seen between them.
   r.probes = s.probes();
   step();
+  // The neighbourhoods a sibling of another kernel has sorted since this study was made.
+  if (!s.hasNeighbourhoods())
+    if (Study* sibling = siblingOf(s.params(), &s);
+        sibling != nullptr && sibling->hasNeighbourhoods() && sibling->params().rc == s.params().rc)
+      s.shareSample(*sibling);
   (void)s.geometry();
   step();
   (void)s.densities();
@@ -183,7 +226,7 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
   const int threads = omp_get_max_threads();
   const int repeat = std::max(needs.repeat, 1);
   std::vector<SampleKey> counted;  // by key: a study evicted and remade within one estimate is still one
-  std::ostringstream text;
+  std::vector<std::pair<std::string, int>> sweeps;  // each description once, with how many studies it has
   for (const StudyNeed& need : needs.studies) {
     Study& s = studyFor(need.params);
     const SampleKey key = keyOf(need.params);
@@ -194,20 +237,30 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
       if (st.seconds > 0.0) e.plan.push_back({st.stage, st.seconds});
     e.seconds += c.seconds();
     e.bytes += c.peakBytes;
-    if (!again && c.seconds() > 0.0) text << (text.tellp() > 0 ? "; " : "") << describeSweep(c);
+    if (again || !(c.seconds() > 0.0)) continue;
+    const std::string d = describeSweep(c);  // the kernels of one sample: "6 × N = 10000, 90 probes, …"
+    const auto seen = std::find_if(sweeps.begin(), sweeps.end(), [&](const auto& entry) { return entry.first == d; });
+    if (seen == sweeps.end()) sweeps.emplace_back(d, 1);
+    else ++seen->second;
   }
+  std::ostringstream text;
+  for (const auto& [d, times] : sweeps)
+    text << (text.tellp() > 0 ? "; " : "") << (times > 1 ? std::to_string(times) + " × " : "") << d;
   if (!needs.studies.empty() && (!needs.fields.empty() || needs.timeOracle)) {
     Study& base = studyFor(needs.studies.front().params);
     const std::size_t n = base.particles().size();
     const KernelKind kernel = needs.studies.front().params.kernel;
     double fields = 0.0;
+    std::size_t runs = 0;
     std::uint64_t fieldPeak = 0;  // the runs follow one another: the widest is the peak
     for (const FieldNeed& f : needs.fields) {
-      fields += repeat * fieldSeconds(f, n, kernel, threads);
-      fieldPeak = std::max(fieldPeak, fieldBytes(f, n, kernel));
+      if (fieldKept(needs.studies.front().params, f, repeat)) continue;
+      runs += static_cast<std::size_t>(repeat);
+      fields += repeat * fieldSeconds(f, n, f.kernel.value_or(kernel), threads);
+      fieldPeak = std::max(fieldPeak, fieldBytes(f, n, f.kernel.value_or(kernel)));
     }
     e.bytes += fieldPeak;
-    if (!needs.fields.empty()) e.plan.push_back({"whole field", fields});
+    if (runs > 0) e.plan.push_back({"whole field", fields});
     e.seconds += fields;
     if (needs.timeOracle) {
       const SweepCost c = base.cost();  // a fresh sweep per repetition, beside the cached one
@@ -215,8 +268,7 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
       e.seconds += repeat * c.seconds();
       e.bytes += c.peakBytes;
     }
-    if (fields > 0.0) text << (text.tellp() > 0 ? "; " : "") << needs.fields.size() * static_cast<std::size_t>(repeat)
-                           << " timed whole-field runs";
+    if (fields > 0.0) text << (text.tellp() > 0 ? "; " : "") << runs << " timed whole-field runs";
   }
   e.what = text.tellp() > 0 ? text.str() : std::string("nothing new to compute");
   e.text = e.what + ": about " + formatSeconds(e.seconds) + " and " + formatBytes(e.bytes);
@@ -247,7 +299,9 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   const std::vector<ProbeCurves>& curves = out.studies.front().curves;
   const IdList& probes = out.studies.front().probes.ids;
   const Polytrope eos{base.gamma, base.K};
-  const double fieldRuns = static_cast<double>(needs.fields.size()) * repeat;
+  const auto kept = [&](const FieldNeed& f) { return fieldKept(base, f, repeat); };
+  const double fieldRuns = static_cast<double>(std::count_if(needs.fields.begin(), needs.fields.end(),
+                                                             [&](const FieldNeed& f) { return !kept(f); })) * repeat;
   int fieldRunsDone = 0;
   const auto report = [&](const char* stage, double fraction) {
     if (control.progress) control.progress(stage, fraction);
@@ -256,6 +310,14 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
     const SmoothingRule rule = f.kind == FieldNeed::Kind::Eta
                                    ? SmoothingRule{EtaRule{f.eta}}
                                    : SmoothingRule{FixedNeighbours{neighboursFor(f.neighbourPercent, particles.size())}};
+    const FieldKey key = fieldKey(base, f, repeat);
+    if (kept(f)) {
+      auto& [result, used] = m_fields.at(key);
+      used = ++m_uses;
+      out.fields.push_back(result);
+      continue;
+    }
+    const KernelKind kernel = f.kernel.value_or(base.kernel);
     FieldEstimate est;
     std::vector<double> times;
     for (int i = 0; i < repeat; ++i) {
@@ -263,8 +325,8 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
         // Cancellable inside each run; no progress (the runs report as one stage, run by run).
         const WorkControl cancel{control.cancelled};
         est = f.kind == FieldNeed::Kind::Double
-                  ? doubleKernelField(particles, eos, rule, f.ratio, cancel, base.kernel)
-                  : sphPressureField(particles, eos, rule, allParticles(particles.size()), base.kernel, cancel);
+                  ? doubleKernelField(particles, eos, rule, f.ratio, cancel, kernel)
+                  : sphPressureField(particles, eos, rule, allParticles(particles.size()), kernel, cancel);
       }));
       ++m_wholeFieldRuns;
       m_wholeFieldPairs += est.pairs;
@@ -291,6 +353,11 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
         fr.densityError[j] = std::abs(est.rho[j] / s.model().density(xj.norm()) - 1.0);
         fr.eR[j] = decomposeError(exactPressureField(s.model(), eos, xj), est.field.col(c)).eR;
       }
+    }
+    if (!f.perParticle) {
+      if (m_fields.size() >= kMaxCachedFields)
+        m_fields.erase(leastUsed(m_fields, [](const auto& entry) { return entry.second; }));
+      m_fields[key] = {fr, ++m_uses};
     }
     out.fields.push_back(std::move(fr));
     step();
@@ -320,7 +387,7 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
 WorkCounts Workbench::counts() const {
   WorkCounts c;
   c.stages = m_retired;
-  for (const auto& [key, study] : m_studies) add(c.stages, study->counts());
+  for (const auto& [key, cached] : m_studies) add(c.stages, cached.study->counts());
   c.wholeFieldRuns = m_wholeFieldRuns;
   c.wholeFieldPairs = m_wholeFieldPairs;
   c.probeCurves = m_probeCurves;

@@ -1,13 +1,16 @@
 #pragma once
 // What scenes ask for and the object that computes it. A scene lists studies (a sample, its probes, and
 // how far down the stages it needs to go) and timed whole-field runs; the workbench keeps one Study
-// per sample and probe set, so a later request that changes only γ, k or the kernel reuses every stage
-// above it (the kernel is not part of the key: the Study's own stages redo what it changes).
+// per sample, probe set and kernel, so a later request that changes only γ or k reuses every stage
+// above it. The Studies of one sample and probe set with different kernels share one sample and one
+// sort of the probes' neighbourhoods (Study::shareSample): a new kernel redoes the grid's counts, the
+// densities and what follows, and a return to a kernel seen before recomputes nothing.
 #include <cstdint>
 #include <exception>
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -32,7 +35,7 @@ struct StudyNeed {
 };
 
 // A whole-field evaluation at all N particles of a study's sample, timed, with its errors at the probes,
-// with the kernel of that study (StudyParams::kernel of Needs::studies[0]).
+// with its own kernel or that of the study (StudyParams::kernel of Needs::studies[0]).
 struct FieldNeed {
   enum class Kind : std::uint8_t { Single, Double, Eta };
   Kind kind = Kind::Single;
@@ -40,6 +43,7 @@ struct FieldNeed {
   double ratio = 2.0;              // h_dir / h_mod (double kernel)
   double eta = 1.2;                // Kind::Eta: h_i = η (m_i/ρ_i)^{1/3}, single kernel
   bool perParticle = false;        // also every particle's density error and E_r (the 3-D view's colours)
+  std::optional<KernelKind> kernel = std::nullopt;  // the kernel of this run; by default that of studies[0]
 };
 
 struct Needs {
@@ -127,11 +131,27 @@ class Workbench {
   WorkCounts counts() const;
 
  private:
-  using SampleKey = std::tuple<std::size_t, std::uint64_t, ProbeSpec, std::size_t>;  // N, seed, probes, h values
+  // N, seed, probes, h values, kernel
+  using SampleKey = std::tuple<std::size_t, std::uint64_t, ProbeSpec, std::size_t, KernelKind>;
   static SampleKey keyOf(const StudyParams& p);
   Study& studyFor(const StudyParams& p);
+  // A cached study of the same sample and probes as p (any grid or kernel), preferring one that holds
+  // their sorted neighbourhoods; nullptr if none.
+  Study* siblingOf(const StudyParams& p, const Study* besides);
   StudyResult runStudy(const StudyNeed& need, const Control& control);
-  std::map<SampleKey, std::unique_ptr<Study>> m_studies;
+  struct Cached {
+    std::unique_ptr<Study> study;
+    std::uint64_t used = 0;  // the least recently used is evicted first
+  };
+  std::map<SampleKey, Cached> m_studies;
+  std::uint64_t m_uses = 0;
+  // Whole-field runs already made, by their sample (with the run's kernel), probes, γ, K, M, need and
+  // repeat: a figure asked for again (a return to the scene, or the kernel-comparison scene under another
+  // kernel selection) runs none of them again. Runs with per-particle results are not kept (N-long).
+  using FieldKey = std::tuple<SampleKey, double, double, double, FieldNeed::Kind, double, double, double, int>;
+  static FieldKey fieldKey(const StudyParams& base, const FieldNeed& f, int repeat);
+  bool fieldKept(const StudyParams& base, const FieldNeed& f, int repeat) const;
+  std::map<FieldKey, std::pair<FieldResult, std::uint64_t>> m_fields;
   StageCounts m_retired;  // counts of studies dropped from the cache
   int m_wholeFieldRuns = 0;
   std::uint64_t m_wholeFieldPairs = 0;

@@ -11,27 +11,12 @@
 #include "presets.hpp"
 #include "scene.hpp"
 #include "scene_common.hpp"
+#include "scene_fixtures.hpp"
 #include "sphx/estimators.hpp"
 #include "sphx/sampler.hpp"
 
 namespace sphx::scenes {
 namespace {
-
-SceneParams small() {
-  SceneParams p;
-  p.n = 3000;
-  p.perShell = 10;
-  p.hValues = 60;
-  p.spread = 20;
-  p.curveProbes = 4;
-  p.repeat = 1;
-  p.costInPairs = true;
-  return p;
-}
-
-Rendered run(const std::string& name, const SceneParams& p, Workbench& bench) {
-  return runScene(*makeScene(name), p, bench);
-}
 
 TEST(SceneNeeds, OverlayComputesOnlyTheProbesAndNeverTheWholeField) {
   Workbench bench;
@@ -75,8 +60,9 @@ TEST(SceneNeeds, ChangingOnlyTheKernelRatioRedoesOnlyTheDoubleKernel) {
   EXPECT_EQ(after.stages.doubleKernel, before.stages.doubleKernel + 1);
 }
 
-// The kernel is not part of the workbench's sample key: a new kernel keeps the sample and the probes,
-// the Study recomputes the densities and what follows, and the numbers shown change.
+// A new kernel keeps the sample, the probes and their sorted neighbourhoods (the workbench's study of the
+// new kernel shares them with the first's), recomputes the densities and what follows, and the numbers
+// shown change.
 TEST(SceneNeeds, ChangingOnlyTheKernelKeepsTheSampleAndRedoesTheDensities) {
   Workbench bench;
   SceneParams p = small();
@@ -97,7 +83,7 @@ TEST(SceneNeeds, ChangingOnlyTheKernelKeepsTheSampleAndRedoesTheDensities) {
     moved += c6.probes[i].hOptEr != m4.probes[i].hOptEr;
   }
   EXPECT_GT(moved, 0) << "the E_r optima did not move with the kernel";
-  // Back to M4: the same numbers as at first (a recomputation, not a stale copy of C6's).
+  // Back to M4: the same numbers as at first (M4's own study, not a stale copy of C6's).
   p.kernel = KernelKind::M4;
   const Rendered again = run("overlay", p, bench);
   EXPECT_EQ(bench.counts().stages.particles, before.stages.particles);
