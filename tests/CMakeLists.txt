@@ -46,7 +46,8 @@ sphx_set_warnings(sphx_cli_tests)
 gtest_discover_tests(sphx_cli_tests PROPERTIES LABELS "cli" DISCOVERY_TIMEOUT 60)
 
 # `sphx render` end to end, with and without a display (label "render").
-add_executable(sphx_render_cli_tests cli/test_render_cli.cpp cli/test_reproduce_cli.cpp)
+add_executable(sphx_render_cli_tests cli/test_render_cli.cpp cli/test_reproduce_cli.cpp
+  scenes/test_kernel_comparison_cli.cpp)
 target_include_directories(sphx_render_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(sphx_render_cli_tests PRIVATE sphx_scenes GTest::gtest_main)
 target_compile_definitions(sphx_render_cli_tests PRIVATE SPHX_CLI_PATH="$<TARGET_FILE:sphx>")
@@ -56,7 +57,7 @@ gtest_discover_tests(sphx_render_cli_tests PROPERTIES LABELS "render" DISCOVERY_
 
 # The scene layer without a display: what each scene computes, that figures draw the study's numbers,
 # presets and the image comparison.
-add_executable(sphx_scene_tests scenes/test_scenes.cpp)
+add_executable(sphx_scene_tests scenes/test_scenes.cpp scenes/test_kernel_comparison.cpp)
 target_link_libraries(sphx_scene_tests PRIVATE sphx_scenes GTest::gtest_main)
 sphx_set_warnings(sphx_scene_tests)
 gtest_discover_tests(sphx_scene_tests PROPERTIES LABELS "scenes" DISCOVERY_TIMEOUT 60)

@@ -113,7 +113,7 @@ void addRenderCommand(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a scene or a paper-figure preset to PNG (no display needed)");
   cmd->add_option("--scene", args->scene, "Scene: overlay, min-error-profile, shell-stats, error-vs-h, "
-                                          "direction-vs-ratio, double-kernel, error-vs-time, particles-3d");
+                                          "direction-vs-ratio, double-kernel, error-vs-time, particles-3d, kernel-comparison");
   cmd->add_option("--preset", args->preset, "A preset of resources/presets (fig1 … fig13) or a .json file");
   cmd->add_option("--N", args->n, "Particles in the Plummer sample")->check(CLI::Range(100, 2000000));
   cmd->add_option("--rc", args->rc, "Plummer radius r_c (eq. 12)")->transform(positiveReal());
@@ -136,9 +136,9 @@ void addRenderCommand(CLI::App& app) {
       ->transform(positiveReal());
   cmd->add_option("--per-shell", args->perShell, "Probes per shell r/r_c = 0, 1, 2");
   cmd->add_option("--h-values", args->hValues, "Values of h in the sweep grid");
-  cmd->add_option("--cost", args->cost, "error-vs-time: cost axis 'time' (measured) or 'pairs'")
+  cmd->add_option("--cost", args->cost, "error-vs-time, kernel-comparison: cost axis 'time' (measured) or 'pairs'")
       ->check(CLI::IsMember({"time", "pairs"}));
-  cmd->add_option("--repeat", args->repeat, "error-vs-time: timed repetitions per method")->check(CLI::Range(1, 100));
+  cmd->add_option("--repeat", args->repeat, "error-vs-time, kernel-comparison: timed repetitions per method")->check(CLI::Range(1, 100));
   cmd->add_option("--colouring", args->colouring,
                   "particles-3d: colour the particles by r (r/r_c), grey, density-error (|rho_SPH/rho - 1|) or er "
                   "(E_r); the last two take one whole-field run at --neighbour-percent")

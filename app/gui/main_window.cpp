@@ -413,6 +413,8 @@ void MainWindow::showSelectedProbe() {
   if (!m_shown) return;
   const auto& probes = m_shown->rendered.probes;
   m_probe->showProbe(m_selected < probes.size() ? &probes[m_selected] : nullptr, m_shown->preset.params.n);
+  // A panel of the figure that follows the probe (kernel-comparison's (c)): the same charts, new data.
+  if (scenes::linkProbe(m_shown->rendered, m_selected)) m_view->setFigure(m_shown->rendered.figure);
   // The probe plot and the 3-D view show the same probe (its anchor's x is its arrow's index there).
   std::size_t arrow = static_cast<std::size_t>(-1);
   if (m_view->has3d())

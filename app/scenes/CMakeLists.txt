@@ -12,6 +12,7 @@ add_library(sphx_scenes STATIC
   scene_double_kernel.cpp
   scene_error_vs_time.cpp
   scene_particles_3d.cpp
+  scene_kernel_comparison.cpp
   presets.cpp
   table_csv.cpp
   vtk_figure.cpp

@@ -78,7 +78,7 @@ std::string hOverHoptLabel(Method m) { return m == Method::DoubleKernel ? "k = h
 
 std::vector<std::string> sceneNames() {
   return {"overlay", "min-error-profile", "shell-stats", "error-vs-h", "direction-vs-ratio", "double-kernel",
-          "error-vs-time", "particles-3d"};
+          "error-vs-time", "particles-3d", "kernel-comparison"};
 }
 
 std::unique_ptr<Scene> makeScene(const std::string& name) {
@@ -90,6 +90,7 @@ std::unique_ptr<Scene> makeScene(const std::string& name) {
   if (name == "double-kernel") return makeDoubleKernelScene();
   if (name == "error-vs-time") return makeErrorVsTimeScene();
   if (name == "particles-3d") return makeParticles3dScene();
+  if (name == "kernel-comparison") return makeKernelComparisonScene();
   std::string known;
   for (const std::string& n : sceneNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown scene '" + name + "' (expected one of " + known + ")");
@@ -118,6 +119,19 @@ std::size_t nearestProbe(const Rendered& r, int panel, double x, double radius) 
     }
   }
   return best;
+}
+
+bool linkProbe(Rendered& r, std::size_t q) {
+  if (r.linked.empty() || q >= r.probes.size() || q == r.linkedProbe) return false;
+  for (const LinkedPanel& l : r.linked) {
+    Panel& panel = r.figure.panels.at(static_cast<std::size_t>(l.panel));
+    panel.series.resize(l.keep);
+    const std::vector<Series>& mine = l.byProbe.at(q);
+    panel.series.insert(panel.series.end(), mine.begin(), mine.end());
+    if (!l.titles.empty()) panel.title = l.titles.at(q);
+  }
+  r.linkedProbe = q;
+  return true;
 }
 
 ProbeInfo probeInfo(const StudyResult& r, std::size_t q, double rc, const std::string& shell, double h,

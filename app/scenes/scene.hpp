@@ -88,12 +88,27 @@ struct Anchor {
   std::size_t probe = 0;  // index into Rendered::probes
 };
 
+// A panel that follows the probe under the mouse (kernel-comparison's E_r against N_n): it keeps its
+// first `keep` series and shows after them the series of the probe linked (one list per probe of
+// Rendered::probes, each of the same kinds, so a new probe only replaces data), with that probe's title.
+struct LinkedPanel {
+  int panel = 0;
+  std::size_t keep = 0;
+  std::vector<std::string> titles;           // per probe; empty: the panel keeps its title
+  std::vector<std::vector<Series>> byProbe;  // per probe
+};
+
 struct Rendered {
   Figure figure;
   DataTable table;
   std::vector<ProbeInfo> probes;
   std::vector<Anchor> anchors;
+  std::vector<LinkedPanel> linked;
+  std::size_t linkedProbe = static_cast<std::size_t>(-1);  // the probe the linked panels show
 };
+// Shows probe q (an index into r.probes) in every linked panel of r.figure; false (and no change) when r
+// has none, q is out of range or shown already. The explorer calls it for the probe under the mouse.
+bool linkProbe(Rendered& r, std::size_t q);
 class Scene {
  public:
   virtual ~Scene() = default;

@@ -14,5 +14,6 @@ std::unique_ptr<Scene> makeDirectionVsRatioScene();  // fig 10
 std::unique_ptr<Scene> makeDoubleKernelScene();      // figs 11–13
 std::unique_ptr<Scene> makeErrorVsTimeScene();       // new: error against measured run time
 std::unique_ptr<Scene> makeParticles3dScene();       // new: the sphere in 3-D, its shells and probe arrows
+std::unique_ptr<Scene> makeKernelComparisonScene();  // new: the six kernels on one sample (issue 14)
 
 }  // namespace sphx::scenes

@@ -391,6 +391,45 @@ class GuiTest : public QObject {
     QVERIFY(w.probePanel()->numbersText().contains(QString("particle %1").arg(r.probes[shownProbe].id)));
   }
 
+  // kernel-comparison's panel (c) shows the probe selected (hovered or clicked) and the view draws it; the
+  // scene and a return to the overlay compute nothing the workbench has (one study per kernel kept).
+  void kernelComparisonFollowsTheProbeAndAReturnRecomputesNothing() {
+    scenes::Preset p = small();
+    p.params.costInPairs = true;
+    gui::MainWindow w(p);
+    w.show();
+    QVERIFY(gui::waitForView(w, 60000));
+    const StageCounts overlay = w.shown()->counts.stages;
+    QVERIFY(w.chooseScene("kernel-comparison"));
+    QVERIFY(gui::waitForView(w, 120000));
+    QCOMPARE(w.shown()->preset.scene, std::string("kernel-comparison"));
+    QCOMPARE(w.shown()->counts.stages.particles, overlay.particles);
+    QCOMPARE(w.shown()->counts.stages.neighbourhoods, overlay.neighbourhoods);
+    qInfo("kernel-comparison at N = %zu: %.0f ms", p.params.n, 1e3 * w.shown()->seconds);
+    const auto title = [&] { return w.shown()->rendered.figure.panels.at(2).title; };
+    const auto& probes = w.shown()->rendered.probes;
+    QVERIFY2(title().find("probe " + std::to_string(probes.at(0).id)) != std::string::npos, title().c_str());
+    const QImage before = w.view()->grabFramebuffer();
+    const std::size_t q = probes.size() - 1;  // the outer shell's last
+    w.selectProbe(q);
+    QVERIFY2(title().find("probe " + std::to_string(probes[q].id)) != std::string::npos, title().c_str());
+    const QImage after = w.view()->grabFramebuffer();
+    QVERIFY(after != before);
+    const qreal dpr = w.view()->devicePixelRatioF();
+    const scenes::Image offscreen = scenes::renderFigure(w.shown()->rendered.figure,
+                                                         static_cast<int>(w.view()->width() * dpr),
+                                                         static_cast<int>(w.view()->height() * dpr));
+    const auto d = scenes::compareImages(offscreen, toImage(after), 48);
+    QVERIFY2(d.sameSize && d.fraction() <= 0.002, qPrintable(QString("%1 of %2 pixels differ").arg(d.differing).arg(d.total)));
+    const scenes::WorkCounts all = w.shown()->counts;
+    QVERIFY(w.chooseScene("overlay"));
+    QVERIFY(gui::waitForView(w, 60000));
+    qInfo("back to the overlay: %.0f ms", 1e3 * w.shown()->seconds);
+    QCOMPARE(w.shown()->counts.stages.densities, all.stages.densities);
+    QCOMPARE(w.shown()->counts.stages.optima, all.stages.optima);
+    QCOMPARE(w.shown()->counts.wholeFieldRuns, all.wholeFieldRuns);
+  }
+
   // Export PNG draws through the renderer of `sphx render`; Export CSV writes the table behind the view.
   void exportsWriteTheRendererPixelsAndTheTable() {
     QTemporaryDir dir;
