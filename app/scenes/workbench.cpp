@@ -21,9 +21,8 @@ namespace {
 constexpr std::size_t kMaxCachedFields = 64;
 
 // Studies kept for a return to an earlier value: enough for the most of any one figure (the six kernels
-// of kernel-comparison), few enough that the memory of an evicted study's tables (about 160 MB at
-// N = 10⁴ with its copy of the neighbourhoods) is soon reused by the next one rather than the kernel
-// clearing fresh pages for every move.
+// of kernel-comparison), few enough that the memory of an evicted study's tables (about 110 MB at
+// N = 10⁴) is soon reused by the next one rather than the kernel clearing fresh pages for every move.
 constexpr std::size_t kMaxCachedStudies = 6;
 
 void add(StageCounts& into, const StageCounts& c) {
@@ -82,11 +81,11 @@ bool Workbench::fieldKept(const StudyParams& base, const FieldNeed& f, int repea
   return !f.perParticle && m_fields.count(fieldKey(base, f, repeat)) > 0;
 }
 
-Study* Workbench::siblingOf(const StudyParams& p, const Study* besides) {
+Study* Workbench::siblingOf(const StudyParams& p) {
   Study* found = nullptr;
   for (auto& [key, c] : m_studies) {
     const StudyParams& q = c.study->params();
-    if (c.study.get() == besides || q.n != p.n || q.seed != p.seed || !(q.probes == p.probes)) continue;
+    if (q.n != p.n || q.seed != p.seed || !(q.probes == p.probes)) continue;
     if (found == nullptr || (c.study->hasNeighbourhoods() && !found->hasNeighbourhoods())) found = c.study.get();
   }
   return found;
@@ -101,7 +100,7 @@ Study& Workbench::studyFor(const StudyParams& p) {
       add(m_retired, lru->second.study->counts());
       m_studies.erase(lru);
     }
-    Study* sibling = siblingOf(p, nullptr);
+    Study* sibling = siblingOf(p);
     StudyParams own = p;
     if (sibling != nullptr) own.rc = sibling->params().rc;  // siblings share one r_c, and so one sample
     auto made = std::make_unique<Study>(own);
@@ -132,11 +131,6 @@ StudyResult Workbench::runStudy(const StudyNeed& need, const Control& control) {
   // Stage by stage, so a cancel request is seen between them.
   r.probes = s.probes();
   step();
-  // The neighbourhoods a sibling of another kernel has sorted since this study was made.
-  if (!s.hasNeighbourhoods())
-    if (Study* sibling = siblingOf(s.params(), &s);
-        sibling != nullptr && sibling->hasNeighbourhoods() && sibling->params().rc == s.params().rc)
-      s.shareSample(*sibling);
   (void)s.geometry();
   step();
   (void)s.densities();

@@ -3,8 +3,9 @@
 // how far down the stages it needs to go) and timed whole-field runs; the workbench keeps one Study
 // per sample, probe set and kernel, so a later request that changes only γ or k reuses every stage
 // above it. The Studies of one sample and probe set with different kernels share one sample and one
-// sort of the probes' neighbourhoods (Study::shareSample): a new kernel redoes the grid's counts, the
-// densities and what follows, and a return to a kernel seen before recomputes nothing.
+// sort of the probes' neighbourhoods, passed to whichever needs them (Study::shareSample): a new kernel
+// redoes the grid's counts, the densities and what follows, and a return to a kernel seen before only
+// recounts N_n on its grid as the neighbourhoods come back.
 #include <cstdint>
 #include <exception>
 #include <functional>
@@ -137,7 +138,7 @@ class Workbench {
   Study& studyFor(const StudyParams& p);
   // A cached study of the same sample and probes as p (any grid or kernel), preferring one that holds
   // their sorted neighbourhoods; nullptr if none.
-  Study* siblingOf(const StudyParams& p, const Study* besides);
+  Study* siblingOf(const StudyParams& p);
   StudyResult runStudy(const StudyNeed& need, const Control& control);
   struct Cached {
     std::unique_ptr<Study> study;

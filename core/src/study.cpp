@@ -65,6 +65,9 @@ void requirePositive(double v, const char* what) {
 
 // Every stage holds its value at M = 1, K = 1 (Study::normalisation() takes it to params()).
 struct Study::Stages {
+  // With shareSample: the studies of one sample and probes pass one set of sorted neighbourhoods
+  // around. While another holds them this study's geometry stage keeps its key with no value.
+  std::shared_ptr<Baton> baton;
   std::optional<SharedPositions> external;
   std::uint64_t externalGeneration = 0;
   ExactField exact;
@@ -101,8 +104,23 @@ struct Study::Stages {
   }
 };
 
+struct Study::Baton {
+  Stages* holder = nullptr;
+};
+
+namespace {
+// Whether `holder` holds sorted neighbourhoods that serve the probes of `s` (the same positions, the same ids).
+template <class Stages>
+bool servesProbes(const Stages& holder, const Stages& s) {
+  return holder.geometry.value && holder.probes.value && holder.neighbourhoodsFor == holder.probes.generation &&
+         s.probes.value && holder.positions.data() == s.positions.data() && holder.probes.value->ids == s.probes.value->ids;
+}
+}  // namespace
+
 Study::Study(StudyParams params) : m_stages(std::make_unique<Stages>()) { setParams(params); }
-Study::~Study() = default;
+Study::~Study() {
+  if (m_stages->baton && m_stages->baton->holder == m_stages.get()) m_stages->baton->holder = nullptr;
+}
 
 void Study::setParams(const StudyParams& p) {
   requirePositive(p.rc, "r_c");
@@ -141,7 +159,8 @@ const PlummerModel& Study::model() const noexcept { return m_stages->model; }
 
 bool Study::hasNeighbourhoods() const noexcept {
   const Stages& s = *m_stages;
-  return s.geometry.value.has_value() && s.probes.value.has_value() && s.neighbourhoodsFor == s.probes.generation;
+  if (servesProbes(s, s)) return true;
+  return s.baton && s.baton->holder != nullptr && servesProbes(*s.baton->holder, s);
 }
 
 void Study::shareSample(Study& from) {
@@ -167,12 +186,37 @@ void Study::shareSample(Study& from) {
     s.probes.key = probesKey;
     ++s.probes.generation;
   }
-  if (hasNeighbourhoods() || !from.hasNeighbourhoods() || s.probes.value->ids != f.probes.value->ids) return;
-  // A copy, for geometry() to recount in place (its `inside` counts are for `from`'s grid and kernel).
-  s.geometry.key.reset();
-  s.geometry.value.reset();
-  s.geometry.value.emplace(*f.geometry.value);
+  if (!f.baton) {
+    f.baton = std::make_shared<Baton>();
+    if (servesProbes(f, f)) f.baton->holder = &f;
+  }
+  if (s.baton == f.baton) return;
+  if (s.baton && s.baton->holder == &s) s.baton->holder = nullptr;  // it keeps its own, lent to no one
+  s.baton = f.baton;
+}
+
+void Study::takeNeighbourhoods(const HGrid& grid) {
+  Stages& s = *m_stages;
+  if (s.geometry.value || !s.baton || s.baton->holder == nullptr || s.baton->holder == &s ||
+      !servesProbes(*s.baton->holder, s))
+    return;
+  Stages& h = *s.baton->holder;
+  s.geometry.value = std::move(h.geometry.value);
+  h.geometry.value.reset();  // h keeps its key: its stages stay, and it takes these back when it needs them
   s.neighbourhoodsFor = s.probes.generation;
+  s.baton->holder = &s;
+  // Back where this study's stages were computed: `inside` again for its own grid and kernel, exactly as it
+  // was, without a new generation (nothing downstream is stale). A stale stage is recounted by geometry().
+  if (s.geometry.key && s.geometry.fresh(s.grid.generation)) {
+    try {
+      *s.geometry.value = recountSweepGeometry(std::move(*s.geometry.value), grid, m_params.kernel);
+    } catch (...) {  // never a stale value under a fresh key
+      s.geometry.key.reset();
+      s.geometry.value.reset();
+      throw;
+    }
+    ++m_counts.geometry;
+  }
 }
 
 const ParticleSet& Study::unitParticles() {
@@ -224,12 +268,14 @@ SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
   const Stages& s = *m_stages;
   // A stage runs when its key differs from the one it holds, and so does every stage after it; it
   // allocates anew only where it holds nothing (a stage that runs again frees its value first).
+  // Neighbourhoods lent to a study since destroyed are sorted again, and all that follows recomputed.
+  const bool lost = !s.geometry.value && !hasNeighbourhoods();
   const bool fresh[] = {
-      s.geometry.fresh(s.grid.generation), s.densities.fresh(s.geometry.generation),
+      s.geometry.fresh(s.grid.generation) && !lost, s.densities.fresh(s.geometry.generation) && !lost,
       s.pressure.fresh(s.pressureKey(m_params)), s.curves.fresh(s.curvesKey(m_params)),
       s.optima.fresh(std::make_tuple(s.curves.generation, m_params.optimum))};
-  const bool held[] = {s.geometry.value.has_value(), s.densities.value.has_value(), s.pressure.value.has_value(),
-                       s.curves.value.has_value(), s.optima.value.has_value()};
+  const bool held[] = {s.geometry.value.has_value() || hasNeighbourhoods(), s.densities.value.has_value(),
+                       s.pressure.value.has_value(), s.curves.value.has_value(), s.optima.value.has_value()};
   std::uint64_t added = 0;
   bool stale = sampleStagesCounted, sampleRuns = false;
   for (std::size_t i = 0; i < c.stages.size(); ++i) {
@@ -251,13 +297,15 @@ SweepCost Study::pendingCost(bool throughOptima, bool sampleStagesCounted) {
 const SweepGeometry& Study::geometry() {
   const HGrid& g = grid();
   Stages& s = *m_stages;
+  takeNeighbourhoods(g);
+  if (!s.geometry.value) s.geometry.key.reset();  // lent to a study since destroyed: sorted again below
   // Another grid or kernel for the same probes: their sorted neighbourhoods are recounted, not rebuilt.
   std::optional<SweepGeometry> held;
   if (!s.geometry.fresh(s.grid.generation) && s.geometry.value && s.neighbourhoodsFor == s.probes.generation) {
     held = std::move(*s.geometry.value);
     s.geometry.value.reset();
   }
-  return s.geometry.get(s.grid.generation, m_counts.geometry, [&] {
+  const SweepGeometry& out = s.geometry.get(s.grid.generation, m_counts.geometry, [&] {
     if (held) return recountSweepGeometry(std::move(*held), g, m_params.kernel);
     if (m_memoryLimit) {
       const SweepCost c = cost();
@@ -268,6 +316,8 @@ const SweepGeometry& Study::geometry() {
     ++m_counts.neighbourhoods;
     return built;
   });
+  if (s.baton && (s.baton->holder == nullptr || !servesProbes(*s.baton->holder, s))) s.baton->holder = &s;
+  return out;
 }
 
 const DensityTable& Study::densities() {

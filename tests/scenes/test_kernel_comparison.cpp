@@ -14,12 +14,14 @@
 namespace sphx::scenes {
 namespace {
 
-void expectSameStages(const StageCounts& a, const StageCounts& b) {
+// Every stage alike but the geometry, which counts `recounts` more: N_n recounted on a study's grid as
+// the sorted neighbourhoods come back to it from the kernel that used them last.
+void expectSameStages(const StageCounts& a, const StageCounts& b, int recounts) {
   EXPECT_EQ(a.particles, b.particles);
   EXPECT_EQ(a.probes, b.probes);
   EXPECT_EQ(a.grid, b.grid);
   EXPECT_EQ(a.neighbourhoods, b.neighbourhoods);
-  EXPECT_EQ(a.geometry, b.geometry);
+  EXPECT_EQ(a.geometry, b.geometry + recounts);
   EXPECT_EQ(a.densities, b.densities);
   EXPECT_EQ(a.pressure, b.pressure);
   EXPECT_EQ(a.curves, b.curves);
@@ -91,7 +93,8 @@ TEST(KernelComparison, EachKernelsNumbersAreThoseOfItsOwnStudy) {
 }
 
 // One study per kernel is kept: after the scene, the overlay with any kernel, a return to the first kernel
-// and the scene again (under another kernel selection) recompute nothing, whole-field runs included.
+// and the scene again (under another kernel selection) recompute nothing, whole-field runs included, but
+// the count of N_n on the grid of each study the neighbourhoods move back to (the last kernel keeps them).
 TEST(KernelComparison, ReturningToAKernelOrToTheSceneRecomputesNothing) {
   Workbench bench;
   SceneParams p = small();
@@ -102,15 +105,16 @@ TEST(KernelComparison, ReturningToAKernelOrToTheSceneRecomputesNothing) {
   EXPECT_EQ(all.stages.particles, first.stages.particles);
   EXPECT_EQ(all.stages.neighbourhoods, first.stages.neighbourhoods);
   EXPECT_EQ(all.stages.densities, first.stages.densities + 5);  // M4's were there
-  for (const KernelKind k : {KernelKind::WendlandC6, KernelKind::M5, KernelKind::M4}) {
+  int recounts = 0;
+  for (const auto& [k, moved] : {std::pair{KernelKind::WendlandC6, 0}, {KernelKind::M5, 1}, {KernelKind::M4, 1}}) {
     SCOPED_TRACE(kernelName(k));
     p.kernel = k;
     run("overlay", p, bench);
-    expectSameStages(bench.counts().stages, all.stages);
+    expectSameStages(bench.counts().stages, all.stages, recounts += moved);
   }
   p.kernel = KernelKind::WendlandC4;
   run("kernel-comparison", p, bench);
-  expectSameStages(bench.counts().stages, all.stages);
+  expectSameStages(bench.counts().stages, all.stages, recounts + 6);
   EXPECT_EQ(bench.counts().wholeFieldRuns, all.wholeFieldRuns);
   // A new γ is new work: every kernel's pressures onward, and every whole field again.
   p.gamma = 2.0;
@@ -161,11 +165,13 @@ TEST(KernelComparison, PanelCFollowsTheLinkedProbe) {
 }
 
 // Study::shareSample takes only a sample that this study's own parameters would make, and changes nothing
-// else: another N or seed is refused, and a shared study recounts, never sorts.
+// else: another N, seed or r_c is refused, and a shared study recounts, never sorts; the study it took the
+// neighbourhoods from takes them back with its stages as they were, and if the holder is gone they are
+// sorted again.
 TEST(KernelComparison, AStudySharesOnlyItsOwnSample) {
   StudyParams sp = shellStudy(small());
   Study m4(sp);
-  (void)m4.geometry();
+  const std::vector<ProbeOptima> before = m4.optima();
   sp.kernel = KernelKind::M6;
   for (const auto change : {+[](StudyParams& q) { q.n += 1; }, +[](StudyParams& q) { q.seed += 1; },
                             +[](StudyParams& q) { q.rc *= 2.0; }}) {
@@ -185,6 +191,39 @@ TEST(KernelComparison, AStudySharesOnlyItsOwnSample) {
   EXPECT_EQ(m6.counts().neighbourhoods, 0);
   EXPECT_EQ(m6.counts().geometry, 1);
   EXPECT_NE(m6.grid().h(0), m4.grid().h(0));  // its own grid: M6's support is 3h
+  // Back to M4, which had lent them: its own stages as they were, its field at any h as before.
+  const StageCounts lent = m4.counts();
+  const Vec3 field = m6.fieldAt(0, before[0].byEr.h);
+  const std::vector<ProbeOptima>& again = m4.optima();
+  ASSERT_EQ(again.size(), before.size());
+  for (std::size_t q = 0; q < before.size(); ++q) EXPECT_EQ(again[q].byEr.h, before[q].byEr.h);
+  EXPECT_EQ(m4.fieldAt(0, before[0].byEr.h), before[0].byEr.field);
+  EXPECT_EQ(m6.fieldAt(0, before[0].byEr.h), field);  // and M6 takes them again
+  const StageCounts c = m4.counts();
+  EXPECT_EQ(c.neighbourhoods, lent.neighbourhoods);
+  EXPECT_EQ(c.densities, lent.densities);
+  EXPECT_EQ(c.optima, lent.optima);
+  EXPECT_EQ(c.geometry, lent.geometry + 1);  // a recount on its own grid as they came back
+  EXPECT_EQ(m6.counts().geometry, 2);        // and on M6's as they went there again
+  EXPECT_EQ(m6.counts().neighbourhoods, 0);
+}
+
+TEST(KernelComparison, NeighbourhoodsLostWithTheirHolderAreSortedAgain) {
+  StudyParams sp = shellStudy(small());
+  Study m4(sp);
+  const std::vector<ProbeOptima> before = m4.optima();
+  {
+    sp.kernel = KernelKind::WendlandC2;
+    Study c2(sp);
+    c2.shareSample(m4);
+    (void)c2.optima();
+    EXPECT_FALSE(Study(shellStudy(small())).hasNeighbourhoods());
+  }
+  EXPECT_FALSE(m4.hasNeighbourhoods());
+  const int sorted = m4.counts().neighbourhoods;
+  const std::vector<ProbeOptima>& again = m4.optima();
+  EXPECT_EQ(m4.counts().neighbourhoods, sorted + 1);
+  for (std::size_t q = 0; q < before.size(); ++q) EXPECT_EQ(again[q].byEr.h, before[q].byEr.h);
 }
 
 }  // namespace

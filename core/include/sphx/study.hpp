@@ -102,14 +102,17 @@ class Study {
   // and so they do for every later change of M or K: the function is called with the actual (γ, K).
   void setExactField(ExactField exact);
 
-  // Takes `from`'s sample (the same positions, shared, not copied) and probes, and a copy of its probes'
-  // sorted neighbourhoods when it holds them and this study does not: this study, made for another
-  // kernel or grid, then samples nothing and sorts nothing, and its next geometry() only recounts N_n on
-  // its own grid and kernel (recountSweepGeometry), as a kernel change of one study does. Stages this
-  // study holds for the same sample are kept. Throws std::invalid_argument (and changes nothing) unless
-  // both studies sample alike (N, r_c, seed, probe spec; neither with setParticles).
+  // Takes `from`'s sample (the same positions, shared, not copied) and probes, and joins the studies that
+  // share its probes' sorted neighbourhoods: one copy of them, held by one study at a time and moved to
+  // the study whose geometry() needs them, which recounts N_n on its own grid and kernel
+  // (recountSweepGeometry, O(P·(N + K)); counted as a geometry stage) but samples and sorts nothing. A
+  // study's stages stay cached while its neighbourhoods are away; if the study holding them is destroyed,
+  // the next one to need them sorts them again. Stages this study holds for the same sample are kept.
+  // Studies that share a sample must be used from one thread. Throws std::invalid_argument (and changes
+  // nothing) unless both sample alike (N, r_c, seed, probe spec; neither with setParticles).
   void shareSample(Study& from);
-  // Whether the sorted neighbourhoods of the probes held are held (what shareSample would copy).
+  // Whether this study holds the sorted neighbourhoods of its probes, or can take them from a study it
+  // shares its sample with.
   bool hasNeighbourhoods() const noexcept;
 
   const PlummerModel& model() const noexcept;  // r_c and M
@@ -150,6 +153,9 @@ class Study {
 
  private:
   struct Stages;
+  struct Baton;  // which of the studies sharing a sample holds its sorted neighbourhoods
+  // Takes the shared neighbourhoods from the study that holds them, if they are for these probes.
+  void takeNeighbourhoods(const HGrid& grid);
   // The stages at M = 1, K = 1, and the factor that takes their ∇P/ρ to params().
   const ParticleSet& unitParticles();
   const std::vector<ProbeCurves>& unitCurves();
