@@ -36,6 +36,10 @@ sphx_set_warnings(sphx_core)
 target_compile_options(sphx_core PRIVATE -fno-math-errno)
 # The sampler promises bit-identical particles on any compiler: no fused multiply-add contraction.
 set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# sweep_field.cpp passes 8-wide vectors between always-inlined helpers of its target_clones functions;
+# GCC warns of the 64-byte-vector ABI where it emits the clones (-Wpsabi), past the reach of a pragma.
+# No such call crosses a translation unit or an ISA boundary.
+set_source_files_properties(src/sweep_field.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
 # The density pass has AVX clones; without contraction every clone computes the same d² bits as the
 # scalar neighbour lists and the oracle.
 set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp src/field_smoothing.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
