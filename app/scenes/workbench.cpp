@@ -332,13 +332,16 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
     fr.medianS = median(times);
     fr.minS = *std::min_element(times.begin(), times.end());
     fr.pairs = est.pairs;
+    // The run is on the study's own sample, at the r_c it was made with (its curves are handed out rescaled
+    // to the one asked for), so its estimate is held to the exact field there: the errors are relative,
+    // the same at every r_c, and so may be kept without r_c in their key.
+    const PositionsView x = particles.positions();
     for (std::size_t p = 0; p < probes.size(); ++p) {
       const auto id = static_cast<Eigen::Index>(probes[p]);
-      fr.probeErrors.push_back(decomposeError(curves[p].exact, est.field.col(id)));
+      fr.probeErrors.push_back(decomposeError(exactPressureField(s.model(), eos, x.col(id)), est.field.col(id)));
       fr.probeNeighbours.push_back(est.neighbours[probes[p]]);
     }
     if (f.perParticle) {  // relative errors: the same at the study's own r_c as at the one asked for
-      const PositionsView x = particles.positions();
       fr.densityError.resize(particles.size());
       fr.eR.resize(particles.size());
       for (std::size_t j = 0; j < particles.size(); ++j) {

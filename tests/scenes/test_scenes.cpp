@@ -466,6 +466,28 @@ TEST(SceneParamsCheck, TheEtaRuleIsCheckedAgainstTheKernel) {
 }
 
 // A whole-field run of a scene computes with the kernel of its study.
+// A kept study stays at the r_c it was made with and hands out its results rescaled; a whole-field run on
+// its sample must be held to the exact field of that sample, not to the rescaled one. At r_c = 0.5 its
+// probes' errors are those of a workbench that starts there (the sample is the r_c = 0.25 one doubled).
+TEST(SceneNeeds, WholeFieldErrorsDoNotDependOnTheRcTheStudyWasMadeAt) {
+  SceneParams p = small();
+  Workbench moved, fresh;
+  (void)run("overlay", p, moved);  // the study is made at r_c = 0.25
+  p.rc = 0.5;
+  const Needs needs = makeScene("error-vs-time")->needs(p);
+  ASSERT_FALSE(needs.fields.empty());
+  const Results a = moved.fulfil(needs), b = fresh.fulfil(needs);
+  ASSERT_EQ(a.fields.size(), b.fields.size());
+  for (std::size_t i = 0; i < a.fields.size(); ++i) {
+    ASSERT_EQ(a.fields[i].probeErrors.size(), b.fields[i].probeErrors.size());
+    for (std::size_t q = 0; q < a.fields[i].probeErrors.size(); ++q) {
+      const double want = b.fields[i].probeErrors[q].eR;
+      if (!std::isfinite(want)) continue;
+      EXPECT_NEAR(a.fields[i].probeErrors[q].eR, want, 1e-9 * std::max(1.0, want)) << "run " << i << ", probe " << q;
+    }
+  }
+}
+
 TEST(SceneNeeds, WholeFieldRunsUseTheStudysKernel) {
   SceneParams p = small();
   p.kernel = KernelKind::M6;
