@@ -8,6 +8,7 @@
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "sphx/eos.hpp"
 #include "sphx/estimators.hpp"
@@ -220,23 +221,38 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
   const int threads = omp_get_max_threads();
   const int repeat = std::max(needs.repeat, 1);
   std::vector<SampleKey> counted;  // by key: a study evicted and remade within one estimate is still one
+  // The samples whose sorted neighbourhoods this estimate has counted: the kernels of one sample pass one
+  // copy of them around (Study::shareSample), so a sibling's neighbourhoods stage adds no memory.
+  std::vector<std::tuple<std::size_t, std::uint64_t, ProbeSpec>> sorted;
+  std::uint64_t transient = 0;  // the studies run one after another: the widest transient counts once
   std::vector<std::pair<std::string, int>> sweeps;  // each description once, with how many studies it has
   for (const StudyNeed& need : needs.studies) {
     Study& s = studyFor(need.params);
     const SampleKey key = keyOf(need.params);
     const bool again = std::find(counted.begin(), counted.end(), key) != counted.end();
-    const SweepCost c = s.pendingCost(needsOptima(need), again);
+    SweepCost c = s.pendingCost(needsOptima(need), again);
     if (!again) counted.push_back(key);
+    const auto sample = std::make_tuple(need.params.n, need.params.seed, need.params.probes);
+    if (std::find(sorted.begin(), sorted.end(), sample) != sorted.end()) {
+      if (!c.stages.empty()) {
+        c.peakBytes -= c.stages.front().bytes;
+        c.stages.front().bytes = 0;
+      }
+    } else {
+      sorted.push_back(sample);
+    }
     for (const StageCost& st : c.stages)
       if (st.seconds > 0.0) e.plan.push_back({st.stage, st.seconds});
     e.seconds += c.seconds();
-    e.bytes += c.peakBytes;
+    e.bytes += c.peakBytes - c.transientBytes;
+    transient = std::max(transient, c.transientBytes);
     if (again || !(c.seconds() > 0.0)) continue;
     const std::string d = describeSweep(c);  // the kernels of one sample: "6 × N = 10000, 90 probes, …"
     const auto seen = std::find_if(sweeps.begin(), sweeps.end(), [&](const auto& entry) { return entry.first == d; });
     if (seen == sweeps.end()) sweeps.emplace_back(d, 1);
     else ++seen->second;
   }
+  e.bytes += transient;
   std::ostringstream text;
   for (const auto& [d, times] : sweeps)
     text << (text.tellp() > 0 ? "; " : "") << (times > 1 ? std::to_string(times) + " × " : "") << d;

@@ -10,6 +10,7 @@
 #include "scene_common.hpp"
 #include "scene_fixtures.hpp"
 #include "sphx/stats.hpp"
+#include "sphx/study.hpp"
 
 namespace sphx::scenes {
 namespace {
@@ -59,6 +60,28 @@ TEST(KernelComparison, SixKernelsSampleOnceAndSortTheNeighbourhoodsOnce) {
 
 // Each kernel's least E_r and its N_n, as the figure and its table show them, are those of a study of that
 // kernel alone (its own sample, its own sort): sharing changes no number.
+// The estimate counts the memory the kernels really add: one copy of the sample's sorted neighbourhoods
+// (passed from study to study) and the widest transient once (the studies run one after another), every
+// kernel's own tables in full. Each kernel's costs come from a study of its own, priced from scratch.
+TEST(KernelComparison, TheEstimateCountsOneCopyOfTheNeighbourhoods) {
+  const SceneParams p = small();
+  Needs needs = makeScene("kernel-comparison")->needs(p);
+  needs.fields.clear();  // the studies alone
+  std::uint64_t want = 0, widest = 0, geometry = 0;
+  for (std::size_t i = 0; i < needs.studies.size(); ++i) {
+    Study own(needs.studies[i].params);
+    const SweepCost c = own.pendingCost(true, false);
+    ASSERT_FALSE(c.stages.empty());
+    want += c.peakBytes - c.transientBytes - (i > 0 ? c.stages.front().bytes : 0);
+    widest = std::max(widest, c.transientBytes);
+    geometry = std::max(geometry, c.stages.front().bytes);
+  }
+  want += widest;
+  ASSERT_GT(geometry, 0U);
+  Workbench bench;
+  EXPECT_EQ(bench.estimate(needs).bytes, want);
+}
+
 TEST(KernelComparison, EachKernelsNumbersAreThoseOfItsOwnStudy) {
   Workbench bench;
   const SceneParams p = small();
