@@ -7,6 +7,7 @@
 // the kernels' supports (2h, 2.5h, 3h) differ, their neighbour counts compare directly.
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "scene_common.hpp"
 #include "scenes_all.hpp"
@@ -19,18 +20,24 @@ namespace {
 struct KernelLook {
   Colour colour;
   Dash dash;
-  const char* label;
+  std::string label;  // "M5 quartic (2.5h)": the name and the support ζh
 };
+
+// The support ζ as the legend and the footnote write it: "2h", "2.5h".
+std::string supportText(KernelKind k) { return fixed(kernelConstants(k).support, 3) + "h"; }
 
 // B-splines solid in warm colours, Wendland kernels dashed in cool ones: told apart without colour too.
 KernelLook lookOf(KernelKind k) {
+  const auto look = [k](Colour c, Dash d, const char* name) {
+    return KernelLook{c, d, std::string(name) + " (" + supportText(k) + ")"};
+  };
   switch (k) {
-    case KernelKind::M4: return {Colour::Black, Dash::Solid, "M4 cubic (2h)"};
-    case KernelKind::M5: return {Colour::Orange, Dash::Solid, "M5 quartic (2.5h)"};
-    case KernelKind::M6: return {Colour::Vermillion, Dash::Solid, "M6 quintic (3h)"};
-    case KernelKind::WendlandC2: return {Colour::SkyBlue, Dash::Dashed, "Wendland C2 (2h)"};
-    case KernelKind::WendlandC4: return {Colour::Blue, Dash::Dashed, "Wendland C4 (2h)"};
-    case KernelKind::WendlandC6: return {Colour::Green, Dash::Dashed, "Wendland C6 (2h)"};
+    case KernelKind::M4: return look(Colour::Black, Dash::Solid, "M4 cubic");
+    case KernelKind::M5: return look(Colour::Orange, Dash::Solid, "M5 quartic");
+    case KernelKind::M6: return look(Colour::Vermillion, Dash::Solid, "M6 quintic");
+    case KernelKind::WendlandC2: return look(Colour::SkyBlue, Dash::Dashed, "Wendland C2");
+    case KernelKind::WendlandC4: return look(Colour::Blue, Dash::Dashed, "Wendland C4");
+    case KernelKind::WendlandC6: return look(Colour::Green, Dash::Dashed, "Wendland C6");
   }
   return {Colour::Grey, Dash::Dotted, "?"};
 }
@@ -191,7 +198,9 @@ class KernelComparison final : public Scene {
     linkProbe(out, 0);
     fig.footnote = "Plummer sphere, N = " + std::to_string(p.n) + ", r_c = " + fixed(p.rc, 4) + ", γ = " +
                    gammaText(p.gamma) + ", seed " + std::to_string(p.seed) +
-                   "; kernels M4, M5, M6 (B-splines, support 2h, 2.5h, 3h) and Wendland C2, C4, C6 (2h); " +
+                   "; kernels M4, M5, M6 (B-splines, support " + supportText(KernelKind::M4) + ", " +
+                   supportText(KernelKind::M5) + ", " + supportText(KernelKind::M6) + ") and Wendland C2, C4, C6 (" +
+                   supportText(KernelKind::WendlandC2) + "); " +
                    std::to_string(own.probes.ids.size()) +
                    " shell probes. (a), (b): dot = median over a shell's probes, thick bar = quartiles, thin bar "
                    "= min to max, purple = the probe of (c) (in the explorer: the one under the mouse in (a) or (b)). "
@@ -225,18 +234,23 @@ class KernelComparison final : public Scene {
     const KernelKind kernel = kKernelKinds[k];
     const KernelLook look = lookOf(kernel);
     const auto& shells = std::get<ShellProbes>(r.params.probes).shells;
+    // Per shell, the spread of the least E_r and of N_n (% of N) at it, over the shell's probes.
+    std::vector<std::pair<Spread, Spread>> spreads;
+    for (std::size_t s = 0; s < shells.size(); ++s) {
+      std::vector<double> er, nn;
+      for (const std::size_t q : shellByRadius(r, s)) {
+        er.push_back(r.optima[q].byEr.errors.eR);
+        nn.push_back(percentOf(r.optima[q].byEr.nNgb, p.n));
+      }
+      spreads.emplace_back(spreadOf(er), spreadOf(nn));
+    }
     for (Panel* panel : {&a, &b}) {
       const bool er = panel == &a;
       Series thin{"", Series::Kind::Segments, {}, {}, look.colour, Dash::Solid, 1.5F};
       Series thick{"", Series::Kind::Segments, {}, {}, look.colour, Dash::Solid, 6.0F};
       Series dots{er ? look.label : "", Series::Kind::Points, {}, {}, look.colour, Dash::Solid, 11.0F};
       for (std::size_t s = 0; s < shells.size(); ++s) {
-        std::vector<double> v;
-        for (const std::size_t q : shellByRadius(r, s)) {
-          const Optimum& o = r.optima[q].byEr;
-          v.push_back(er ? o.errors.eR : percentOf(o.nNgb, p.n));
-        }
-        const Spread sp = spreadOf(v);
+        const Spread& sp = er ? spreads[s].first : spreads[s].second;
         const double x = barX(s, k);
         thin.x.insert(thin.x.end(), {x, x});
         thin.y.insert(thin.y.end(), {sp.lo, sp.hi});
@@ -245,9 +259,7 @@ class KernelComparison final : public Scene {
         dots.x.push_back(x);
         dots.y.push_back(sp.med);
         if (!er) continue;
-        std::vector<double> nn;
-        for (const std::size_t q : shellByRadius(r, s)) nn.push_back(percentOf(r.optima[q].byEr.nNgb, p.n));
-        const Spread sn = spreadOf(nn);
+        const Spread& sn = spreads[s].second;
         std::vector<double> v0 = row();
         v0[col("shell")] = shells[s];
         for (const auto& [name, value] :

@@ -8,7 +8,6 @@
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
-#include <tuple>
 
 #include "sphx/eos.hpp"
 #include "sphx/estimators.hpp"
@@ -82,11 +81,12 @@ bool Workbench::fieldKept(const StudyParams& base, const FieldNeed& f, int repea
   return !f.perParticle && m_fields.count(fieldKey(base, f, repeat)) > 0;
 }
 
+Workbench::SiblingKey Workbench::siblingKey(const StudyParams& p) { return {p.n, p.seed, p.probes}; }
+
 Study* Workbench::siblingOf(const StudyParams& p) {
   Study* found = nullptr;
   for (auto& [key, c] : m_studies) {
-    const StudyParams& q = c.study->params();
-    if (q.n != p.n || q.seed != p.seed || !(q.probes == p.probes)) continue;
+    if (siblingKey(c.study->params()) != siblingKey(p)) continue;
     if (found == nullptr || (c.study->hasNeighbourhoods() && !found->hasNeighbourhoods())) found = c.study.get();
   }
   return found;
@@ -223,7 +223,7 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
   std::vector<SampleKey> counted;  // by key: a study evicted and remade within one estimate is still one
   // The samples whose sorted neighbourhoods this estimate has counted: the kernels of one sample pass one
   // copy of them around (Study::shareSample), so a sibling's neighbourhoods stage adds no memory.
-  std::vector<std::tuple<std::size_t, std::uint64_t, ProbeSpec>> sorted;
+  std::vector<SiblingKey> sorted;
   std::uint64_t transient = 0;  // the studies run one after another: the widest transient counts once
   std::vector<std::pair<std::string, int>> sweeps;  // each description once, with how many studies it has
   for (const StudyNeed& need : needs.studies) {
@@ -232,7 +232,7 @@ WorkEstimate Workbench::estimate(const Needs& needs) {
     const bool again = std::find(counted.begin(), counted.end(), key) != counted.end();
     SweepCost c = s.pendingCost(needsOptima(need), again);
     if (!again) counted.push_back(key);
-    const auto sample = std::make_tuple(need.params.n, need.params.seed, need.params.probes);
+    const SiblingKey sample = siblingKey(need.params);
     if (std::find(sorted.begin(), sorted.end(), sample) != sorted.end()) {
       if (!c.stages.empty()) {
         c.peakBytes -= c.stages.front().bytes;
@@ -305,13 +305,18 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
   const StudyParams& base = needs.studies.front().params;
   Study& s = studyFor(base);
   const ParticleSet& particles = s.particles();
-  // The probes and their exact fields as studies[0] gave them: no stage is asked for again.
-  const std::vector<ProbeCurves>& curves = out.studies.front().curves;
+  // The probes as studies[0] gave them (no stage is asked for again), and their exact field on the
+  // study's own sample: the study stays at the r_c it was made with and hands out its curves rescaled to
+  // the one asked for, while the runs below are on that sample; E_r, E_mod and E_dir are relative, the same
+  // at every r_c, so the runs are kept without r_c in their key.
   const IdList& probes = out.studies.front().probes.ids;
   const Polytrope eos{base.gamma, base.K};
-  const auto kept = [&](const FieldNeed& f) { return fieldKept(base, f, repeat); };
-  const double fieldRuns = static_cast<double>(std::count_if(needs.fields.begin(), needs.fields.end(),
-                                                             [&](const FieldNeed& f) { return !kept(f); })) * repeat;
+  const PositionsView x = particles.positions();
+  std::vector<Vec3> exactAtProbes;
+  for (const ParticleId id : probes) exactAtProbes.push_back(exactPressureField(s.model(), eos, x.col(static_cast<Eigen::Index>(id))));
+  const double fieldRuns = static_cast<double>(std::count_if(needs.fields.begin(), needs.fields.end(), [&](const FieldNeed& f) {
+                             return !fieldKept(base, f, repeat);
+                           })) * repeat;
   int fieldRunsDone = 0;
   const auto report = [&](const char* stage, double fraction) {
     if (control.progress) control.progress(stage, fraction);
@@ -321,10 +326,9 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
                                    ? SmoothingRule{EtaRule{f.eta}}
                                    : SmoothingRule{FixedNeighbours{neighboursFor(f.neighbourPercent, particles.size())}};
     const FieldKey key = fieldKey(base, f, repeat);
-    if (kept(f)) {
-      auto& [result, used] = m_fields.at(key);
-      used = ++m_uses;
-      out.fields.push_back(result);
+    if (const auto hit = m_fields.find(key); !f.perParticle && hit != m_fields.end()) {
+      hit->second.second = ++m_uses;
+      out.fields.push_back(hit->second.first);
       continue;
     }
     const KernelKind kernel = f.kernel.value_or(base.kernel);
@@ -348,13 +352,9 @@ Results Workbench::fulfil(const Needs& needs, const Control& control) {
     fr.medianS = median(times);
     fr.minS = *std::min_element(times.begin(), times.end());
     fr.pairs = est.pairs;
-    // The run is on the study's own sample, at the r_c it was made with (its curves are handed out rescaled
-    // to the one asked for), so its estimate is held to the exact field there: the errors are relative,
-    // the same at every r_c, and so may be kept without r_c in their key.
-    const PositionsView x = particles.positions();
     for (std::size_t p = 0; p < probes.size(); ++p) {
       const auto id = static_cast<Eigen::Index>(probes[p]);
-      fr.probeErrors.push_back(decomposeError(exactPressureField(s.model(), eos, x.col(id)), est.field.col(id)));
+      fr.probeErrors.push_back(decomposeError(exactAtProbes[p], est.field.col(id)));
       fr.probeNeighbours.push_back(est.neighbours[probes[p]]);
     }
     if (f.perParticle) {  // relative errors: the same at the study's own r_c as at the one asked for

@@ -136,6 +136,10 @@ class Workbench {
   using SampleKey = std::tuple<std::size_t, std::uint64_t, ProbeSpec, std::size_t, KernelKind>;
   static SampleKey keyOf(const StudyParams& p);
   Study& studyFor(const StudyParams& p);
+  // Studies of one sample and probe set (N, seed, probes), whatever their grid or kernel: they share the
+  // sample and one sort of the probes' neighbourhoods.
+  using SiblingKey = std::tuple<std::size_t, std::uint64_t, ProbeSpec>;
+  static SiblingKey siblingKey(const StudyParams& p);
   // A cached study of the same sample and probes as p (any grid or kernel), preferring one that holds
   // their sorted neighbourhoods; nullptr if none.
   Study* siblingOf(const StudyParams& p);
