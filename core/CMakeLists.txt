@@ -14,6 +14,7 @@ add_library(sphx_core
   src/sweep_density_kernels.cpp
   src/sweep_field.cpp
   src/sweep_tail.cpp
+  src/sweep_shared.cpp
   src/sweep_optima.cpp
   src/study.cpp
   src/cost.cpp

@@ -15,6 +15,7 @@ add_executable(sphx_core_tests
   core/test_stats.cpp
   core/test_sweep.cpp
   core/test_sweep_kernels.cpp
+  core/test_sweep_shared.cpp
   core/test_study_rescaling.cpp
   core/test_huge_pages.cpp
   core/test_probes.cpp
@@ -106,6 +107,10 @@ set_tests_properties(gui.session-option PROPERTIES LABELS "gui" TIMEOUT 120 ENVI
 # sphx study (issue 16): 1 and 2 MPI ranks give the same bytes, kill and --resume, bad configs, failing tasks.
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study.sh $<TARGET_FILE:sphx> ${MPIEXEC_EXECUTABLE})
 set_tests_properties(cli.study PROPERTIES LABELS "cli" TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
+# sphx sweep shared among ranks (issue 16): 1, 2 and 3 ranks write the same bytes.
+add_test(NAME cli.shared-sweep
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_shared_sweep.sh $<TARGET_FILE:sphx> ${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.shared-sweep PROPERTIES LABELS "cli" TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # Install and package (issue 17): the installed files alone, and the Debian package.
 add_test(NAME install.prefix COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR})

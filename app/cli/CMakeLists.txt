@@ -5,6 +5,7 @@ add_library(sphx_cli_lib STATIC
   options.cpp
   optima_csv.cpp
   cmd_study.cpp
+  mpi_session.cpp
   study_report.cpp
   cmd_sample.cpp
   cmd_field.cpp

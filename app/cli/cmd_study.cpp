@@ -2,11 +2,6 @@
 // machine, or spread over the ranks of an MPI launch (mpirun -np K sphx study …). Each finished task is
 // checkpointed atomically in DIR/tasks/, and results.csv, summary.csv, the report and scaling.png are
 // assembled from those files in task order, so they are the same bytes for any K and after --resume.
-// The C API only: OpenMPI's deprecated C++ bindings would need libmpi_cxx.
-#define OMPI_SKIP_MPICXX 1
-#define MPICH_SKIP_MPICXX 1
-#include <mpi.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,6 +17,7 @@
 #include <sstream>
 
 #include "atomic_output.hpp"
+#include "mpi_session.hpp"
 #include "commands.hpp"
 #include "csv.hpp"
 #include "optima_csv.hpp"
@@ -183,47 +179,14 @@ struct StudyArgs {
   RunOptions run;
 };
 
-// MPI only under a launcher (mpirun sets these); a plain `sphx study` never touches MPI.
-bool underMpiLauncher() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
-    if (std::getenv(v) != nullptr) return true;
-  return false;
-}
-
-struct Mpi {
-  bool on = false;
-  int rank = 0, size = 1;
-  Mpi() {
-    if (!underMpiLauncher()) return;
-    int inited = 0;
-    MPI_Initialized(&inited);
-    if (inited == 0) MPI_Init(nullptr, nullptr);
-    on = true;
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-  }
-  ~Mpi() {
-    if (on) MPI_Finalize();
-  }
-  // Every rank's flag, or-ed: one failing rank ends the run everywhere.
-  bool anyFailed(bool failed) const {
-    if (!on) return failed;
-    int mine = failed ? 1 : 0, any = 0;
-    MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    return any != 0;
-  }
-  Mpi(const Mpi&) = delete;
-  Mpi& operator=(const Mpi&) = delete;
-};
-
 void runStudy(const StudyArgs& a) {
-  Mpi mpi;
+  const MpiSession mpi;  // MPI only under a launcher (mpirun); a plain `sphx study` never touches it
   const StudyConfig c = readConfig(a.config);  // every rank reads it; a bad config fails before any work
   const std::vector<Task> tasks = tasksOf(c);
   const fs::path dir(a.out);
   const std::string cfg = configText(c);
   std::exception_ptr error;
-  if (mpi.rank == 0) {
+  if (mpi.rank() == 0) {
     try {
       std::error_code ec;
       fs::create_directories(dir / "tasks", ec);
@@ -251,9 +214,9 @@ void runStudy(const StudyArgs& a) {
   // My share: every K-th task not already checkpointed.
   std::vector<Task> mine;
   for (const Task& t : tasks)
-    if (static_cast<int>(t.index % static_cast<std::size_t>(mpi.size)) == mpi.rank && !fs::is_regular_file(taskFile(dir, t)))
+    if (static_cast<int>(t.index % static_cast<std::size_t>(mpi.size())) == mpi.rank() && !fs::is_regular_file(taskFile(dir, t)))
       mine.push_back(t);
-  ProgressMeter meter(mpi.on ? "sphx study (rank " + std::to_string(mpi.rank) + ")" : std::string("sphx study"),
+  ProgressMeter meter(mpi.on() ? "sphx study (rank " + std::to_string(mpi.rank()) + ")" : std::string("sphx study"),
                       a.run.quiet);
   std::vector<PlannedStage> plan;
   for (const Task& t : mine) {
@@ -264,7 +227,7 @@ void runStudy(const StudyArgs& a) {
   }
   meter.plan(plan);
   meter.note(std::to_string(mine.size()) + " of " + std::to_string(tasks.size()) + " tasks to run here" +
-             (tasks.size() - mine.size() > 0 && mpi.size == 1 ? " (the others are done)" : ""));
+             (tasks.size() - mine.size() > 0 && mpi.size() == 1 ? " (the others are done)" : ""));
   const auto t0 = std::chrono::steady_clock::now();
   try {
     for (const Task& t : mine) {
@@ -285,8 +248,8 @@ void runStudy(const StudyArgs& a) {
                       " (--resume finishes them)");
   }
   meter.finish();
-  if (mpi.rank == 0) assembleStudy(c, tasks, dir, seconds);
-  if (mpi.rank == 0 && !a.run.quiet)
+  if (mpi.rank() == 0) assembleStudy(c, tasks, dir, seconds);
+  if (mpi.rank() == 0 && !a.run.quiet)
     std::cerr << "sphx study: " << (dir / "results.csv").string() << ", summary.csv, report.md, report.html, scaling.png\n";
 }
 

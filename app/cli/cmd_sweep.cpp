@@ -1,11 +1,14 @@
 // sphx sweep: E_r, E_mod, E_dir and N_n against h for probe particles (the paper's Sect. 3.1), and the
-// h that minimises E_r and E_mod for each.
+// h that minimises E_r and E_mod for each. Under mpirun -np K the sample is shared among the ranks
+// (sphx/sweep_shared.hpp): each computes its particles' density rows and field terms, rank 0 writes, and
+// the output is the same bytes for every K.
 #include <iostream>
 #include <memory>
 
 #include "atomic_output.hpp"
 #include "commands.hpp"
 #include "csv.hpp"
+#include "mpi_session.hpp"
 #include "optima_csv.hpp"
 #include "options.hpp"
 #include "progress.hpp"
@@ -32,7 +35,11 @@ struct SweepArgs {
 };
 
 void runSweep(const SweepArgs& a) {
-  ProgressMeter meter("sphx sweep", a.run.quiet);
+  const MpiSession mpi;  // only under a launcher: then the sweep is shared among the ranks
+  const bool writer = mpi.rank() == 0;
+  ProgressMeter meter(mpi.size() > 1 ? "sphx sweep (" + std::to_string(mpi.size()) + " ranks)" : std::string("sphx sweep"),
+                      a.run.quiet || !writer);
+  // Every rank reads the particles and checks the arguments alike, so bad input stops them all here.
   Positions x = readParticlesCsv(a.particles, meter.sink());
   const std::size_t n = static_cast<std::size_t>(x.cols());
   StudyParams p;
@@ -51,37 +58,72 @@ void runSweep(const SweepArgs& a) {
                        " particles of " + a.particles);
     p.probes = ShellProbes{a.perShell};
   }
+  if (mpi.on()) {
+    try {
+      (void)ShareLayout::of(n, mpi.size());
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
   Study study(p);
   study.setParticles(std::move(x));
-  // Every output is opened first (an unwritable path fails before any work); none is renamed into place
-  // unless the whole sweep succeeds.
-  AtomicOutput out(a.out);
-  std::unique_ptr<AtomicOutput> opt = a.optima.empty() ? nullptr : std::make_unique<AtomicOutput>(a.optima);
-  std::unique_ptr<AtomicOutput> cross = a.crossings.empty() ? nullptr : std::make_unique<AtomicOutput>(a.crossings);
+  MpiCollective share(mpi);
+  if (mpi.on()) study.setShare(&share);
+  // Every output is opened first (an unwritable path fails before any work, on every rank: rank 0 opens
+  // them); none is renamed into place unless the whole sweep succeeds.
+  std::unique_ptr<AtomicOutput> out, opt, cross;
+  std::exception_ptr error;
+  if (writer) {
+    try {
+      out = std::make_unique<AtomicOutput>(a.out);
+      if (!a.optima.empty()) opt = std::make_unique<AtomicOutput>(a.optima);
+      if (!a.crossings.empty()) cross = std::make_unique<AtomicOutput>(a.crossings);
+    } catch (...) {
+      error = std::current_exception();
+    }
+  }
+  if (mpi.anyFailed(error != nullptr)) {
+    if (error) std::rethrow_exception(error);
+    throw OutputError("rank 0 could not open the outputs");
+  }
 
   // The grid is planned in O(N) memory; the study holds the estimate to the limit before anything large
-  // exists (MemoryRefused: exit 2).
+  // exists (MemoryRefused: exit 2). Shared among ranks, each holds about 1/K of it.
   const RunOptions run = a.run;
   const MemoryLimit limit = run.limit();  // a bad --memory-limit is refused here, before any work
   study.setControl(WorkControl{{}, meter.sink()});
   study.setMemoryLimit([run] { return run.limit(); });
   const SweepCost cost = study.cost();
   if (cost.seconds() > kLongWorkSeconds)
-    meter.note("estimate " + describeCost(cost) + " (" + formatBytes(limit.bytes) + " available: " + limit.source + ")");
+    meter.note("estimate " + describeCost(cost) + (mpi.size() > 1 ? " on one process" : "") + " (" +
+               formatBytes(limit.bytes) + " available: " + limit.source + ")");
   std::vector<PlannedStage> plan;
   for (const StageCost& st : cost.stages) plan.push_back({st.stage, st.seconds});
   meter.plan(std::move(plan));
-  const auto& optima = study.optima();
-  const auto& curves = study.curves();
-  const SweepGeometry& g = study.geometry();
+  // Shared, a rank that fails inside the sweep would leave the others waiting in a collective: it ends them all.
+  const auto& [curves, optima] = [&]() -> std::pair<const std::vector<ProbeCurves>&, const std::vector<ProbeOptima>&> {
+    try {
+      return {study.curves(), study.optima()};
+    } catch (const std::exception& e) {
+      if (mpi.size() <= 1) throw;
+      std::cerr << "sphx sweep (rank " << mpi.rank() << "): " << e.what() << '\n';
+      mpi.abort(1);
+    }
+  }();
+  const HGrid& grid = study.grid();
   const ProbeSet& probes = study.probes();
+  if (mpi.on())
+    meter.note("shared among " + std::to_string(mpi.size()) + " ranks: " + std::to_string(share.calls()) +
+               " exchanges, rank 0 sent " + formatBytes(static_cast<std::uint64_t>(share.bytesSent())) + " and received " +
+               formatBytes(static_cast<std::uint64_t>(share.bytesReceived())));
+  if (!writer) return;
 
-  std::ostream& os = out.stream();
+  std::ostream& os = out->stream();
   os << "id,shell,h,n_ngb,E_r,E_mod,E_dir,cos_theta,flags\n";
   for (std::size_t q = 0; q < curves.size(); ++q) {
     const ErrorCurve& c = curves[q].curve;
     for (std::size_t k = 0; k < c.computed; ++k) {
-      os << probes.ids[q] << ',' << probes.shell[q] << ',' << formatNumber(g.grid.h(k)) << ',' << c.nNgb[k];
+      os << probes.ids[q] << ',' << probes.shell[q] << ',' << formatNumber(grid.h(k)) << ',' << c.nNgb[k];
       for (const double v : {c.eR[k], c.eMod[k], c.eDir[k], c.cosTheta[k]}) os << ',' << formatNumber(v);
       os << ',' << errorFlagNames(c.flags[k]) << '\n';
     }
@@ -103,7 +145,7 @@ void runSweep(const SweepArgs& a) {
           << formatNumber(c.eDir) << '\n';
   }
   meter.finish();
-  out.commit();
+  out->commit();
   if (opt) opt->commit();
   if (cross) cross->commit();
 }

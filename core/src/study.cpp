@@ -1,4 +1,5 @@
 #include "sphx/study.hpp"
+#include "sphx/sweep_shared.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -86,6 +87,9 @@ struct Study::Stages {
   // A user's exact field need not scale with M and K: then they are in the key (else 0).
   Stage<std::tuple<std::uint64_t, double, NeighbourWindow, std::uint64_t, double, double>, std::vector<ProbeCurves>> curves;
   Stage<std::tuple<std::uint64_t, OptimumOptions>, std::vector<ProbeOptima>> optima;
+  // Spread over ranks (Study::setShare): the curves and optima at once, keyed by the grid, γ and the
+  // curves' other keys.
+  Stage<std::tuple<std::uint64_t, double, double, OptimumOptions, std::uint64_t, double, double>, SharedSweep> shared;
   Stage<std::tuple<std::uint64_t, double, ModulusRule, double>, std::vector<DoubleKernelEstimate>> doubleKernel;
 
   // What the accessors hand out at M and K: rescaled copies, not stages (nothing is recomputed).
@@ -342,30 +346,54 @@ SweepContext Study::context() {
 
 Vec3 Study::fieldAt(std::size_t p, double h) { return normalisation().field() * sweepFieldAt(context(), p, h); }
 
+std::vector<Vec3> Study::unitExact() {
+  Stages& s = *m_stages;
+  const ParticleSet& ps = unitParticles();
+  const IdList& ids = probes().ids;
+  std::vector<Vec3> out;
+  if (!s.exact) {
+    for (const ParticleId id : ids) out.push_back(exactPressureField(s.unitModel, Polytrope{m_params.gamma, 1.0}, ps.positions().col(id)));
+    return out;
+  }
+  Positions at(3, static_cast<Eigen::Index>(ids.size()));
+  for (std::size_t p = 0; p < ids.size(); ++p) at.col(static_cast<Eigen::Index>(p)) = ps.positions().col(ids[p]);
+  s.userExact = s.exact(at, Polytrope{m_params.gamma, m_params.K});
+  if (s.userExact.size() != ids.size())
+    throw std::invalid_argument("the exact field gave " + std::to_string(s.userExact.size()) + " vectors for " +
+                                std::to_string(ids.size()) + " probes");
+  // Measured against the unit-normalisation SPH field: E(f a, e) = E(a, e/f) for every error.
+  const double f = normalisation().field();
+  out = s.userExact;
+  for (Vec3& e : out) e /= f;
+  return out;
+}
+
+const SharedSweep& Study::unitShared() {
+  const HGrid& g = grid();
+  Stages& s = *m_stages;
+  const bool user = static_cast<bool>(s.exact);
+  const auto key = std::make_tuple(s.grid.generation, m_params.gamma, m_params.rc, m_params.optimum, s.exactGeneration,
+                                   user ? m_params.mass : 0.0, user ? m_params.K : 0.0);
+  return s.shared.get(key, m_counts.curves, [&] {
+    ++m_counts.optima;
+    return sharedSweep(unitParticles(), s.probes.value->ids, g, m_params.kernel, Polytrope{m_params.gamma, 1.0},
+                       unitExact(), m_params.optimum, *m_share, m_control);
+  });
+}
+
 const std::vector<ProbeCurves>& Study::unitCurves() {
+  if (m_share != nullptr) return unitShared().curves;
   const SweepContext c = context();
   Stages& s = *m_stages;
-  return s.curves.get(s.curvesKey(m_params), m_counts.curves, [&] {
-    if (!s.exact) return computeCurves(c, s.unitModel, m_params.optimum.window, m_control);
-    const IdList& ids = s.probes.value->ids;
-    Positions at(3, static_cast<Eigen::Index>(ids.size()));
-    for (std::size_t p = 0; p < ids.size(); ++p) at.col(static_cast<Eigen::Index>(p)) = c.particles.positions().col(ids[p]);
-    s.userExact = s.exact(at, Polytrope{m_params.gamma, m_params.K});
-    if (s.userExact.size() != ids.size())
-      throw std::invalid_argument("the exact field gave " + std::to_string(s.userExact.size()) + " vectors for " +
-                                  std::to_string(ids.size()) + " probes");
-    // Measured against the unit-normalisation SPH field: E(f a, e) = E(a, e/f) for every error.
-    const double f = normalisation().field();
-    std::vector<Vec3> unit = s.userExact;
-    for (Vec3& e : unit) e /= f;
-    return computeCurves(c, unit, m_params.optimum.window, m_control);
-  });
+  return s.curves.get(s.curvesKey(m_params), m_counts.curves,
+                      [&] { return computeCurves(c, unitExact(), m_params.optimum.window, m_control); });
 }
 
 const std::vector<ProbeCurves>& Study::curves() {
   const std::vector<ProbeCurves>& unit = unitCurves();
   Stages& s = *m_stages;
-  return atNormalisation(unit, s.curves.generation, normalisation(), s.curvesAt, s.copies,
+  return atNormalisation(unit, m_share != nullptr ? s.shared.generation : s.curves.generation, normalisation(),
+                         s.curvesAt, s.copies,
                          [&](std::vector<ProbeCurves>& cv) {
                            if (s.exact)  // the user's own vectors, not e/f·f
                              for (std::size_t p = 0; p < cv.size(); ++p) cv[p].exact = s.userExact[p];
@@ -373,6 +401,7 @@ const std::vector<ProbeCurves>& Study::curves() {
 }
 
 const std::vector<ProbeOptima>& Study::unitOptima() {
+  if (m_share != nullptr) return unitShared().optima;
   const std::vector<ProbeCurves>& cv = unitCurves();
   const SweepContext c = context();
   return m_stages->optima.get(std::make_tuple(m_stages->curves.generation, m_params.optimum), m_counts.optima,
@@ -382,7 +411,8 @@ const std::vector<ProbeOptima>& Study::unitOptima() {
 const std::vector<ProbeOptima>& Study::optima() {
   const std::vector<ProbeOptima>& unit = unitOptima();
   Stages& s = *m_stages;
-  return atNormalisation(unit, s.optima.generation, normalisation(), s.optimaAt, s.copies);
+  return atNormalisation(unit, m_share != nullptr ? s.shared.generation : s.optima.generation, normalisation(),
+                         s.optimaAt, s.copies);
 }
 
 namespace {

@@ -15,6 +15,7 @@
 #include <numbers>
 
 #include "sphx/sweep.hpp"
+#include "sweep_internal.hpp"
 #include "density_binning.hpp"
 #include "vector_math.hpp"
 
@@ -77,8 +78,14 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void binMoments(
 }  // namespace
 
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const WorkControl& control) {
+  return buildDensityTable(particles, grid, KernelKind::M4, control, nullptr);
+}
+
+DensityTable detail::buildDensityTableM4(const ParticleSet& particles, const HGrid& grid, const WorkControl& control,
+                                         const IdList* rows) {
   const std::size_t n = particles.size();
-  CancelPoll poll(control, "densities", n);
+  const std::size_t nRows = rows != nullptr ? rows->size() : n;
+  CancelPoll poll(control, "densities", nRows);
   const std::size_t kCount = grid.size();
   const auto m = static_cast<std::size_t>(grid.perOctave());
   const std::vector<double>& b2 = grid.bounds2();
@@ -104,7 +111,7 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
   const double binMass = equalMasses ? mass[0] : 1.0;
 
   DensityTable t;
-  t.layout = SweepTableLayout{n, kCount};
+  t.layout = SweepTableLayout{nRows, kCount};
   // Every entry is written below, the lanes past the last grid value with 0 (a cancelled table is thrown
   // away), so the tables are not zeroed first.
   t.lnRho.resize(t.layout.size());
@@ -138,8 +145,9 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
     std::vector<double>& rbuf = mine.rbuf;
     std::vector<std::int32_t>& guess = mine.guess;
 #pragma omp for schedule(dynamic, 16)
-    for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t row = 0; row < nRows; ++row) {
       if (poll.stop()) continue;  // an OpenMP loop cannot break: the rest is skipped
+      const std::size_t j = rows != nullptr ? (*rows)[row] : row;
       std::fill(copies.begin(), copies.end(), Moments{});
       const double xj = px[static_cast<Eigen::Index>(j)], yj = py[static_cast<Eigen::Index>(j)],
                    zj = pz[static_cast<Eigen::Index>(j)];
@@ -176,12 +184,12 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
         const double g = 3.0 * in.c - 7.5 * in.s2 * ih2 + 4.5 * in.s3 * ih3 +
                          (6.0 * c2 - 12.0 * t1 * ih + 7.5 * t2 * ih2 - 1.5 * t3 * ih3);
         rho[k] = f * ih3 * std::numbers::inv_pi;  // eq. (4)
-        t.slope[t.layout.index(k, j)] = -g / f;
+        t.slope[t.layout.index(k, row)] = -g / f;
       }
       detail::logOf(rho.data(), lnRho.data(), kCount);
-      for (std::size_t k = 0; k < kCount; ++k) t.lnRho[t.layout.index(k, j)] = lnRho[k];
+      for (std::size_t k = 0; k < kCount; ++k) t.lnRho[t.layout.index(k, row)] = lnRho[k];
       for (std::size_t k = kCount; k < t.layout.blocks() * kSweepBlock; ++k)  // the lanes past the grid hold 0
-        t.lnRho[t.layout.index(k, j)] = t.slope[t.layout.index(k, j)] = 0.0;
+        t.lnRho[t.layout.index(k, row)] = t.slope[t.layout.index(k, row)] = 0.0;
     }
   }
   poll.finish();

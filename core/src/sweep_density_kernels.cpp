@@ -28,6 +28,7 @@
 
 #include "density_binning.hpp"
 #include "sphx/sweep.hpp"
+#include "sweep_internal.hpp"
 #include "vector_math.hpp"
 
 namespace sphx {
@@ -166,9 +167,10 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void slideStep(
 
 template <int P>
 DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, const std::vector<KernelPiece>& pieces,
-                              double norm, const WorkControl& control) {
+                              double norm, const WorkControl& control, const IdList* rows) {
   const std::size_t n = particles.size();
-  CancelPoll poll(control, "densities", n);
+  const std::size_t nRows = rows != nullptr ? rows->size() : n;
+  CancelPoll poll(control, "densities", nRows);
   const std::size_t kCount = grid.size();
   const auto m = grid.perOctave();
   // The families and, per piece, its two edges.
@@ -202,7 +204,7 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
   const double* massd = equalMasses ? nullptr : mass.data();
 
   DensityTable t;
-  t.layout = SweepTableLayout{n, kCount};
+  t.layout = SweepTableLayout{nRows, kCount};
   t.lnRho.resize(t.layout.size());
   t.slope.resize(t.layout.size());
   struct Buffers {
@@ -268,8 +270,9 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
   {
     Buffers& mine = buffers[static_cast<std::size_t>(omp_get_thread_num())];
 #pragma omp for schedule(dynamic, 16)
-    for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t row = 0; row < nRows; ++row) {
       if (poll.stop()) continue;
+      const std::size_t j = rows != nullptr ? (*rows)[row] : row;
       const auto je = static_cast<Eigen::Index>(j);
       detail::distancesTo(px[je], py[je], pz[je], px.data(), py.data(), pz.data(), n, mine.d2buf.data(),
                           mine.rbuf.data());
@@ -344,12 +347,12 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
       for (std::size_t k = 0; k < kCount; ++k) {
         const double ih = 1.0 / grid.h(k);
         mine.rho[k] = mine.F[k] * ih * ih * ih * norm;  // eq. (4)
-        t.slope[t.layout.index(k, j)] = -mine.G[k] / mine.F[k];
+        t.slope[t.layout.index(k, row)] = -mine.G[k] / mine.F[k];
       }
       detail::logOf(mine.rho.data(), mine.lnRho.data(), kCount);
-      for (std::size_t k = 0; k < kCount; ++k) t.lnRho[t.layout.index(k, j)] = mine.lnRho[k];
+      for (std::size_t k = 0; k < kCount; ++k) t.lnRho[t.layout.index(k, row)] = mine.lnRho[k];
       for (std::size_t k = kCount; k < t.layout.blocks() * kSweepBlock; ++k)
-        t.lnRho[t.layout.index(k, j)] = t.slope[t.layout.index(k, j)] = 0.0;
+        t.lnRho[t.layout.index(k, row)] = t.slope[t.layout.index(k, row)] = 0.0;
     }
   }
   poll.finish();
@@ -359,16 +362,16 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
 }  // namespace
 
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, KernelKind kernel,
-                               const WorkControl& control) {
-  if (kernel == KernelKind::M4) return buildDensityTable(particles, grid, control);
+                               const WorkControl& control, const IdList* rows) {
+  if (kernel == KernelKind::M4) return detail::buildDensityTableM4(particles, grid, control, rows);
   const std::vector<KernelPiece> pieces = kernelPieces(kernel, true);
   std::size_t degree = 0;
   for (const KernelPiece& p : pieces) degree = std::max(degree, p.c.size());
   const double norm = kernelConstants(kernel).norm;
-  if (degree <= 6) return buildWithMoments<6>(particles, grid, pieces, norm, control);
-  if (degree <= 9) return buildWithMoments<9>(particles, grid, pieces, norm, control);
+  if (degree <= 6) return buildWithMoments<6>(particles, grid, pieces, norm, control, rows);
+  if (degree <= 9) return buildWithMoments<9>(particles, grid, pieces, norm, control, rows);
   if (degree <= static_cast<std::size_t>(kMaxMoments))
-    return buildWithMoments<kMaxMoments>(particles, grid, pieces, norm, control);
+    return buildWithMoments<kMaxMoments>(particles, grid, pieces, norm, control, rows);
   throw std::logic_error("kernel degree above the density table's moments");
 }
 

@@ -14,6 +14,8 @@
 #include "sweep_internal.hpp"
 #include "vector_math.hpp"
 
+#include <omp.h>
+
 namespace sphx {
 
 namespace {
@@ -155,7 +157,7 @@ void fieldsOnGridBlock(const SweepContext& c, std::size_t p, std::size_t k0, std
     const bool used = l >= lo && l < hi;
     const std::size_t k = used ? k0 + l : k0 + lo;
     const double s = kc.support * grid.h(k);  // ζh_k, as the geometry's counts take it
-    ai[l] = used ? c.pressure.at(k, nb.id) : 0.0;
+    ai[l] = used ? c.pressure.at(k, nb.row) : 0.0;
     ih[l] = 1.0 / grid.h(k);
     support2[l] = used ? s * s : -1.0;  // an unused lane takes no term
     core2[l] = grid.bounds2()[k];
@@ -186,14 +188,22 @@ std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
 
 namespace detail {
 
+void fieldsOnGrid(const SweepContext& c, std::size_t p, std::size_t k0, std::size_t lo, std::size_t hi, Vec3* field) {
+  fieldsOnGridBlock(c, p, k0, lo, hi, field);
+}
+
 void fillCellTerms(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) {
+  if (c.cells != nullptr) {
+    c.cells->fill(c, p, k, count, out);
+    return;
+  }
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
   const SweepTableLayout& layout = c.pressure.layout;
   const double* a = c.pressure.a.data();
   const double* s = c.density.slope.data();
   out.k = k;
   {
-    const std::size_t i0 = layout.index(k, nb.id), i1 = layout.index(k + 1, nb.id);
+    const std::size_t i0 = layout.index(k, nb.row), i1 = layout.index(k + 1, nb.row);
     out.self[0] = a[i0];
     out.self[1] = a[i0] * s[i0];
     out.self[2] = a[i1];
@@ -305,8 +315,48 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const PlummerModel
   return computeCurves(c, exact, window, control);
 }
 
-std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<Vec3>& exact,
-                                       const NeighbourWindow& window, const WorkControl& control) {
+namespace detail {
+
+namespace {
+
+// One process: each probe's sums over its whole neighbourhood, in distance order.
+class WholeSums final : public CurveSums {
+ public:
+  explicit WholeSums(const SweepContext& c) : m_c(c), m_powR(static_cast<std::size_t>(omp_get_max_threads())) {}
+  void fields(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, Vec3* out,
+              CancelPoll& poll) override {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t i = 0; i < probes.size(); ++i)
+      poll.capture([&] { fieldsOnGridBlock(m_c, probes[i], k0, 0, width, out + i * kSweepBlock); });
+  }
+  void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, double* out,
+             CancelPoll& poll) override {
+    const double totalMass = m_c.particles.masses().sum();
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t i = 0; i < probes.size(); ++i)
+      poll.capture([&] {
+        const ProbeNeighbourhood& nb = m_c.geometry.probes[probes[i]];
+        std::vector<double>& powR = m_powR[static_cast<std::size_t>(omp_get_thread_num())];
+        powR.resize(nb.lnR.size());
+        scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * m_c.eos.gamma, 1.0);
+        out[i] = tailBoundAt(m_c, probes[i], k, t, powR.data(), totalMass);
+      });
+  }
+  std::uint32_t count(std::size_t p, std::size_t k) const override { return m_c.geometry.probes[p].inside[k]; }
+  HInterval window(std::size_t p, const NeighbourWindow& w) const override {
+    return windowInterval(m_c.geometry, p, m_c.particles.size(), w);
+  }
+
+ private:
+  const SweepContext& m_c;
+  std::vector<std::vector<double>> m_powR;  // r^(2−3γ) of a probe's neighbours, per thread
+};
+
+}  // namespace
+
+std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vector<Vec3>& exact,
+                                           const NeighbourWindow& window, const WorkControl& control,
+                                           CurveSums& sums) {
   const std::size_t probes = c.geometry.probes.size();
   if (exact.size() != probes)
     throw std::invalid_argument("the exact field needs one vector per probe (" + std::to_string(probes) + "), not " +
@@ -317,98 +367,109 @@ std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<
   const std::size_t blocks = (total + kSweepBlock - 1) / kSweepBlock;
   // One unit per probe and block; a probe whose curve ends counts its remaining blocks at once.
   CancelPoll poll(control, "curves", probes * blocks);
-  const std::size_t n = c.particles.size();
-  const detail::TailShape shape = detail::tailShape(c.geometry.kernel, c.eos.gamma);
-  const double totalMass = c.particles.masses().sum();
+  const TailShape shape = tailShape(c.geometry.kernel, c.eos.gamma);
   std::vector<ProbeCurves> out(probes);
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0);
+  std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0), target(probes, 0.0);
   std::vector<HInterval> win(probes);
-  std::vector<char> done(probes, 0);
-#pragma omp parallel
-  {
-    std::vector<double> powR;
-    std::size_t powFor = probes;  // the probe powR holds
-#pragma omp for schedule(static)
-    for (std::size_t p = 0; p < probes; ++p) {
-      poll.capture([&] {
-        out[p].exact = exact[p];
-        win[p] = window.whole() ? HInterval{0.0, kInf} : windowInterval(c.geometry, p, n, window);
-        ErrorCurve& cv = out[p].curve;
-        for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
-        cv.nNgb.reserve(total);
-        cv.flags.reserve(total);
-        cv.field.reserve(total);
-      });
+  std::vector<char> done(probes, 0), check(probes, 0);
+  for (std::size_t p = 0; p < probes; ++p) {
+    out[p].exact = exact[p];
+    win[p] = window.whole() ? HInterval{0.0, kInf} : sums.window(p, window);
+    ErrorCurve& cv = out[p].curve;
+    for (auto* v : {&cv.eR, &cv.eMod, &cv.eDir, &cv.cosTheta}) v->reserve(total);
+    cv.nNgb.reserve(total);
+    cv.flags.reserve(total);
+    cv.field.reserve(total);
+  }
+  // Block by block, every probe still running: a block's slab of P/ρ² stays in cache while all probes read
+  // it. First the fields, then each probe's errors and whether its tail bound is due, then the bounds due.
+  // A probe stops once past the main grid where the tail bound holds.
+  std::vector<std::size_t> active, checking;
+  std::vector<Vec3> fields;
+  std::vector<double> bound;
+  for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
+    const std::size_t width = std::min(kSweepBlock, total - k0);
+    active.clear();
+    for (std::size_t p = 0; p < probes; ++p)
+      if (done[p] == 0) active.push_back(p);
+    if (active.empty()) break;
+    fields.resize(active.size() * kSweepBlock);
+    sums.fields(active, k0, width, fields.data(), poll);
+    poll.check();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < active.size(); ++i) {
+      const std::size_t p = active[i];
+      const Vec3* field = &fields[i * kSweepBlock];
+      check[p] = 0;
+      ErrorCurve& cv = out[p].curve;
+      const double ne = out[p].exact.norm();
+      for (std::size_t l = 0; l < width; ++l) {
+        const std::size_t k = k0 + l;
+        const ErrorTerms t = decomposeError(out[p].exact, field[l]);
+        cv.eR.push_back(t.eR);
+        cv.eMod.push_back(t.eMod);
+        cv.eDir.push_back(t.eDir);
+        cv.cosTheta.push_back(t.cosTheta);
+        cv.nNgb.push_back(sums.count(p, k));
+        cv.flags.push_back(t.flags);
+        cv.field.push_back(field[l]);
+        cv.computed = k + 1;
+        const double h = c.geometry.grid.h(k);
+        if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
+        if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
+      }
+      const double h = c.geometry.grid.h(cv.computed - 1);
+      if (cv.computed < c.geometry.grid.mainSize()) continue;
+      if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
+        done[p] = 1;
+        continue;
+      }
+      // The last grid value is always checked; before it, a check waits for nextCheck.
+      const bool last = cv.computed == total;
+      if (!shape.usable || (h < nextCheck[p] && !last)) continue;
+      // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
+      // window that ends later (and that some h reaches), above the window's lowest value too.
+      double goal = (1.0 - bestR[p]) * ne;
+      if (h < win[p].to && win[p].from < kInf) goal = std::min(goal, (1.0 - bestWindow[p]) * ne);
+      // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
+      if (!(goal > 0.0) || cv.field.back().norm() > goal) continue;
+      target[p] = goal;
+      check[p] = 1;
     }
-    // Block by block, every probe in turn: a block's slab of P/ρ² stays in cache while all probes read it.
-    // Each probe stays on one thread (round robin), so no block waits for the others: a probe's state is
-    // its own. A probe stops once past the main grid where the tail bound holds.
-    for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
-      const std::size_t count = std::min(kSweepBlock, total - k0);
-#pragma omp for schedule(static, 1) nowait
-      for (std::size_t p = 0; p < probes; ++p) {
-        if (done[p] != 0) continue;
-        poll.run([&] {
-          Vec3 fields[kSweepBlock];
-          fieldsOnGridBlock(c, p, k0, 0, count, fields);
-          ErrorCurve& cv = out[p].curve;
-          const double ne = out[p].exact.norm();
-          for (std::size_t l = 0; l < count; ++l) {
-            const std::size_t k = k0 + l;
-            const ErrorTerms t = decomposeError(out[p].exact, fields[l]);
-            cv.eR.push_back(t.eR);
-            cv.eMod.push_back(t.eMod);
-            cv.eDir.push_back(t.eDir);
-            cv.cosTheta.push_back(t.cosTheta);
-            cv.nNgb.push_back(c.geometry.probes[p].inside[k]);
-            cv.flags.push_back(t.flags);
-            cv.field.push_back(fields[l]);
-            cv.computed = k + 1;
-            const double h = c.geometry.grid.h(k);
-            if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
-            if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
-          }
-          const std::size_t k = cv.computed - 1;
-          const double h = c.geometry.grid.h(k);
-          if (cv.computed < c.geometry.grid.mainSize()) return;
-          const std::size_t left = blocks - 1 - k0 / kSweepBlock;
-          if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
-            done[p] = 1;
-            poll.advance(left);
-            return;
-          }
-          // The last grid value is always checked; before it, a check waits for nextCheck.
-          const bool last = cv.computed == total;
-          if (!shape.usable || (h < nextCheck[p] && !last)) return;
-          // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
-          // window that ends later (and that some h reaches), above the window's lowest value too.
-          double target = (1.0 - bestR[p]) * ne;
-          if (h < win[p].to && win[p].from < kInf) target = std::min(target, (1.0 - bestWindow[p]) * ne);
-          // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
-          if (!(target > 0.0) || cv.field.back().norm() > target) return;
-          if (powFor != p) {
-            const ProbeNeighbourhood& nb = c.geometry.probes[p];
-            powR.resize(nb.lnR.size());
-            detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * c.eos.gamma, 1.0);
-            powFor = p;
-          }
-          const double u = detail::tailBoundAt(c, p, k, shape, powR.data(), totalMass);
-          if (u <= target * (1.0 - 1e-12)) {
-            done[p] = 1;
-            poll.advance(left);
-            cv.proven = true;
-            cv.tailBound = u;
-          } else {
-            // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
-            nextCheck[p] = h * std::pow(u / target, 0.5 / (3.0 * c.eos.gamma - 1.0));
-          }
-        });
+    checking.clear();
+    for (const std::size_t p : active)
+      if (check[p] != 0) checking.push_back(p);
+    if (!checking.empty()) {
+      const std::size_t k = k0 + width - 1;
+      bound.resize(checking.size());
+      sums.tails(checking, k, shape, bound.data(), poll);
+      poll.check();
+      for (std::size_t i = 0; i < checking.size(); ++i) {
+        const std::size_t p = checking[i];
+        const double u = bound[i];
+        if (u <= target[p] * (1.0 - 1e-12)) {
+          done[p] = 1;
+          out[p].curve.proven = true;
+          out[p].curve.tailBound = u;
+        } else {
+          // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
+          nextCheck[p] = c.geometry.grid.h(k) * std::pow(u / target[p], 0.5 / (3.0 * c.eos.gamma - 1.0));
+        }
       }
     }
+    for (const std::size_t p : active) poll.advance(done[p] != 0 ? blocks - k0 / kSweepBlock : 1);
   }
   poll.finish();
   return out;
+}
+
+}  // namespace detail
+
+std::vector<ProbeCurves> computeCurves(const SweepContext& c, const std::vector<Vec3>& exact,
+                                       const NeighbourWindow& window, const WorkControl& control) {
+  detail::WholeSums sums(c);
+  return detail::computeCurvesWith(c, exact, window, control, sums);
 }
 
 DoubleKernelEstimate doubleKernelAt(const SweepContext& c, std::size_t p, const Vec3& exact, double hMod,

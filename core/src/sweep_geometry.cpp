@@ -141,7 +141,7 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
     for (std::size_t p = 0; p < probes.size(); ++p) {
       poll.run([&] {
         ProbeNeighbourhood& nb = g.probes[p];
-        nb.id = probes[p];
+        nb.id = nb.row = probes[p];
         distancesToOthers(x, nb.id, d2);
         std::vector<std::uint64_t> key;
         std::vector<ParticleId> id;

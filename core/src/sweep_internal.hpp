@@ -1,12 +1,17 @@
 #pragma once
 // The sweep's field between grid values, shared by the curves (sweep_field.cpp) and the optimum search
 // (sweep_optima.cpp). Private to the core.
+#include <cstdint>
 #include <limits>
 #include <vector>
 
 #include "sphx/sweep.hpp"
 
 namespace sphx::detail {
+
+// buildDensityTable for M4 (sweep_density.cpp), of every particle or of `rows` only.
+DensityTable buildDensityTableM4(const ParticleSet& particles, const HGrid& grid, const WorkControl& control,
+                                 const IdList* rows);
 
 // A = K ρ^(γ−2) over one grid cell [h_k, h_{k+1}) of a probe, for the probe and its `count` nearest
 // neighbours: the node values and the products value × d ln ρ/d ln h at both ends, one array each
@@ -18,6 +23,16 @@ struct CellTerms {
 };
 
 void fillCellTerms(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out);
+// The same from tables that hold a share of the particles: every rank calls it with the same arguments.
+class CellSource {
+ public:
+  virtual ~CellSource() = default;
+  virtual void fill(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) const = 0;
+};
+
+// The fields of probe p at the grid values k0 + l, l in [lo, hi) of the block from k0 (a multiple of
+// kSweepBlock): field[l], summed over p's neighbourhood in its order.
+void fieldsOnGrid(const SweepContext& c, std::size_t p, std::size_t k0, std::size_t lo, std::size_t hi, Vec3* field);
 
 // eq. (3) at h inside the cell of `cell`: A by cubic Hermite in t = ln h over [ln h_k, ln h_{k+1}], of
 // width Δ = ln 2 / m, from its node values and its slopes (γ − 2)·A·d ln ρ/d ln h.
@@ -67,5 +82,26 @@ TailShape tailShape(KernelKind kernel, double gamma);
 // U(h_k) of probe p; powR[q] = r_q^(2−3γ); totalMass M.
 double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
                    double totalMass);
+
+// How the curves' sums are taken: in one process over each probe's whole neighbourhood (computeCurves);
+// in a share of the particles per chunk, exchanged among the ranks (sweep_shared.cpp). Every call is made
+// by every rank with the same arguments.
+class CurveSums {
+ public:
+  virtual ~CurveSums() = default;
+  // The fields of `probes` at the grid values k0 … k0 + width − 1: out[i·kSweepBlock + l].
+  virtual void fields(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, Vec3* out,
+                      CancelPoll& poll) = 0;
+  // The tail bound U(h_k) of each of `probes`: out[i].
+  virtual void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, double* out,
+                     CancelPoll& poll) = 0;
+  // N_n of probe p at grid value k (of the whole sample), and its interval of a neighbour window.
+  virtual std::uint32_t count(std::size_t p, std::size_t k) const = 0;
+  virtual HInterval window(std::size_t p, const NeighbourWindow& w) const = 0;
+};
+// computeCurves with the sums of `sums`; c gives the grid, the kernel, the probes' count and γ.
+std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vector<Vec3>& exact,
+                                           const NeighbourWindow& window, const WorkControl& control,
+                                           CurveSums& sums);
 
 }  // namespace sphx::detail

@@ -62,13 +62,13 @@ double tailBoundOf(const SweepContext& c, std::size_t p, std::size_t k, const Ta
   const bool soft = gamma < 2.0;
   const Eigen::VectorXd& mass = c.particles.masses();
   const double* slab = c.pressure.a.data() + c.pressure.layout.index(k - k % kSweepBlock, 0) + k % kSweepBlock;
-  const double ai = soft ? c.pressure.at(k, nb.id) : 0.0;
+  const double ai = soft ? c.pressure.at(k, nb.row) : 0.0;
   const std::size_t split =
       static_cast<std::size_t>(std::lower_bound(nb.r.begin(), nb.r.end(), t.vStar * H) - nb.r.begin());
   // m_j (A_i + A_j) for γ < 2, m_j for γ ≥ 2 (the A bound is then the same for every particle)
   const auto weight = [&](std::size_t q) {
     const std::size_t j = nb.j[q];
-    const double m = mass[static_cast<Eigen::Index>(j)];
+    const double m = mass[static_cast<Eigen::Index>(j + c.geometry.base)];
     return soft ? m * (ai + slab[j * kSweepBlock]) : m;
   };
   double nearSum = 0.0, farSum = 0.0;

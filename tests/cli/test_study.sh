@@ -4,13 +4,7 @@
 # run with a clear message and no results.csv.
 #   tests/cli/test_study.sh SPHX [MPIRUN]
 set -euo pipefail
-sphx=$1
-mpirun=${2:-mpirun}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail() { echo "test_study: $*" >&2; exit 1; }
-# OpenMPI refuses root without these (CI runs as root).
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+source "$(dirname "$0")/mpi_script.sh"
 cat >"$tmp/c.json" <<'JSON'
 {"N": [1000, 2000], "seeds": [1, 2, 3], "rc": [0.25, 1], "gamma": ["5/3"], "probes_per_shell": 5, "h_values": 60}
 JSON

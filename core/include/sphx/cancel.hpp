@@ -110,6 +110,15 @@ class CancelPoll {
   void capture(F&& body) {
     m_errors.capture(std::forward<F>(body));
   }
+  // Between the phases of a loop (outside any parallel region): rethrows what an iteration threw, or throws
+  // Cancelled if cancelling was asked for.
+  void check() {
+    m_errors.rethrow();
+    if (m_stop.load() || m_control.cancelRequested()) {
+      m_stop.store(true);
+      throw Cancelled();
+    }
+  }
   // Rethrows what an iteration threw, throws Cancelled if the loop was stopped, else tells the sink
   // the stage has ended.
   void finish() const {

@@ -22,6 +22,9 @@
 
 namespace sphx {
 
+class Collective;   // sweep_shared.hpp
+struct SharedSweep;
+
 struct ModulusFromEmod {  // h_mod is the E_mod-optimal h of each probe (the paper's Sect. 3.1)
   bool operator==(const ModulusFromEmod&) const = default;
 };
@@ -150,6 +153,11 @@ class Study {
   // Asked before the geometry stage allocates: when the sweep's estimated peak (cost()) exceeds the
   // limit, the stage throws MemoryRefused and nothing large is allocated. None by default.
   void setMemoryLimit(std::function<MemoryLimit()> limit) { m_memoryLimit = std::move(limit); }
+  // Spread the curves and optima over the ranks of `comm` (sweep_shared.hpp; not owned, null: one process).
+  // Every rank's study must have the same parameters and sample. curves() and optima() are then the shared
+  // sweep's (the same bits on any number of ranks); geometry(), densities(), pressure() and what reads them
+  // would hold the whole sample and are for one process.
+  void setShare(Collective* comm) { m_share = comm; }
 
  private:
   struct Stages;
@@ -160,12 +168,15 @@ class Study {
   const ParticleSet& unitParticles();
   const std::vector<ProbeCurves>& unitCurves();
   const std::vector<ProbeOptima>& unitOptima();
+  const SharedSweep& unitShared();
+  std::vector<Vec3> unitExact();  // the exact field at the probes, at M = 1 and K = 1
   SweepContext context();
   Rescaling normalisation() const noexcept;
   StudyParams m_params;
   StageCounts m_counts;
   WorkControl m_control;
   std::function<MemoryLimit()> m_memoryLimit;
+  Collective* m_share = nullptr;
   std::unique_ptr<Stages> m_stages;
 };
 

@@ -54,10 +54,11 @@ class HGrid {
 };
 
 // A probe's neighbours, nearest first: every other particle (the lists depend on no kernel and no grid;
-// only `inside` does).
+// only `inside` does). In a share of the particles (sweep_shared.hpp) only the share's own, nearest first.
 struct ProbeNeighbourhood {
   ParticleId id = 0;
-  std::vector<ParticleId> j;         // the other particles, by increasing distance
+  ParticleId row = 0;                // the probe's own row in the density and pressure tables (= id in one process)
+  std::vector<ParticleId> j;         // the other particles (their table rows), by increasing distance
   std::vector<double> d2;            // |x_i − x_j|²
   std::vector<double> r;             // |x_i − x_j|
   // m_j (x_i − x_j)/r by component (0 for coincident particles), the vector weight of each term of eq. (3)
@@ -70,6 +71,7 @@ struct SweepGeometry {
   HGrid grid;
   KernelKind kernel = KernelKind::M4;  // the support ζ that `inside` counts within, and every later stage's kernel
   std::vector<ProbeNeighbourhood> probes;
+  ParticleId base = 0;  // the particle id of table row 0: the neighbour in row j is particle base + j
 };
 
 // The grid runs log-spaced from just below the first neighbour of any probe (no neighbour: E_r = 1) to the
@@ -118,9 +120,10 @@ struct DensityTable {
 };
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, const WorkControl& control = {});
 // The same for any kernel (kernel.hpp): the moments Σ m r^p its pieces need, binned on every piece edge
-// β h_k (sweep_density_kernels.cpp); M4 is the function above.
+// β h_k (sweep_density_kernels.cpp); M4 is the function above. With `rows`, only the rows of those
+// particles (row i: particle rows[i]), each summed over every particle as in the whole table.
 DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, KernelKind kernel,
-                               const WorkControl& control = {});
+                               const WorkControl& control = {}, const IdList* rows = nullptr);
 
 // A = P/ρ² = K ρ_j(h_k)^(γ−2) at every (k, j), laid out like DensityTable.
 struct PressureTable {
@@ -205,6 +208,10 @@ struct ProbeCurves {
   ErrorCurve curve;
 };
 
+namespace detail {
+class CellSource;
+}
+
 // One evaluation context: everything the field of a probe at any h needs.
 struct SweepContext {
   const ParticleSet& particles;
@@ -212,6 +219,9 @@ struct SweepContext {
   const DensityTable& density;
   const PressureTable& pressure;
   Polytrope eos;
+  // Where the terms of a cell between grid values come from when the tables hold only a share of the
+  // particles (sweep_shared.cpp); null: from `density` and `pressure`.
+  const detail::CellSource* cells = nullptr;
 };
 
 // eq. (3) at probe p and grid value k, with ρ exact on the grid.
