@@ -2,6 +2,9 @@
 // h that minimises E_r and E_mod for each. Under mpirun -np K the sample is shared among the ranks
 // (sphx/sweep_shared.hpp): each computes its particles' density rows and field terms, rank 0 writes, and
 // the output is the same bytes for every K.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 
@@ -13,6 +16,7 @@
 #include "options.hpp"
 #include "progress.hpp"
 #include "sphx/study.hpp"
+#include "sphx/sweep_shared.hpp"
 
 namespace sphx::cli {
 
@@ -97,6 +101,29 @@ void runSweep(const SweepArgs& a) {
   if (cost.seconds() > kLongWorkSeconds)
     meter.note("estimate " + describeCost(cost) + (mpi.size() > 1 ? " on one process" : "") + " (" +
                formatBytes(limit.bytes) + " available: " + limit.source + ")");
+  if (mpi.on()) {
+    // A share holds its rows of the tables and its neighbour entries, about (N/K + probes)/N of the
+    // arrays, with the positions and a transient of its own; the ranks on one node share its memory.
+    // (One process's study checks its estimate itself, before its first large stage.)
+    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+    const double onNode = local != nullptr ? std::max(1.0, std::atof(local)) : 1.0;
+    const double part = std::min(1.0, (static_cast<double>(n) / mpi.size() + static_cast<double>(cost.probes)) /
+                                          static_cast<double>(n));
+    const double arrays = static_cast<double>(cost.peakBytes - cost.particleBytes - cost.transientBytes);
+    const auto need = static_cast<std::uint64_t>(
+        onNode * (arrays * part + static_cast<double>(cost.particleBytes + cost.transientBytes)));
+    std::exception_ptr refused;
+    try {
+      requireMemory("this node's share of the sweep (" + std::to_string(static_cast<int>(onNode)) + " ranks)", need,
+                    limit);
+    } catch (...) {
+      refused = std::current_exception();
+    }
+    if (mpi.anyFailed(refused != nullptr)) {
+      if (refused) std::rethrow_exception(refused);
+      throw UsageError("another rank's node has too little memory for its share of this sweep (its message says how much)");
+    }
+  }
   std::vector<PlannedStage> plan;
   for (const StageCost& st : cost.stages) plan.push_back({st.stage, st.seconds});
   meter.plan(std::move(plan));
@@ -112,10 +139,17 @@ void runSweep(const SweepArgs& a) {
   }();
   const HGrid& grid = study.grid();
   const ProbeSet& probes = study.probes();
-  if (mpi.on())
-    meter.note("shared among " + std::to_string(mpi.size()) + " ranks: " + std::to_string(share.calls()) +
-               " exchanges, rank 0 sent " + formatBytes(static_cast<std::uint64_t>(share.bytesSent())) + " and received " +
+  if (mpi.on()) {
+    const SharedSweep& r = study.sharedRun();
+    char times[160];
+    std::snprintf(times, sizeof times, "densities %.2f s, neighbourhoods %.2f s, curves %.2f s, optima %.2f s",
+                  r.densitySeconds, r.neighbourSeconds, r.curveSeconds, r.optimaSeconds);
+    meter.note("shared among " + std::to_string(mpi.size()) + " ranks; rank 0 holds " + std::to_string(r.rows) +
+               " table rows and " + std::to_string(r.entries) + " neighbour entries, " + times + "; " +
+               std::to_string(share.calls()) + " exchanges, sent " +
+               formatBytes(static_cast<std::uint64_t>(share.bytesSent())) + ", received " +
                formatBytes(static_cast<std::uint64_t>(share.bytesReceived())));
+  }
   if (!writer) return;
 
   std::ostream& os = out->stream();

@@ -193,10 +193,6 @@ void fieldsOnGrid(const SweepContext& c, std::size_t p, std::size_t k0, std::siz
 }
 
 void fillCellTerms(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) {
-  if (c.cells != nullptr) {
-    c.cells->fill(c, p, k, count, out);
-    return;
-  }
   const ProbeNeighbourhood& nb = c.geometry.probes[p];
   const SweepTableLayout& layout = c.pressure.layout;
   const double* a = c.pressure.a.data();
@@ -301,6 +297,7 @@ using detail::fillCellTerms;
 Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   const std::size_t k = c.geometry.grid.cellOf(h);
   if (k == HGrid::npos) return Vec3::Constant(kNan);
+  if (c.cells != nullptr) return c.cells->fieldAt(h);
   CellTerms cell;
   fillCellTerms(c, p, k, sweepNeighbours(c.geometry, p, h), cell);
   return fieldInCell(c, p, cell, h);

@@ -3,6 +3,7 @@
 #include <limits>
 #include <bit>
 #include <cstdint>
+#include <functional>
 #include <utility>
 #include <cmath>
 #include <numeric>
@@ -10,6 +11,7 @@
 #include <string>
 
 #include "radix_sort.hpp"
+#include "sweep_internal.hpp"
 #include "sphx/smoothing.hpp"
 #include "sphx/sweep.hpp"
 #include "vector_math.hpp"
@@ -53,13 +55,7 @@ void checkSweepInput(std::size_t n, const IdList& probes, std::size_t hValues) {
 
 // |x_i − x_j|² for every j ≠ i, in particle order.
 void distancesToOthers(const PositionsView& x, ParticleId i, std::vector<double>& d2) {
-  const Vec3 xi = x.col(i);
-  d2.clear();
-  for (Eigen::Index j = 0; j < x.cols(); ++j) {
-    if (static_cast<ParticleId>(j) == i) continue;
-    const double dx = xi.x() - x(0, j), dy = xi.y() - x(1, j), dz = xi.z() - x(2, j);
-    d2.push_back(dx * dx + dy * dy + dz * dz);
-  }
+  detail::distancesInRange(x, i, 0, static_cast<ParticleId>(x.cols()), d2);
 }
 
 // inside[k] = the neighbours with d² < (ζh_k)², the test sweepNeighbours and the field's lanes make.
@@ -126,7 +122,6 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
   const std::size_t n = particles.size();
   checkSweepInput(n, probes, grid.mainSize());
   CancelPoll poll(control, "neighbourhoods", probes.size());
-  const PositionsView x = particles.positions();
   const double zeta = kernelConstants(kernel).support;
 
   // Every probe's distances to every other particle, sorted.
@@ -140,41 +135,8 @@ SweepGeometry buildSweepGeometry(const ParticleSet& particles, const IdList& pro
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t p = 0; p < probes.size(); ++p) {
       poll.run([&] {
-        ProbeNeighbourhood& nb = g.probes[p];
-        nb.id = nb.row = probes[p];
-        distancesToOthers(x, nb.id, d2);
-        std::vector<std::uint64_t> key;
-        std::vector<ParticleId> id;
-        key.reserve(n - 1);
-        id.reserve(n - 1);
-        for (std::size_t q = 0; q < d2.size(); ++q) {
-          // the order a kd-tree uses, so N_n agrees bit for bit
-          key.push_back(std::bit_cast<std::uint64_t>(d2[q]));
-          id.push_back(static_cast<ParticleId>(q < nb.id ? q : q + 1));
-        }
-        detail::sortByKey(key, id);  // by d², then by id
-        const std::size_t keep = key.size();
-        nb.j = std::move(id);
-        nb.d2.resize(keep);
-        nb.r.resize(keep);
-        for (std::size_t q = 0; q < keep; ++q) {
-          nb.d2[q] = std::bit_cast<double>(key[q]);
-          nb.r[q] = std::sqrt(nb.d2[q]);
-        }
-        nb.mux.resize(keep);
-        nb.muy.resize(keep);
-        nb.muz.resize(keep);
-        nb.lnR.resize(keep);
-        detail::logOf(nb.r.data(), nb.lnR.data(), keep);
-        const Vec3 xi = x.col(nb.id);
-        for (std::size_t q = 0; q < keep; ++q) {
-          const Vec3 mu = nb.r[q] > 0.0 ? Vec3((particles.masses()[nb.j[q]] / nb.r[q]) * (xi - x.col(nb.j[q])))
-                                        : Vec3::Zero();
-          nb.mux[q] = mu.x();
-          nb.muy[q] = mu.y();
-          nb.muz[q] = mu.z();
-        }
-        countInside(nb, grid, zeta);
+        detail::sortedNeighbourhood(particles, probes[p], 0, static_cast<ParticleId>(n), grid, zeta, true, d2,
+                                    g.probes[p]);
       });
     }
   }
@@ -199,7 +161,65 @@ SweepGeometry recountSweepGeometry(SweepGeometry geometry, const HGrid& grid, Ke
 
 HInterval windowInterval(const SweepGeometry& g, std::size_t p, std::size_t n, const NeighbourWindow& w) {
   const ProbeNeighbourhood& nb = g.probes[p];
-  const double zeta = kernelConstants(g.kernel).support;
+  return detail::windowIntervalOf(nb.r.size(), n, kernelConstants(g.kernel).support, w,
+                                  [&](std::size_t q) { return nb.r[q]; });
+}
+
+namespace detail {
+
+void distancesInRange(const PositionsView& x, ParticleId i, ParticleId from, ParticleId to, std::vector<double>& d2) {
+  const Vec3 xi = x.col(i);
+  d2.clear();
+  for (ParticleId j = from; j < to; ++j) {
+    if (j == i) continue;
+    const auto c = static_cast<Eigen::Index>(j);
+    const double dx = xi.x() - x(0, c), dy = xi.y() - x(1, c), dz = xi.z() - x(2, c);
+    d2.push_back(dx * dx + dy * dy + dz * dz);
+  }
+}
+
+void sortedNeighbourhood(const ParticleSet& particles, ParticleId i, ParticleId from, ParticleId to, const HGrid& grid,
+                         double zeta, bool full, std::vector<double>& d2, ProbeNeighbourhood& nb) {
+  const PositionsView x = particles.positions();
+  nb.id = nb.row = i;
+  distancesInRange(x, i, from, to, d2);
+  std::vector<std::uint64_t> key;
+  std::vector<ParticleId> id;
+  key.reserve(d2.size());
+  id.reserve(d2.size());
+  for (std::size_t q = 0; q < d2.size(); ++q) {
+    // the order a kd-tree uses, so N_n agrees bit for bit
+    key.push_back(std::bit_cast<std::uint64_t>(d2[q]));
+    const auto j = static_cast<ParticleId>(from + q);
+    id.push_back(j < i ? j : j + (i >= from && i < to ? 1 : 0));
+  }
+  sortByKey(key, id);  // by d², then by id
+  const std::size_t keep = key.size();
+  nb.j = std::move(id);
+  nb.d2.resize(keep);
+  nb.r.resize(keep);
+  for (std::size_t q = 0; q < keep; ++q) {
+    nb.d2[q] = std::bit_cast<double>(key[q]);
+    nb.r[q] = std::sqrt(nb.d2[q]);
+  }
+  countInside(nb, grid, zeta);
+  if (!full) return;
+  nb.mux.resize(keep);
+  nb.muy.resize(keep);
+  nb.muz.resize(keep);
+  nb.lnR.resize(keep);
+  logOf(nb.r.data(), nb.lnR.data(), keep);
+  const Vec3 xi = x.col(i);
+  for (std::size_t q = 0; q < keep; ++q) {
+    const Vec3 mu = nb.r[q] > 0.0 ? Vec3((particles.masses()[nb.j[q]] / nb.r[q]) * (xi - x.col(nb.j[q]))) : Vec3::Zero();
+    nb.mux[q] = mu.x();
+    nb.muy[q] = mu.y();
+    nb.muz[q] = mu.z();
+  }
+}
+
+HInterval windowIntervalOf(std::size_t others, std::size_t n, double zeta, const NeighbourWindow& w,
+                           const std::function<double(std::size_t)>& rAt) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   HInterval out{0.0, kInf};
   const double count = static_cast<double>(n);
@@ -208,9 +228,11 @@ HInterval windowInterval(const SweepGeometry& g, std::size_t p, std::size_t n, c
   const auto nHi = static_cast<std::size_t>(std::floor(w.hi * count / 100.0 + 1e-9));
   // A margin of 1e-12 relative keeps the test d² < (ζh)² on the window's side of each end despite the
   // rounding of r = √d².
-  if (nLo > 0) out.from = nLo <= nb.r.size() ? nb.r[nLo - 1] / zeta * (1.0 + 1e-12) : kInf;
-  if (nHi < nb.r.size()) out.to = nb.r[nHi] / zeta * (1.0 - 1e-12);
+  if (nLo > 0) out.from = nLo <= others ? rAt(nLo - 1) / zeta * (1.0 + 1e-12) : kInf;
+  if (nHi < others) out.to = rAt(nHi) / zeta * (1.0 - 1e-12);
   return out;
 }
+
+}  // namespace detail
 
 }  // namespace sphx

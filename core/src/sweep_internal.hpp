@@ -2,12 +2,25 @@
 // The sweep's field between grid values, shared by the curves (sweep_field.cpp) and the optimum search
 // (sweep_optima.cpp). Private to the core.
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
 #include "sphx/sweep.hpp"
 
 namespace sphx::detail {
+
+// |x_i − x_j|² for the particles j in [from, to), j ≠ i, in particle order.
+void distancesInRange(const PositionsView& x, ParticleId i, ParticleId from, ParticleId to, std::vector<double>& d2);
+// The neighbourhood of particle i among the particles [from, to) (i excluded), nearest first with ties by
+// id, its counts `inside` on the grid for the support ζ; with `full` also the vector weights and ln r (else
+// only d², r and the ids). `d2` is scratch.
+void sortedNeighbourhood(const ParticleSet& particles, ParticleId i, ParticleId from, ParticleId to, const HGrid& grid,
+                         double zeta, bool full, std::vector<double>& d2, ProbeNeighbourhood& nb);
+
+// windowInterval of a probe with `others` neighbours, rAt(q) the distance of its q-th nearest (0-based).
+HInterval windowIntervalOf(std::size_t others, std::size_t n, double zeta, const NeighbourWindow& w,
+                           const std::function<double(std::size_t)>& rAt);
 
 // buildDensityTable for M4 (sweep_density.cpp), of every particle or of `rows` only.
 DensityTable buildDensityTableM4(const ParticleSet& particles, const HGrid& grid, const WorkControl& control,
@@ -23,11 +36,12 @@ struct CellTerms {
 };
 
 void fillCellTerms(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out);
-// The same from tables that hold a share of the particles: every rank calls it with the same arguments.
+// The field between grid values when the tables hold a share of the particles (sweep_shared.cpp): every
+// rank calls it with the same h, for the one probe the context's geometry holds.
 class CellSource {
  public:
   virtual ~CellSource() = default;
-  virtual void fill(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) const = 0;
+  virtual Vec3 fieldAt(double h) = 0;
 };
 
 // The fields of probe p at the grid values k0 + l, l in [lo, hi) of the block from k0 (a multiple of
@@ -48,6 +62,7 @@ class ProbeFieldAt {
   Vec3 operator()(double h) {
     const std::size_t k = m_c.geometry.grid.cellOf(h);
     if (k == HGrid::npos) return Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    if (m_c.cells != nullptr) return m_c.cells->fieldAt(h);
     CellTerms* cell = m_cells[0].k == k ? &m_cells[0] : m_cells[1].k == k ? &m_cells[1] : nullptr;
     if (cell == nullptr) {
       cell = &m_cells[m_next];

@@ -4,6 +4,9 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <chrono>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -78,10 +81,14 @@ Share planShare(const ParticleSet& particles, const IdList& probes, int rank, in
   return s;
 }
 
-// Each probe's whole neighbourhood, once: its N_n and window interval, and its own chunks' neighbours.
+// Per owned chunk, each probe's neighbours among that chunk's particles, nearest first (the same lists on
+// any number of ranks); the whole sample's N_n from every rank's counts, and each probe's window interval
+// from the order statistics of its distances to every particle.
 void buildChunkGeometry(Share& s, const ParticleSet& particles, const IdList& probes, const HGrid& grid,
-                        KernelKind kernel, const NeighbourWindow& window, const WorkControl& control) {
+                        KernelKind kernel, const NeighbourWindow& window, Collective& comm, const WorkControl& control) {
   const std::size_t owned = s.c1 - s.c0;
+  const double zeta = kernelConstants(kernel).support;
+  const std::size_t n = particles.size();
   s.chunkGeometry.assign(owned, SweepGeometry{});
   for (SweepGeometry& g : s.chunkGeometry) {
     g.grid = grid;
@@ -89,36 +96,46 @@ void buildChunkGeometry(Share& s, const ParticleSet& particles, const IdList& pr
     g.base = s.lo;
     g.probes.resize(probes.size());
   }
-  s.counts.resize(probes.size());
-  s.windows.resize(probes.size());
-  CancelPoll poll(control, "neighbourhoods", probes.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::size_t p = 0; p < probes.size(); ++p) {
-    poll.run([&] {
-      const SweepGeometry whole = buildSweepGeometry(particles, IdList{probes[p]}, grid, kernel);
-      const ProbeNeighbourhood& nb = whole.probes[0];
-      s.counts[p] = nb.inside;
-      s.windows[p] = windowInterval(whole, 0, particles.size(), window);
-      for (SweepGeometry& g : s.chunkGeometry) {
-        g.probes[p].id = probes[p];
-        g.probes[p].row = s.probeRow[p];
-      }
-      for (std::size_t q = 0; q < nb.j.size(); ++q) {
-        const ParticleId j = nb.j[q];
-        if (!s.mine(j)) continue;
-        ProbeNeighbourhood& out = s.chunkGeometry[s.layout.chunkOf(j) - s.c0].probes[p];
-        out.j.push_back(j - s.lo);
-        out.d2.push_back(nb.d2[q]);
-        out.r.push_back(nb.r[q]);
-        out.mux.push_back(nb.mux[q]);
-        out.muy.push_back(nb.muy[q]);
-        out.muz.push_back(nb.muz[q]);
-        out.lnR.push_back(nb.lnR[q]);
-      }
-    });
+  s.windows.assign(probes.size(), HInterval{0.0, std::numeric_limits<double>::infinity()});
+  CancelPoll poll(control, "neighbourhoods", probes.size() * owned);
+#pragma omp parallel
+  {
+    std::vector<double> d2;
+#pragma omp for schedule(dynamic, 1) collapse(2)
+    for (std::size_t p = 0; p < probes.size(); ++p)
+      for (std::size_t c = 0; c < owned; ++c)
+        poll.run([&] {
+          const auto from = static_cast<ParticleId>((s.c0 + c) * s.layout.chunkSize);
+          const auto to = static_cast<ParticleId>(std::min(n, (s.c0 + c + 1) * s.layout.chunkSize));
+          ProbeNeighbourhood& nb = s.chunkGeometry[c].probes[p];
+          detail::sortedNeighbourhood(particles, probes[p], from, to, grid, zeta, true, d2, nb);
+          for (ParticleId& j : nb.j) j -= s.lo;  // table rows
+          nb.row = s.probeRow[p];
+        });
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t p = 0; p < probes.size(); ++p)
+      poll.capture([&] {
+        if (window.whole()) return;
+        detail::distancesInRange(particles.positions(), probes[p], 0, static_cast<ParticleId>(n), d2);
+        s.windows[p] = detail::windowIntervalOf(d2.size(), n, zeta, window, [&](std::size_t q) {
+          std::nth_element(d2.begin(), d2.begin() + static_cast<std::ptrdiff_t>(q), d2.end());
+          return std::sqrt(d2[q]);
+        });
+      });
   }
   poll.finish();
-  for (SweepGeometry& g : s.chunkGeometry) g = recountSweepGeometry(std::move(g), grid, kernel);
+  // N_n per probe and grid value: this rank's counts, then every rank's added (integers, exact as doubles).
+  const std::size_t total = grid.size();
+  std::vector<double> mine(probes.size() * total, 0.0), all;
+  for (const SweepGeometry& g : s.chunkGeometry)
+    for (std::size_t p = 0; p < probes.size(); ++p)
+      for (std::size_t k = 0; k < total; ++k) mine[p * total + k] += g.probes[p].inside[k];
+  comm.allgather(mine, all);
+  s.counts.assign(probes.size(), std::vector<std::uint32_t>(total, 0));
+  for (std::size_t r = 0; r < all.size() / mine.size(); ++r)
+    for (std::size_t p = 0; p < probes.size(); ++p)
+      for (std::size_t k = 0; k < total; ++k)
+        s.counts[p][k] += static_cast<std::uint32_t>(all[(r * probes.size() + p) * total + k]);
 }
 
 // Per-chunk values of `items` items (perChunk doubles each chunk) from every rank, added in chunk order:
@@ -198,50 +215,34 @@ class SharedSums final : public detail::CurveSums {
   std::vector<double> m_mine, m_all;
 };
 
-// A cell's terms in the probe's whole neighbourhood order, each neighbour's from the rank that owns it.
-class SharedCells final : public detail::CellSource {
+// The field of one probe between grid values: each owned chunk's sum in its cell (ProbeFieldAt on the
+// chunk's neighbours), exchanged, and the chunks' sums added in chunk order.
+class SharedField final : public detail::CellSource {
  public:
-  SharedCells(const Share& s, Collective& comm) : m_s(s), m_comm(comm) {}
-  void fill(const SweepContext& c, std::size_t p, std::size_t k, std::size_t count, CellTerms& out) const override {
-    const ProbeNeighbourhood& nb = c.geometry.probes[p];  // the whole neighbourhood, particle ids
-    const SweepTableLayout& layout = c.pressure.layout;
-    const double* a = c.pressure.a.data();
-    const double* s = c.density.slope.data();
-    const auto terms = [&](std::size_t row, double* to) {
-      const std::size_t i0 = layout.index(k, row), i1 = layout.index(k + 1, row);
-      to[0] = a[i0];
-      to[1] = a[i0] * s[i0];
-      to[2] = a[i1];
-      to[3] = a[i1] * s[i1];
-    };
-    out.k = k;
-    terms(nb.row, out.self);
-    std::vector<double> mine, all;
-    std::vector<std::size_t> from(static_cast<std::size_t>(m_s.layout.ranks) + 1, 0);
-    for (std::size_t q = 0; q < count; ++q) {
-      const ParticleId j = nb.j[q];
-      ++from[static_cast<std::size_t>(m_s.layout.owner[m_s.layout.chunkOf(j)]) + 1];
-      if (!m_s.mine(j)) continue;
-      double t[4];
-      terms(j - m_s.lo, t);
-      mine.insert(mine.end(), t, t + 4);
+  SharedField(const Share& s, const std::vector<SweepContext>& chunks, std::size_t p, Collective& comm)
+      : m_s(s), m_comm(comm), m_cells(chunks.size()) {
+    for (std::size_t c = 0; c < chunks.size(); ++c) m_at.emplace_back(chunks[c], p, m_cells[c].terms);
+  }
+  Vec3 fieldAt(double h) override {
+    m_mine.resize(3 * m_at.size());
+    for (std::size_t c = 0; c < m_at.size(); ++c) {
+      const Vec3 f = m_at[c](h);
+      for (int d = 0; d < 3; ++d) m_mine[3 * c + static_cast<std::size_t>(d)] = f[d];
     }
-    m_comm.allgather(mine, all);
-    for (std::size_t r = 1; r < from.size(); ++r) from[r] += from[r - 1];
-    if (all.size() != 4 * from.back()) throw std::logic_error("the ranks' cell terms do not match");
-    for (auto* v : {&out.a0, &out.as0, &out.a1, &out.as1}) v->resize(count);
-    for (std::size_t q = 0; q < count; ++q) {
-      const double* t = &all[4 * from[static_cast<std::size_t>(m_s.layout.owner[m_s.layout.chunkOf(nb.j[q])])]++];
-      out.a0[q] = t[0];
-      out.as0[q] = t[1];
-      out.a1[q] = t[2];
-      out.as1[q] = t[3];
-    }
+    Vec3 sum = Vec3::Zero();
+    gatherChunks(m_comm, m_s, m_mine, 1, 3, m_all, [&](std::size_t, const double* v) { sum += Vec3(v[0], v[1], v[2]); });
+    return sum;
   }
 
  private:
+  struct Cells {
+    CellTerms terms[2];
+  };
   const Share& m_s;
   Collective& m_comm;
+  std::vector<Cells> m_cells;  // each chunk's last two cells (ProbeFieldAt's storage)
+  std::vector<detail::ProbeFieldAt> m_at;
+  std::vector<double> m_mine, m_all;
 };
 
 }  // namespace
@@ -250,12 +251,23 @@ SharedSweep sharedSweep(const ParticleSet& particles, const IdList& probes, cons
                         const Polytrope& eos, const std::vector<Vec3>& exact, const OptimumOptions& options,
                         Collective& comm, const WorkControl& control) {
   if (probes.empty()) throw std::invalid_argument("an h sweep needs at least one probe");
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  SharedSweep out;
   Share s = planShare(particles, probes, comm.rank(), comm.size());
+  auto t = Clock::now();
   const DensityTable density = buildDensityTable(particles, grid, kernel, control, &s.rows);
   const PressureTable pressure = buildPressureTable(density, eos, control);
-  buildChunkGeometry(s, particles, probes, grid, kernel, options.window, control);
-
-  SharedSweep out;
+  std::vector<double> none;
+  comm.allgather({}, none);  // a barrier: a stage's time on every rank includes waiting for its slowest
+  out.densitySeconds = since(t);
+  t = Clock::now();
+  buildChunkGeometry(s, particles, probes, grid, kernel, options.window, comm, control);  // ends in a collective
+  out.neighbourSeconds = since(t);
+  out.rows = s.rows.size();
+  for (const SweepGeometry& g : s.chunkGeometry)
+    for (const ProbeNeighbourhood& nb : g.probes) out.entries += nb.j.size();
+  t = Clock::now();
   {
     std::vector<SweepContext> contexts;
     for (const SweepGeometry& g : s.chunkGeometry) contexts.push_back(SweepContext{particles, g, density, pressure, eos});
@@ -264,16 +276,28 @@ SharedSweep sharedSweep(const ParticleSet& particles, const IdList& probes, cons
     SharedSums sums(s, std::move(contexts), comm, particles.masses().sum());
     out.curves = detail::computeCurvesWith(first, exact, options.window, control, sums);
   }
-  // The optima probe after probe, every rank in step: the searches ask for the same cells in the same order.
-  const SharedCells cells(s, comm);
+  out.curveSeconds = since(t);
+  t = Clock::now();
+  // The optima probe after probe, every rank in step: each search asks for the same fields in the same
+  // order, each summed by the chunks' owners. The search itself reads the probe's distances to every
+  // particle (N_n at any h, the events of sparse cells, the window): sorted here, d² and r only.
+  std::vector<SweepContext> chunks;
+  for (const SweepGeometry& g : s.chunkGeometry) chunks.push_back(SweepContext{particles, g, density, pressure, eos});
   out.optima.resize(probes.size());
+  std::vector<double> d2;
   for (std::size_t p = 0; p < probes.size(); ++p) {
-    SweepGeometry whole = buildSweepGeometry(particles, IdList{probes[p]}, grid, kernel);
-    whole.probes[0].row = s.probeRow[p];
-    const SweepContext c{particles, whole, density, pressure, eos, &cells};
+    SweepGeometry whole;
+    whole.grid = grid;
+    whole.kernel = kernel;
+    whole.probes.resize(1);
+    detail::sortedNeighbourhood(particles, probes[p], 0, static_cast<ParticleId>(particles.size()), grid,
+                                kernelConstants(kernel).support, false, d2, whole.probes[0]);
+    SharedField field(s, chunks, p, comm);
+    const SweepContext c{particles, whole, density, pressure, eos, &field};
     out.optima[p] = std::move(findOptima(c, {out.curves[p]}, options)[0]);
     control.report("optima", static_cast<double>(p + 1) / static_cast<double>(probes.size()));
   }
+  out.optimaSeconds = since(t);
   return out;
 }
 

@@ -35,4 +35,12 @@ set -e
 [ $rc -ne 0 ] && [ $rc -ne 124 ] || fail "an unwritable output exited $rc"
 grep -q "no/such/dir" <<<"$msg" || fail "no message naming the unwritable output: $msg"
 [ ! -e "$tmp/no" ] || fail "an unwritable output left files"
+# Too little memory for this node's shares: exit 2 on every rank before any work, nothing written.
+set +e
+msg=$(timeout 120 "$mpirun" -np 2 "$sphx" "${args[@]}" --out "$tmp/small.csv" --memory-limit 1M 2>&1)
+rc=$?
+set -e
+[ $rc -eq 2 ] || fail "a refused share exited $rc, not 2"
+grep -q "this node's share of the sweep (2 ranks) needs about" <<<"$msg" || fail "no refusal message: $msg"
+[ ! -e "$tmp/small.csv" ] || fail "a refused share wrote its output"
 echo "test_shared_sweep: 1, 2 and 3 ranks agree byte for byte; plain sweep within $worst (E_r), $worstH (h_Er)"

@@ -158,6 +158,8 @@ class Study {
   // sweep's (the same bits on any number of ranks); geometry(), densities(), pressure() and what reads them
   // would hold the whole sample and are for one process.
   void setShare(Collective* comm) { m_share = comm; }
+  // With a share: the shared sweep (at M = 1, K = 1), with this rank's stage times and holdings.
+  const SharedSweep& sharedRun() { return unitShared(); }
 
  private:
   struct Stages;

@@ -219,9 +219,9 @@ struct SweepContext {
   const DensityTable& density;
   const PressureTable& pressure;
   Polytrope eos;
-  // Where the terms of a cell between grid values come from when the tables hold only a share of the
-  // particles (sweep_shared.cpp); null: from `density` and `pressure`.
-  const detail::CellSource* cells = nullptr;
+  // The field between grid values when the tables hold only a share of the particles (sweep_shared.cpp);
+  // null: from `density` and `pressure`.
+  detail::CellSource* cells = nullptr;
 };
 
 // eq. (3) at probe p and grid value k, with ρ exact on the grid.

@@ -42,6 +42,9 @@ struct ShareLayout {
 struct SharedSweep {
   std::vector<ProbeCurves> curves;
   std::vector<ProbeOptima> optima;
+  // This rank's wall-clock seconds per stage, and its table rows and neighbour entries (what it holds).
+  double densitySeconds = 0.0, neighbourSeconds = 0.0, curveSeconds = 0.0, optimaSeconds = 0.0;
+  std::size_t rows = 0, entries = 0;
 };
 
 // The curves (computeCurves) and optima (findOptima) of the sweep on `grid`, every rank holding the density
