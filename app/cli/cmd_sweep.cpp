@@ -2,9 +2,7 @@
 // h that minimises E_r and E_mod for each. Under mpirun -np K the sample is shared among the ranks
 // (sphx/sweep_shared.hpp): each computes its particles' density rows and field terms, rank 0 writes, and
 // the output is the same bytes for every K.
-#include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 
@@ -39,7 +37,7 @@ struct SweepArgs {
 };
 
 void runSweep(const SweepArgs& a) {
-  const MpiSession mpi;  // only under a launcher: then the sweep is shared among the ranks
+  const MpiSession mpi(true);  // only under a launcher: then the sweep is shared among the ranks
   const bool writer = mpi.rank() == 0;
   ProgressMeter meter(mpi.size() > 1 ? "sphx sweep (" + std::to_string(mpi.size()) + " ranks)" : std::string("sphx sweep"),
                       a.run.quiet || !writer);
@@ -105,8 +103,7 @@ void runSweep(const SweepArgs& a) {
     // A share holds its rows of the tables and its neighbour entries, about (N/K + probes)/N of the
     // arrays, with the positions and a transient of its own; the ranks on one node share its memory.
     // (One process's study checks its estimate itself, before its first large stage.)
-    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
-    const double onNode = local != nullptr ? std::max(1.0, std::atof(local)) : 1.0;
+    const double onNode = mpi.nodeSize();
     const double part = std::min(1.0, (static_cast<double>(n) / mpi.size() + static_cast<double>(cost.probes)) /
                                           static_cast<double>(n));
     const double arrays = static_cast<double>(cost.peakBytes - cost.particleBytes - cost.transientBytes);
@@ -131,10 +128,10 @@ void runSweep(const SweepArgs& a) {
   const auto& [curves, optima] = [&]() -> std::pair<const std::vector<ProbeCurves>&, const std::vector<ProbeOptima>&> {
     try {
       return {study.curves(), study.optima()};
-    } catch (const std::exception& e) {
+    } catch (...) {
       if (mpi.size() <= 1) throw;
-      std::cerr << "sphx sweep (rank " << mpi.rank() << "): " << e.what() << '\n';
-      mpi.abort(1);
+      // The message main would give, then every rank ends.
+      mpi.abort(reportError(std::current_exception(), "sphx (rank " + std::to_string(mpi.rank()) + ")"));
     }
   }();
   const HGrid& grid = study.grid();

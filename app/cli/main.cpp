@@ -30,20 +30,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "sphx: error: " << e.what() << " (see sphx --help)\n";
     return 2;
-  } catch (const sphx::cli::UsageError& e) {
-    std::cerr << "sphx: error: " << e.what() << '\n';
-    return 2;
-  } catch (const sphx::MemoryRefused& e) {
-    std::cerr << "sphx: error: " << sphx::cli::refusalAdvice(e) << '\n';
-    return 2;
-  } catch (const std::bad_alloc&) {
-    std::cerr << "sphx: error: out of memory: an allocation failed, so the work needs more memory than this "
-                 "machine (or its cgroup or ulimit) gives; nothing was written; ask for less (fewer --h-values, "
-                 "probes or particles)\n";
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "sphx: error: " << e.what() << '\n';
-    return 1;
+  } catch (...) {
+    return sphx::cli::reportError(std::current_exception());
   }
   return 0;
 }

@@ -17,17 +17,22 @@ bool underMpiLauncher() {
   return false;
 }
 
-MpiSession::MpiSession() {
+MpiSession::MpiSession(bool threads) {
   if (!underMpiLauncher()) return;
   int inited = 0;
   MPI_Initialized(&inited);
-  int provided = MPI_THREAD_SERIALIZED;
-  if (inited == 0) MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
+  const int wanted = threads ? MPI_THREAD_SERIALIZED : MPI_THREAD_SINGLE;
+  int provided = wanted;
+  if (inited == 0) MPI_Init_thread(nullptr, nullptr, wanted, &provided);
   else MPI_Query_thread(&provided);
   m_on = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &m_rank);
   MPI_Comm_size(MPI_COMM_WORLD, &m_size);
-  if (provided < MPI_THREAD_SERIALIZED) {
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, m_rank, MPI_INFO_NULL, &node);
+  MPI_Comm_size(node, &m_nodeSize);
+  MPI_Comm_free(&node);
+  if (provided < wanted) {
     MPI_Finalize();
     m_on = false;
     throw std::runtime_error("this MPI library does not let OpenMP threads make MPI calls one at a time "
@@ -51,20 +56,22 @@ void MpiSession::abort(int code) const {
   std::exit(code);
 }
 
-void MpiCollective::allgather(const std::vector<double>& mine, std::vector<double>& all) {
-  const int size = m_mpi.size();
-  if (mine.size() > static_cast<std::size_t>(INT_MAX)) throw std::length_error("an MPI message above 2^31 values");
-  const int count = static_cast<int>(mine.size());
-  std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size));
-  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-  long total = 0;
-  for (int r = 0; r < size; ++r) {
-    displs[static_cast<std::size_t>(r)] = static_cast<int>(total);
-    total += counts[static_cast<std::size_t>(r)];
+void MpiCollective::allgather(const std::vector<double>& mine, std::vector<double>& all,
+                              const std::vector<std::size_t>& counts) {
+  const auto size = static_cast<std::size_t>(m_mpi.size());
+  if (counts.size() != size || counts[static_cast<std::size_t>(m_mpi.rank())] != mine.size())
+    throw std::logic_error("allgather: this rank's values do not match the counts");
+  std::vector<int> n(size), displs(size);
+  std::size_t total = 0;
+  for (std::size_t r = 0; r < size; ++r) {
+    if (total + counts[r] > static_cast<std::size_t>(INT_MAX)) throw std::length_error("an MPI message above 2^31 values");
+    n[r] = static_cast<int>(counts[r]);
+    displs[r] = static_cast<int>(total);
+    total += counts[r];
   }
-  if (total > INT_MAX) throw std::length_error("an MPI message above 2^31 values");
-  all.resize(static_cast<std::size_t>(total));
-  MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, MPI_COMM_WORLD);
+  all.resize(total);
+  MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), MPI_DOUBLE, all.data(), n.data(), displs.data(), MPI_DOUBLE,
+                 MPI_COMM_WORLD);
   ++m_calls;
   m_sent += static_cast<double>(mine.size() * sizeof(double));
   m_received += static_cast<double>(all.size() * sizeof(double));

@@ -12,8 +12,9 @@ bool underMpiLauncher();
 
 class MpiSession {
  public:
-  MpiSession();  // MPI_Init_thread with MPI_THREAD_SERIALIZED under a launcher (the shared sweep's optima
-                 // call it from whichever OpenMP thread runs the probe); nothing otherwise
+  // MPI_Init under a launcher, nothing otherwise. `threads`: OpenMP threads will make MPI calls, one at a
+  // time (MPI_THREAD_SERIALIZED: the shared sweep's optima exchange from whichever thread runs the probe).
+  explicit MpiSession(bool threads = false);
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
@@ -21,6 +22,7 @@ class MpiSession {
   bool on() const noexcept { return m_on; }
   int rank() const noexcept { return m_rank; }
   int size() const noexcept { return m_size; }
+  int nodeSize() const noexcept { return m_nodeSize; }  // the ranks on this rank's node (shared memory)
   // Every rank's flag, or-ed: one failing rank ends the run everywhere.
   bool anyFailed(bool failed) const;
   // Ends every rank at once (a rank failing inside a collective computation): MPI_Abort.
@@ -28,7 +30,7 @@ class MpiSession {
 
  private:
   bool m_on = false;
-  int m_rank = 0, m_size = 1;
+  int m_rank = 0, m_size = 1, m_nodeSize = 1;
 };
 
 // The shared sweep's collective over MPI_COMM_WORLD.
@@ -37,7 +39,8 @@ class MpiCollective final : public Collective {
   explicit MpiCollective(const MpiSession& mpi) : m_mpi(mpi) {}
   int rank() const override { return m_mpi.rank(); }
   int size() const override { return m_mpi.size(); }
-  void allgather(const std::vector<double>& mine, std::vector<double>& all) override;
+  void allgather(const std::vector<double>& mine, std::vector<double>& all,
+                 const std::vector<std::size_t>& counts) override;
   // What it has exchanged so far: collective calls, and the bytes this rank sent and received.
   long calls() const noexcept { return m_calls; }
   double bytesSent() const noexcept { return m_sent; }

@@ -346,6 +346,16 @@ SweepContext Study::context() {
 
 Vec3 Study::fieldAt(std::size_t p, double h) { return normalisation().field() * sweepFieldAt(context(), p, h); }
 
+void Study::setShare(Collective* comm) {
+  if (comm == m_share) return;
+  m_share = comm;
+  // The rescaled copies are keyed by their stage's generation, and the shared and the one-process stages
+  // count theirs apart: drop the copies, so neither path's can be handed out for the other's.
+  Stages& s = *m_stages;
+  s.curvesAt = {};
+  s.optimaAt = {};
+}
+
 std::vector<Vec3> Study::unitExact() {
   Stages& s = *m_stages;
   const ParticleSet& ps = unitParticles();

@@ -40,7 +40,11 @@ PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, 
   t.layout = rho.layout;
   t.a.resize(t.layout.size());  // every entry is written below
   const std::size_t size = t.layout.size();
+  // Every element through the vector body of exp, none through a scalar remainder (whose last bits could
+  // differ): the size is a multiple of 8 lanes and so is each chunk, and the table is 64-byte aligned. So an
+  // element's value does not depend on where it lies, which a share of the particles relies on.
   constexpr std::size_t kChunk = std::size_t{1} << 16U;  // 512 KB of each table per iteration
+  static_assert(kChunk % kSweepBlock == 0);
   CancelPoll poll(control, "pressure", (size + kChunk - 1) / kChunk);
 #pragma omp parallel for schedule(static)
   for (std::size_t from = 0; from < size; from += kChunk) {

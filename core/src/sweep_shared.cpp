@@ -130,7 +130,7 @@ void buildChunkGeometry(Share& s, const ParticleSet& particles, const IdList& pr
   for (const SweepGeometry& g : s.chunkGeometry)
     for (std::size_t p = 0; p < probes.size(); ++p)
       for (std::size_t k = 0; k < total; ++k) mine[p * total + k] += g.probes[p].inside[k];
-  comm.allgather(mine, all);
+  comm.allgather(mine, all, std::vector<std::size_t>(static_cast<std::size_t>(s.layout.ranks), mine.size()));
   s.counts.assign(probes.size(), std::vector<std::uint32_t>(total, 0));
   for (std::size_t r = 0; r < all.size() / mine.size(); ++r)
     for (std::size_t p = 0; p < probes.size(); ++p)
@@ -143,10 +143,13 @@ void buildChunkGeometry(Share& s, const ParticleSet& particles, const IdList& pr
 template <class Add>
 void gatherChunks(Collective& comm, const Share& s, const std::vector<double>& mine, std::size_t items,
                   std::size_t perChunk, std::vector<double>& all, Add&& add) {
-  comm.allgather(mine, all);
-  std::vector<std::size_t> offset(static_cast<std::size_t>(s.layout.ranks) + 1, 0);
-  for (int r = 0; r < s.layout.ranks; ++r)
-    offset[static_cast<std::size_t>(r) + 1] = offset[static_cast<std::size_t>(r)] + items * s.owned(r) * perChunk;
+  std::vector<std::size_t> counts(static_cast<std::size_t>(s.layout.ranks));
+  std::vector<std::size_t> offset(counts.size() + 1, 0);
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    counts[r] = items * s.owned(static_cast<int>(r)) * perChunk;
+    offset[r + 1] = offset[r] + counts[r];
+  }
+  comm.allgather(mine, all, counts);
   if (all.size() != offset.back()) throw std::logic_error("the ranks' partial sums do not match");
   for (std::size_t i = 0; i < items; ++i)
     for (std::size_t c = 0; c < s.layout.chunks; ++c) {
@@ -249,8 +252,9 @@ class SharedField final : public detail::CellSource {
 
 SharedSweep sharedSweep(const ParticleSet& particles, const IdList& probes, const HGrid& grid, KernelKind kernel,
                         const Polytrope& eos, const std::vector<Vec3>& exact, const OptimumOptions& options,
-                        Collective& comm, const WorkControl& control) {
+                        Collective& comm, const WorkControl& progress) {
   if (probes.empty()) throw std::invalid_argument("an h sweep needs at least one probe");
+  const WorkControl control{{}, progress.progress};  // progress only: no rank may cancel alone
   using Clock = std::chrono::steady_clock;
   const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   SharedSweep out;
@@ -259,7 +263,8 @@ SharedSweep sharedSweep(const ParticleSet& particles, const IdList& probes, cons
   const DensityTable density = buildDensityTable(particles, grid, kernel, control, &s.rows);
   const PressureTable pressure = buildPressureTable(density, eos, control);
   std::vector<double> none;
-  comm.allgather({}, none);  // a barrier: a stage's time on every rank includes waiting for its slowest
+  comm.allgather({}, none, std::vector<std::size_t>(static_cast<std::size_t>(comm.size()), 0));  // a barrier: a
+  // stage's time on every rank includes waiting for its slowest
   out.densitySeconds = since(t);
   t = Clock::now();
   buildChunkGeometry(s, particles, probes, grid, kernel, options.window, comm, control);  // ends in a collective
@@ -292,6 +297,9 @@ SharedSweep sharedSweep(const ParticleSet& particles, const IdList& probes, cons
     whole.probes.resize(1);
     detail::sortedNeighbourhood(particles, probes[p], 0, static_cast<ParticleId>(particles.size()), grid,
                                 kernelConstants(kernel).support, false, d2, whole.probes[0]);
+    // Its ids are particles, not rows of this rank's tables: nothing may read the tables through it (every
+    // field goes through `field`), and a row past the tables makes a mistake fail loudly.
+    whole.probes[0].row = std::numeric_limits<ParticleId>::max();
     SharedField field(s, chunks, p, comm);
     const SweepContext c{particles, whole, density, pressure, eos, &field};
     out.optima[p] = std::move(findOptima(c, {out.curves[p]}, options)[0]);

@@ -27,7 +27,10 @@ class ThreadRanks {
     Rank(ThreadRanks& g, int r) : m_g(g), m_r(r) {}
     int rank() const override { return m_r; }
     int size() const override { return m_g.m_size; }
-    void allgather(const std::vector<double>& mine, std::vector<double>& all) override {
+    void allgather(const std::vector<double>& mine, std::vector<double>& all,
+                   const std::vector<std::size_t>& counts) override {
+      if (counts.size() != static_cast<std::size_t>(m_g.m_size) || counts[static_cast<std::size_t>(m_r)] != mine.size())
+        throw std::logic_error("allgather: the counts do not match");
       m_g.m_slots[static_cast<std::size_t>(m_r)] = mine;
       m_g.m_barrier.arrive_and_wait();
       all.clear();

@@ -157,7 +157,7 @@ class Study {
   // Every rank's study must have the same parameters and sample. curves() and optima() are then the shared
   // sweep's (the same bits on any number of ranks); geometry(), densities(), pressure() and what reads them
   // would hold the whole sample and are for one process.
-  void setShare(Collective* comm) { m_share = comm; }
+  void setShare(Collective* comm);
   // With a share: the shared sweep (at M = 1, K = 1), with this rank's stage times and holdings.
   const SharedSweep& sharedRun() { return unitShared(); }
 

@@ -18,11 +18,14 @@ class Collective {
   virtual ~Collective() = default;
   virtual int rank() const = 0;
   virtual int size() const = 0;
-  // Every rank passes its own values (any count, none included); `all` receives every rank's, in rank order.
-  virtual void allgather(const std::vector<double>& mine, std::vector<double>& all) = 0;
+  // Every rank passes its own values; `all` receives every rank's, in rank order. counts[r] is rank r's
+  // number of values, known to every rank (mine.size() == counts[rank()]).
+  virtual void allgather(const std::vector<double>& mine, std::vector<double>& all,
+                         const std::vector<std::size_t>& counts) = 0;
 };
 
-// The chunks: ⌈N / kShareChunks⌉ consecutive ids each. Rank r owns chunks [firstChunk(r), firstChunk(r + 1)).
+// The chunks: ⌈N / kShareChunks⌉ consecutive ids each, so kShareChunks of them for N ≥ 64² and fewer
+// below (⌈N / ⌈N/64⌉⌉: 50 for N = 100). Rank r owns chunks [firstChunk(r), firstChunk(r + 1)).
 inline constexpr std::size_t kShareChunks = 64;
 struct ShareLayout {
   std::size_t n = 0;
@@ -50,7 +53,10 @@ struct SharedSweep {
 // The curves (computeCurves) and optima (findOptima) of the sweep on `grid`, every rank holding the density
 // and pressure rows of its own particles and the probes, and each probe's own particles nearest first.
 // Every rank calls it with the same arguments and gets the whole result. The optima are found probe after
-// probe, every rank in step, each cell's terms gathered from their owners.
+// probe, every rank in step, each field between grid values summed by the chunks' owners. The bits are the
+// same for any K on ranks of one kind of CPU (the sums' ISA is chosen per machine: FMA fuses on AVX2 and
+// AVX-512). `control` reports progress; its cancel check is not used (one rank stopping alone would leave
+// the others waiting in an exchange).
 SharedSweep sharedSweep(const ParticleSet& particles, const IdList& probes, const HGrid& grid, KernelKind kernel,
                         const Polytrope& eos, const std::vector<Vec3>& exact, const OptimumOptions& options,
                         Collective& comm, const WorkControl& control = {});
