@@ -185,7 +185,8 @@ void runSweep(const SweepArgs& a) {
 void addSweepCommand(CLI::App& app) {
   auto args = std::make_shared<SweepArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "sweep", "errors E_r, E_mod, E_dir and N_n against one h shared by all particles, and the optimal h per probe");
+      "sweep", "errors E_r, E_mod, E_dir and N_n against one h shared by all particles, and the optimal h per probe "
+               "(under mpirun -np K, one sample shared by the ranks: the same bytes for any K)");
   cmd->add_option("--particles", args->particles, "input CSV with a header and columns x,y,z")->required();
   cmd->add_option("--rc", args->rc, "Plummer radius r_c (exact field and shells)")->required()->transform(positiveReal());
   cmd->add_option("--gamma", args->gamma, "polytropic exponent (5/3 is accepted)")->required()->transform(positiveReal());
