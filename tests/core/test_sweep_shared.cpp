@@ -140,6 +140,23 @@ TEST(SweepShared, AnyNumberOfRanksGivesTheSameBits) {
   }
 }
 
+// A sample of 100 (50 chunks of 2, so ranks own uneven shares), a stiff gas (γ ≥ 2: the tail bound's other
+// branch) and a soft one (γ ≤ 1/3: no tail bound, every curve to the grid's end).
+TEST(SweepShared, SmallSamplesAndStiffOrSoftGasesGiveTheSameBitsToo) {
+  for (const double gamma : {2.5, 0.3}) {
+    StudyParams p = params(KernelKind::M5);
+    p.n = 100;
+    p.gamma = gamma;
+    p.probes = ShellProbes{2};
+    p.hValues = 20;
+    p.optimum.window = NeighbourWindow{10.0, 60.0};
+    Study s(p);
+    const Ranks one = shared(s, 1);
+    for (const int ranks : {3, 7})
+      EXPECT_EQ(firstDifference(one.byRank[0], shared(s, ranks).byRank[0]), "") << "gamma " << gamma << ", " << ranks;
+  }
+}
+
 // The same sweep as one process's Study, to rounding: the sums are only grouped differently.
 TEST(SweepShared, AgreesWithOneProcess) {
   for (const KernelKind kernel : {KernelKind::M4, KernelKind::M6}) {
