@@ -17,6 +17,7 @@ add_library(sphx_core
   src/sweep_shared.cpp
   src/sweep_optima.cpp
   src/study.cpp
+  src/rescaling.cpp
   src/cost.cpp
   src/progress.cpp
   src/stability.cpp

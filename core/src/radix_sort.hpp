@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -18,13 +17,6 @@ inline void sortByKey(std::vector<std::uint64_t>& key, std::vector<ParticleId>& 
   constexpr unsigned kBits = 11;
   constexpr std::size_t kBuckets = std::size_t{1} << kBits;
   const std::size_t n = key.size();
-  if (n < 2 * kBuckets) {  // a few thousand: the passes' bucket counts would cost more than a comparison sort
-    std::vector<std::pair<std::uint64_t, ParticleId>> kv(n);
-    for (std::size_t q = 0; q < n; ++q) kv[q] = {key[q], id[q]};
-    std::sort(kv.begin(), kv.end());  // by key, then by id: what the stable passes give ids in increasing order
-    for (std::size_t q = 0; q < n; ++q) std::tie(key[q], id[q]) = kv[q];
-    return;
-  }
   std::vector<std::uint64_t> key2(n);
   std::vector<ParticleId> id2(n);
   std::vector<std::size_t> start(kBuckets);

@@ -45,7 +45,6 @@ using detail::CellTerms;
 // of that chunk, nearest first (a SweepGeometry per chunk, its rows relative to the rank's first particle).
 struct Share {
   ShareLayout layout;
-  int rank = 0;
   std::size_t c0 = 0, c1 = 0;   // owned chunks
   ParticleId lo = 0, hi = 0;    // owned particles
   IdList rows;                  // the particle of each table row: lo … hi − 1, then the probes outside
@@ -61,7 +60,6 @@ struct Share {
 Share planShare(const ParticleSet& particles, const IdList& probes, int rank, int ranks) {
   Share s;
   s.layout = ShareLayout::of(particles.size(), ranks);
-  s.rank = rank;
   s.c0 = s.layout.firstChunk(rank);
   s.c1 = s.layout.firstChunk(rank + 1);
   s.lo = s.layout.firstId(rank);
