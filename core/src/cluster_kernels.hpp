@@ -48,6 +48,48 @@ inline std::size_t compressByLane(V d2, V cut, double* out) {
   return k;
 }
 
+// The k-d tree over the j-clusters (BucketTree), its nodes as arrays: box, children (−1 for a leaf),
+// parent (−1 for the root), a leaf's j-cluster; and each j-cluster's leaf.
+struct KnnTree {
+  const double* lo[3];
+  const double* hi[3];
+  const std::int32_t* left;
+  const std::int32_t* right;
+  const std::int32_t* parent;
+  const std::uint32_t* first;
+  const std::int32_t* leafOf;
+  // The same tree 8 wide (three levels in one): per node its children's boxes (lo x, y, z then hi x, y,
+  // z, 8 each; empty slots lo = +∞, hi = −∞) and the children (≥ 0 a node, < 0 leaf j as −1 − j). Node 0
+  // is the root.
+  const double* wideBox;
+  const std::int32_t* wideChild;
+};
+
+// The lanes of v above p, stored at out in lane order, one lane at a time; returns how many.
+template <class V>
+inline std::size_t compressAboveByLane(V v, V p, double* out) {
+  std::size_t k = 0;
+  for (std::size_t l = 0; l < sizeof(V) / sizeof(double); ++l) {
+    out[k] = v[l];
+    k += p[l] < v[l] ? 1 : 0;
+  }
+  return k;
+}
+
+// What Kernels::nearest gives for particles first … last − 1, each at its offset from first. With
+// slot > 0 also the leaves its search scanned, with the least d² in each (slot entries per particle from
+// leaf and least; leaves says how many, slot + 1 where there were more), and cut: every particle with a
+// d² below it lies in a leaf scanned.
+struct KnnOut {
+  double* inner2;
+  double* outer2;
+  double* cut;
+  std::size_t slot;
+  std::uint32_t* leaf;
+  double* least;
+  std::uint32_t* leaves;
+};
+
 struct Kernels {
   const char* name;
   // The j-clusters in the ranges whose box lies nearer than √r2 to the box [lo, hi], appended to out in
@@ -82,6 +124,11 @@ struct Kernels {
   // js (a particle that finishes on its own, without the cost of three idle lanes).
   void (*kernelSums)(const Arrays& p, double xi, double yi, double zi, double ih, double s2, const std::uint32_t* js,
                      std::size_t nj, double& S, double& D);
+  // For each particle i in [first, last) (curve order): the K smallest d² from it over all particles,
+  // itself included, exactly; out.inner2 gets the (K−1)-th and out.outer2 the K-th (both +∞ where fewer
+  // than K are finite). scratch holds 3 (2K + 3kJ) doubles.
+  void (*nearest)(const Arrays& p, const KnnTree& t, std::size_t first, std::size_t last, std::size_t K,
+                  double* scratch, const KnnOut& out);
 };
 
 // The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one, for the

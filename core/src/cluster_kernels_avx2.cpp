@@ -24,6 +24,7 @@ inline V rsqrt(V u) {
   return vec(y);
 }
 inline std::size_t compress(V d2, V cut, double* out) { return compressByLane(d2, cut, out); }
+inline std::size_t compressAbove(V v, V p, double* out) { return compressAboveByLane(v, p, out); }
 }  // namespace
 
 #include "cluster_kernels_body.inc"

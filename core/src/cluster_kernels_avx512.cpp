@@ -28,7 +28,18 @@ inline std::size_t compress(V d2, V cut, double* out) {
   _mm512_storeu_pd(out, _mm512_maskz_compress_pd(keep, reg(d2)));  // the register form: fast everywhere
   return static_cast<std::size_t>(__builtin_popcount(keep));
 }
+inline std::size_t compressAbove(V v, V p, double* out) {
+  const __mmask8 keep = _mm512_cmp_pd_mask(reg(p), reg(v), _CMP_LT_OQ);
+  _mm512_storeu_pd(out, _mm512_maskz_compress_pd(keep, reg(v)));
+  return static_cast<std::size_t>(__builtin_popcount(keep));
+}
 }  // namespace
+
+
+
+
+
+
 
 #include "cluster_kernels_body.inc"
 

@@ -10,7 +10,6 @@
 #include <stdexcept>
 
 #include "field_engine_internal.hpp"
-#include "radix_sort.hpp"
 
 namespace sphx {
 
@@ -18,17 +17,6 @@ using cluster::kI;
 using cluster::kJ;
 
 namespace {
-
-// 21 bits per axis, interleaved.
-std::uint64_t spread(std::uint64_t v) {
-  v &= 0x1fffffULL;
-  v = (v | (v << 32U)) & 0x1f00000000ffffULL;
-  v = (v | (v << 16U)) & 0x1f0000ff0000ffULL;
-  v = (v | (v << 8U)) & 0x100f00f00f00f00fULL;
-  v = (v | (v << 4U)) & 0x10c30c30c30c30c3ULL;
-  v = (v | (v << 2U)) & 0x1249249249249249ULL;
-  return v;
-}
 
 using Box = BucketTree::Box;
 
@@ -70,22 +58,91 @@ BucketTree::Box BucketTree::merged(const Box& a, const Box& b) {
 }
 
 
+struct BucketTree::Point {
+  double p[3];
+  ParticleId id;
+};
+
+namespace {
+
+using Point = BucketTree::Point;
+
+Box boxOfPoints(const Point* a, std::size_t count) {
+  Box b{{a[0].p[0], a[0].p[1], a[0].p[2]}, {a[0].p[0], a[0].p[1], a[0].p[2]}};
+  for (std::size_t s = 1; s < count; ++s)
+    for (int k = 0; k < 3; ++k) {
+      b.lo[k] = std::min(b.lo[k], a[s].p[k]);
+      b.hi[k] = std::max(b.hi[k], a[s].p[k]);
+    }
+  return b;
+}
+
+int widestAxis(const Box& b) {
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (b.hi[k] - b.lo[k] > b.hi[axis] - b.lo[axis]) axis = k;
+  return axis;
+}
+
+// Points [0, count) split at `at` along the widest axis of box b: those before `at` lie at or below
+// those after it.
+void splitAt(Point* a, std::size_t count, std::size_t at, const Box& b) {
+  const int axis = widestAxis(b);
+  std::nth_element(a, a + at, a + count, [axis](const Point& u, const Point& v) { return u.p[axis] < v.p[axis]; });
+}
+
+// Ranges of more particles than this split in tasks of their own.
+constexpr std::size_t kTaskGrain = std::size_t{1} << 15;
+
+}  // namespace
+
+// The k-d order: the points of j-clusters [lo, hi) (a node with `leaves` = hi − lo j-clusters, stored
+// at `id` in preorder, its left subtree at id + 1 and its right at id + 2·⌊leaves/2⌋) are halved by count
+// along the widest axis of their box, the left half a whole number of j-clusters, down to single
+// j-clusters, which are halved into their two i-clusters the same way. Every box is then as compact as
+// the points allow, in the dense core and the sparse halo alike. The shape of the tree depends on N
+// alone, so its nodes can be filled by parallel tasks.
+void BucketTree::split(Point* pts, std::size_t n, std::uint32_t lo, std::uint32_t hi, std::size_t id) {
+  const std::size_t first = std::size_t{lo} * kJ, count = std::min(n, std::size_t{hi} * kJ) - first;
+  Point* a = pts + first;
+  const Box box = boxOfPoints(a, count);
+  const auto leaves = hi - lo;
+  m_nodes[id] = Node{box, lo, hi, -1, -1};
+  if (leaves == 1) {
+    if (count > kI) splitAt(a, count, kI, box);
+    return;
+  }
+  const std::uint32_t half = leaves / 2;
+  splitAt(a, count, std::size_t{half} * kJ, box);
+  const std::size_t left = id + 1, right = id + 2 * std::size_t{half};
+  m_nodes[id].left = static_cast<std::int32_t>(left);
+  m_nodes[id].right = static_cast<std::int32_t>(right);
+  if (count > kTaskGrain) {
+#pragma omp task default(shared)
+    split(pts, n, lo, lo + half, left);
+    split(pts, n, lo + half, hi, right);
+#pragma omp taskwait
+  } else {
+    split(pts, n, lo, lo + half, left);
+    split(pts, n, lo + half, hi, right);
+  }
+}
+
 BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::VectorXd& m) {
   const auto n = static_cast<std::size_t>(x.cols());
   if (n == 0) throw std::invalid_argument("there are no particles");
   if (!x.allFinite()) throw std::invalid_argument("particle positions must be finite");
-  const Vec3 lo = x.rowwise().minCoeff(), hi = x.rowwise().maxCoeff();
-  const Vec3 scale = ((hi - lo).array().max(1e-300)).inverse() * 2097151.0;
-  std::vector<std::uint64_t> key(n);
+  std::vector<Point> pts(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 q = (x.col(static_cast<Eigen::Index>(i)) - lo).cwiseProduct(scale);
-    key[i] = spread(static_cast<std::uint64_t>(q.x())) | (spread(static_cast<std::uint64_t>(q.y())) << 1U) |
-             (spread(static_cast<std::uint64_t>(q.z())) << 2U);
+    const auto c = static_cast<Eigen::Index>(i);
+    pts[i] = Point{{x(0, c), x(1, c), x(2, c)}, static_cast<ParticleId>(i)};
   }
+  const std::size_t padded = (n + kJ - 1) / kJ * kJ, nj = padded / kJ;
+  m_nodes.resize(2 * nj - 1);
+#pragma omp parallel
+#pragma omp single
+  split(pts.data(), n, 0, static_cast<std::uint32_t>(nj), 0);
   m_order.resize(n);
-  std::iota(m_order.begin(), m_order.end(), ParticleId{0});
-  detail::sortByKey(key, m_order);  // ties (coincident particles) by id
-  const std::size_t padded = (n + kJ - 1) / kJ * kJ;
   // Padding lanes far beyond any sample: d² to them overflows to +inf, which fails every d² < s² test,
   // and every product with a masked term stays finite (unlike NaN, 0·x is 0).
   const double far = 1e300;
@@ -97,62 +154,106 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t t = 0; t < count; ++t) {
     const auto s = static_cast<std::size_t>(t);
-    const auto i = static_cast<Eigen::Index>(m_order[s]);
-    m_x[s] = x(0, i);
-    m_y[s] = x(1, i);
-    m_z[s] = x(2, i);
-    m_m[s] = m[i];
+    const Point& p = pts[s];
+    m_order[s] = p.id;
+    m_x[s] = p.p[0];
+    m_y[s] = p.p[1];
+    m_z[s] = p.p[2];
+    m_m[s] = m[static_cast<Eigen::Index>(p.id)];
   }
   for (std::size_t s = 0; s < n; ++s) m_totalMass += m_m[s];
-  const std::size_t ni = (n + kI - 1) / kI, nj = padded / kJ;
+  const std::size_t ni = (n + kI - 1) / kI;
   m_iBox.resize(ni);
-  std::vector<Box> jBox(nj);
   for (std::size_t c = 0; c < ni; ++c) m_iBox[c] = boxOf(m_x, m_y, m_z, c * kI, std::min(n, (c + 1) * kI));
-  for (std::size_t c = 0; c < nj; ++c) jBox[c] = boxOf(m_x, m_y, m_z, c * kJ, std::min(n, (c + 1) * kJ));
   for (int k = 0; k < 6; ++k) m_jBoxSoA[k].assign(nj + kJ, 0.0);
-  for (std::size_t c = 0; c < nj; ++c)
-    for (int k = 0; k < 3; ++k) {
-      m_jBoxSoA[k][c] = jBox[c].lo[k];
-      m_jBoxSoA[3 + k][c] = jBox[c].hi[k];
-    }
-  m_nodes.reserve(2 * nj);
-  std::vector<std::uint64_t> firstKey(nj), lastKey(nj);
   for (std::size_t c = 0; c < nj; ++c) {
-    firstKey[c] = key[c * kJ];
-    lastKey[c] = key[std::min(n, (c + 1) * kJ) - 1];
+    const Box jb = boxOf(m_x, m_y, m_z, c * kJ, std::min(n, (c + 1) * kJ));
+    for (int k = 0; k < 3; ++k) {
+      m_jBoxSoA[k][c] = jb.lo[k];
+      m_jBoxSoA[3 + k][c] = jb.hi[k];
+    }
   }
-  build(0, static_cast<std::uint32_t>(nj), 63, firstKey, lastKey);
+  NodeArrays& na = m_nodeArrays;
+  const std::size_t nn = m_nodes.size();
+  for (auto& b : na.box) b.resize(nn);
+  na.left.resize(nn);
+  na.right.resize(nn);
+  na.parent.assign(nn, -1);
+  na.first.resize(nn);
+  na.leafOf.resize(nj);
+  for (std::size_t b = 0; b < nn; ++b) {
+    const Node& node = m_nodes[b];
+    for (int k = 0; k < 3; ++k) {
+      na.box[k][b] = node.box.lo[k];
+      na.box[3 + k][b] = node.box.hi[k];
+    }
+    na.left[b] = node.left;
+    na.right[b] = node.right;
+    na.first[b] = node.lo;
+    if (node.left >= 0) {
+      na.parent[static_cast<std::size_t>(node.left)] = static_cast<std::int32_t>(b);
+      na.parent[static_cast<std::size_t>(node.right)] = static_cast<std::int32_t>(b);
+    } else {
+      na.leafOf[node.lo] = static_cast<std::int32_t>(b);
+    }
+  }
+  if (nn > 1) {
+    widen(0);
+  } else {  // one j-cluster: a root with one leaf
+    na.wideBox.assign(48, 0.0);
+    for (int s = 0; s < 8; ++s)
+      for (int k = 0; k < 3; ++k) {
+        na.wideBox[8 * k + s] = s == 0 ? m_nodes[0].box.lo[k] : std::numeric_limits<double>::infinity();
+        na.wideBox[24 + 8 * k + s] = s == 0 ? m_nodes[0].box.hi[k] : -std::numeric_limits<double>::infinity();
+      }
+    na.wideChild.assign(8, -1);
+  }
 }
 
-// A tree over consecutive j-clusters that splits where the Morton keys do (at the highest bit on which
-// the range's keys differ: an octree cell halved along one axis), so its boxes are compact and hardly
-// overlap even where the density changes by orders of magnitude; halving by count where a split would
-// leave one side empty.
-std::int32_t BucketTree::build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& firstKey,
-                               const std::vector<std::uint64_t>& lastKey) {
-  const auto id = static_cast<std::int32_t>(m_nodes.size());
-  Box leaf{};
-  for (int k = 0; k < 3; ++k) {
-    leaf.lo[k] = m_jBoxSoA[k][lo];
-    leaf.hi[k] = m_jBoxSoA[3 + k][lo];
+// The 8-wide node for binary node b (internal): its descendants three levels down (or the leaves met
+// before), each a wide node of its own or a leaf.
+std::int32_t BucketTree::widen(std::int32_t b) {
+  NodeArrays& na = m_nodeArrays;
+  std::int32_t kids[8];
+  int count = 1;
+  kids[0] = b;
+  for (int level = 0; level < 3; ++level) {
+    std::int32_t next[8];
+    int m = 0;
+    for (int s = 0; s < count; ++s) {
+      const Node& node = m_nodes[static_cast<std::size_t>(kids[s])];
+      if (node.left < 0) {
+        next[m++] = kids[s];
+      } else {
+        next[m++] = node.left;
+        next[m++] = node.right;
+      }
+    }
+    for (int s = 0; s < m; ++s) kids[s] = next[s];
+    count = m;
   }
-  m_nodes.push_back(Node{leaf, lo, hi, -1, -1});
-  if (hi - lo == 1) return id;
-  while (bit >= 0 && ((firstKey[lo] ^ lastKey[hi - 1]) >> static_cast<unsigned>(bit)) == 0U) --bit;
-  std::uint32_t mid = lo + (hi - lo) / 2;
-  if (bit >= 0) {
-    const std::uint64_t mask = 1ULL << static_cast<unsigned>(bit);
-    const auto at = static_cast<std::uint32_t>(
-        std::partition_point(firstKey.begin() + lo, firstKey.begin() + hi, [mask](std::uint64_t k) { return (k & mask) == 0U; }) -
-        firstKey.begin());
-    if (at > lo && at < hi) mid = at;
+  const auto id = static_cast<std::int32_t>(na.wideChild.size() / 8);
+  na.wideBox.resize(na.wideBox.size() + 48);
+  na.wideChild.resize(na.wideChild.size() + 8);
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (int s = 0; s < 8; ++s) {
+    const std::size_t at = static_cast<std::size_t>(id) * 48;
+    const bool used = s < count;
+    for (int k = 0; k < 3; ++k) {
+      na.wideBox[at + 8 * static_cast<std::size_t>(k) + static_cast<std::size_t>(s)] =
+          used ? m_nodes[static_cast<std::size_t>(kids[s])].box.lo[k] : inf;
+      na.wideBox[at + 24 + 8 * static_cast<std::size_t>(k) + static_cast<std::size_t>(s)] =
+          used ? m_nodes[static_cast<std::size_t>(kids[s])].box.hi[k] : -inf;
+    }
   }
-  const std::int32_t left = build(lo, mid, bit - 1, firstKey, lastKey);
-  const std::int32_t right = build(mid, hi, bit - 1, firstKey, lastKey);
-  Node& node = m_nodes[static_cast<std::size_t>(id)];
-  node.left = left;
-  node.right = right;
-  node.box = merged(m_nodes[static_cast<std::size_t>(left)].box, m_nodes[static_cast<std::size_t>(right)].box);
+  for (int s = 0; s < 8; ++s) {
+    std::int32_t c = -1;
+    if (s < count) {
+      const Node& node = m_nodes[static_cast<std::size_t>(kids[s])];
+      c = node.left < 0 ? -1 - static_cast<std::int32_t>(node.lo) : widen(kids[s]);
+    }
+    na.wideChild[static_cast<std::size_t>(id) * 8 + static_cast<std::size_t>(s)] = c;
+  }
   return id;
 }
 
@@ -386,7 +487,7 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
 }  // namespace
 
 WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted,
-                             const WorkControl& control, KernelKind kernel) {
+                             const WorkControl& control, KernelKind kernel, const PairLists* given) {
   const std::size_t n = tree.size(), np = tree.padded();
   const double zeta = kernelConstants(kernel).support;
   std::vector<double> ih(np, 0.0), s2(np, 0.0), a(np, 0.0), rho(n), gx(n), gy(n), gz(n);
@@ -404,14 +505,17 @@ WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
                                a.data(),        ih.data(),       s2.data()};
   // Each i-cluster's reach: the support of its largest h.
-  const PairLists lists = buildPairLists(
-      tree, arrays,
-      [&](std::size_t c) {
-        double h = 0.0;
-        for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) h = std::max(h, hSorted[s]);
-        return zeta * h;
-      },
-      uniform, control);
+  PairLists built;
+  if (given == nullptr || uniform)
+    built = buildPairLists(
+        tree, arrays,
+        [&](std::size_t c) {
+          double h = 0.0;
+          for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) h = std::max(h, hSorted[s]);
+          return zeta * h;
+        },
+        uniform, control);
+  const PairLists& lists = given == nullptr || uniform ? built : *given;
   if (uniform)
     symmetricPasses(tree, eos, arrays, lists, a, rho, count, gx, gy, gz, control, kernel);
   else

@@ -105,7 +105,10 @@ std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sor
 }
 
 // The engine's field from h in curve order (padded); the result in original order.
+// lists: the gather form's lists for these h, if the caller has them (used unless every h is the same,
+// where the symmetric form needs its own).
 WholeField fieldInCurveOrder(const BucketTree& tree, const Polytrope& eos, const std::vector<double>& hSorted,
-                             const WorkControl& control = {}, KernelKind kernel = KernelKind::M4);
+                             const WorkControl& control = {}, KernelKind kernel = KernelKind::M4,
+                             const PairLists* lists = nullptr);
 
 }  // namespace sphx::engine

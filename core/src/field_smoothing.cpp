@@ -19,140 +19,122 @@ using cluster::kJ;
 
 namespace {
 
-// i-clusters per walk of the neighbour search (each takes its own candidates from the walk's).
-constexpr std::size_t kKnnChunk = 8;
 
-std::size_t lanesOf(const std::vector<std::uint32_t>& ranges) {
-  std::size_t lanes = 0;
-  for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += (ranges[r + 1] - ranges[r]) * kJ;
-  return lanes;
-}
 
-double diagonal(const BucketTree::Box& b) {
-  double d2 = 0.0;
-  for (int k = 0; k < 3; ++k) d2 += (b.hi[k] - b.lo[k]) * (b.hi[k] - b.lo[k]);
-  return std::sqrt(d2);
-}
 
-// The diagonal of the sample's box.
-double sampleSize(const BucketTree& tree) {
-  BucketTree::Box all = tree.iBox(0);
-  for (std::size_t c = 1; c < tree.iClusters(); ++c)
-    for (int k = 0; k < 3; ++k) {
-      all.lo[k] = std::min(all.lo[k], tree.iBox(c).lo[k]);
-      all.hi[k] = std::max(all.hi[k], tree.iBox(c).hi[k]);
-    }
-  return std::max(diagonal(all), 1e-300);
-}
 
-// h for `count` neighbours of every particle, in curve order. For each i-cluster: every particle
-// within reach R of its box is a candidate; each particle keeps the candidates' d² below a cut (a
-// little above the previous particle's (count+1)-th d²; widened until count + 2 values, itself
-// included, lie below it) and selects its (count+1)-th. That is the true (count+1)-th nearest when it
-// lies inside R: nothing outside the candidates is nearer than R. Otherwise R grows.
-std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkControl& control, double support) {
+// Particles per task of the neighbour search (a whole number of chunks of the pair lists).
+constexpr std::size_t kKnnBlock = 64;
+static_assert(kKnnBlock % (engine::PairLists::kChunk * kI) == 0);
+// Up to this many neighbours the search also gives the pair lists; beyond, the lists are dense and the
+// walk of buildPairLists costs less than merging each particle's leaves.
+constexpr std::size_t kListsUpTo = 128;
+
+struct KnnResult {
+  std::vector<double> h;  // curve order
+  engine::PairLists lists;
+  bool hasLists = false;
+};
+
+// h for `count` neighbours of every particle, in curve order: from the count-th and (count+1)-th
+// nearest other particle (the (count+1)-th and (count+2)-th d² with itself), found exactly by the
+// kernels' search of the k-d tree (Kernels::nearest). With `lists` (and count ≤ kListsUpTo) also the
+// gather form's pair lists for those h: per i-cluster, in increasing order, the leaves in which one of
+// its particles found a d² below its (ζh)², which are the j-clusters holding a pair inside a support
+// (what buildPairLists's prune keeps), since every d² below the search's final cut was seen and (ζh)² is
+// below it; where it is not (or a particle scanned too many leaves to keep), the cluster's list comes
+// from a walk of its own.
+KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& control, double support,
+               bool lists = false) {
   const std::size_t n = tree.size();
   if (count == 0 || n < 2 || count >= n - 1)
     throw std::invalid_argument("the neighbour count (" + std::to_string(count) + ") must be between 1 and N - 2");
   const cluster::Kernels& k = cluster::kernels();
+  const std::size_t np = tree.padded(), nc = tree.iClusters(), nj = np / kJ;
+  KnnResult result;
+  result.hasLists = lists && count <= kListsUpTo;
+  std::vector<double> s2(result.hasLists ? np : 0, 0.0);
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
-                               nullptr,         nullptr,         nullptr};
-  const std::size_t nc = tree.iClusters(), want = count + 2, allLanes = tree.padded();
-  const double size = sampleSize(tree);
-  const double minReach = 1e-6 * size;  // coincident particles need no more
-  const double firstReach = size * std::cbrt(static_cast<double>(want) / static_cast<double>(n));
-  std::vector<double> hSorted(n);
-  std::atomic<long long> degenerate{-1};
-  const auto chunks = static_cast<std::ptrdiff_t>((nc + kKnnChunk - 1) / kKnnChunk);
+                               nullptr,         nullptr,         result.hasLists ? s2.data() : nullptr};
+  const BucketTree::NodeArrays& na = tree.nodeArrays();
+  const cluster::KnnTree walk{{na.box[0].data(), na.box[1].data(), na.box[2].data()},
+                              {na.box[3].data(), na.box[4].data(), na.box[5].data()},
+                              na.left.data(),
+                              na.right.data(),
+                              na.parent.data(),
+                              na.first.data(),
+                              na.leafOf.data(),
+                              na.wideBox.data(),
+                              na.wideChild.data()};
   const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
-  CancelPoll poll(control, "neighbour search", static_cast<std::size_t>(chunks));
+  const std::size_t want = count + 2, slot = result.hasLists ? 32 + want : 0;
+  std::vector<double>& hSorted = result.h;
+  hSorted.assign(n, 0.0);
+  engine::PairLists& pl = result.lists;
+  if (result.hasLists) {
+    pl.js.resize((nc + engine::PairLists::kChunk - 1) / engine::PairLists::kChunk);
+    pl.begin.resize(nc);
+    pl.count.resize(nc);
+  }
+  std::atomic<long long> degenerate{-1};
+  const auto blocks = static_cast<std::ptrdiff_t>((n + kKnnBlock - 1) / kKnnBlock);
+  CancelPoll poll(control, "neighbour search", static_cast<std::size_t>(blocks));
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, near;
-    std::vector<double> kept;
-    std::vector<std::size_t> pending, again;
-    double guess2 = 0.0, lastMax2 = 0.0;
-#pragma omp for schedule(dynamic, 16)  // runs of consecutive chunks: each reach is carried over from the one before
-    for (std::ptrdiff_t q = 0; q < chunks; ++q) {
+    std::vector<double> scratch(3 * (2 * want + 3 * kJ)), inner2(kKnnBlock), outer2(kKnnBlock), cut(kKnnBlock),
+        least(kKnnBlock * slot);
+    std::vector<std::uint32_t> leaf(kKnnBlock * slot), leaves(kKnnBlock), stamp(result.hasLists ? nj : 0, ~0U), mine,
+        ranges, near;
+    const cluster::KnnOut out{inner2.data(), outer2.data(), cut.data(), slot, leaf.data(), least.data(), leaves.data()};
+#pragma omp for schedule(dynamic, 2)
+    for (std::ptrdiff_t q = 0; q < blocks; ++q) {
       poll.run([&] {
-        const std::size_t c0 = static_cast<std::size_t>(q) * kKnnChunk;
-        const std::size_t c1 = std::min(nc, c0 + kKnnChunk);
-        BucketTree::Box chunkBox = tree.iBox(c0);
-        for (std::size_t c = c0 + 1; c < c1; ++c) chunkBox = BucketTree::merged(chunkBox, tree.iBox(c));
-        // One walk for the chunk, to the largest reach any of its clusters will use so far; each i-cluster
-        // takes from it the j-clusters within its own reach: a little more than the largest (count+1)-th
-        // distance of the cluster before it along the curve, or for a thread's first a guess that the
-        // growth below corrects.
-        double walked = -1.0;
-        std::size_t lanes = 0;
-        for (std::size_t c = c0; c < c1; ++c) {
-          const bool guessed = !(lastMax2 > 0.0);
-          double reach = std::max(minReach, guessed ? firstReach : 1.15 * std::sqrt(lastMax2));
-          double clusterMax2 = 0.0;
-          pending.clear();
-          for (std::size_t s = c * kI; s < std::min(n, (c + 1) * kI); ++s) pending.push_back(s);
-          bool grown = false;
-          while (!pending.empty()) {
-            if (reach > walked) {
-              walked = std::max(reach, walked * 1.3);
-              ranges.clear();
-              tree.jRangesNear(chunkBox, walked, ranges);
-              lanes = lanesOf(ranges);
-              near.resize(lanes / kJ + kJ);
-            }
+        const std::size_t lo = static_cast<std::size_t>(q) * kKnnBlock, hi = std::min(n, lo + kKnnBlock);
+        k.nearest(arrays, walk, lo, hi, want, scratch.data(), out);
+        for (std::size_t i = lo; i < hi; ++i) {
+          const double outer = outer2[i - lo];
+          if (!(outer < std::numeric_limits<double>::infinity())) {
+            // Fewer than count + 2 particles lie at a finite d²: the others are so far that d² overflows,
+            // so the (count+1)-th distance, and h, are infinite (as the oracle says).
+            hSorted[i] = std::numeric_limits<double>::infinity();
+          } else {
+            hSorted[i] = hForNeighbourCount(std::sqrt(inner2[i - lo]), std::sqrt(outer), support);
+            if (!(hSorted[i] > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
+          }
+          if (result.hasLists) s2[i] = (support * hSorted[i]) * (support * hSorted[i]);  // as fieldInCurveOrder
+        }
+        if (!result.hasLists) return;
+        for (std::size_t c = lo / kI; c < (hi + kI - 1) / kI; ++c) {
+          auto& dst = pl.js[c / engine::PairLists::kChunk];
+          pl.begin[c] = static_cast<std::uint32_t>(dst.size());
+          bool complete = true;
+          for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i)
+            complete = complete && leaves[i - lo] <= slot && s2[i] <= cut[i - lo];
+          if (complete) {
+            mine.clear();
+            for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i)
+              for (std::size_t e = (i - lo) * slot; e < (i - lo) * slot + leaves[i - lo]; ++e)
+                if (least[e] < s2[i] && stamp[leaf[e]] != c) {
+                  stamp[leaf[e]] = static_cast<std::uint32_t>(c);
+                  mine.push_back(leaf[e]);
+                }
+            std::sort(mine.begin(), mine.end());
+            dst.insert(dst.end(), mine.begin(), mine.end());
+          } else {  // a walk of its own, to the support of its largest h
+            double reach = 0.0;
+            for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i) reach = std::max(reach, support * hSorted[i]);
+            ranges.clear();
+            tree.jRangesNear(tree.iBox(c), reach, ranges);
+            std::size_t lanes = 0;
+            for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
+            near.resize(lanes + kJ);
             const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, ranges.data(),
                                               ranges.size() / 2, near.data());
-            const std::size_t mineLanes = m * kJ;
-            // A first guess far too large brings in far more candidates than needed (each costs every
-            // particle a distance): shrink it before any is visited.
-            const std::size_t plenty = 16 * want + 8 * kJ;
-            if (guessed && !grown && mineLanes > plenty && reach > minReach) {
-              const double excess = 0.5 * static_cast<double>(plenty) / static_cast<double>(mineLanes);
-              reach = std::max(minReach, reach * std::clamp(std::cbrt(excess), 0.3, 0.9));
-              continue;
-            }
-            const bool everything = mineLanes == allLanes;
-            const double reach2 = everything ? std::numeric_limits<double>::infinity() : reach * reach;
-            kept.resize(mineLanes + kJ);
-            again.clear();
-            for (const std::size_t i : pending) {
-              const double xi = tree.x()[i], yi = tree.y()[i], zi = tree.z()[i];
-              double cut = guess2 > 0.0 ? std::min(1.1 * guess2, reach2) : reach2;
-              std::size_t got = k.keepBelow(arrays, xi, yi, zi, near.data(), m, cut, kept.data());
-              for (int widen = 0; got < want && cut < reach2; ++widen) {
-                const double short3 = static_cast<double>(want) / static_cast<double>(std::max<std::size_t>(got, 1));
-                cut = widen < 4 ? std::min(reach2, cut * std::max(1.21, 1.1 * std::cbrt(short3 * short3))) : reach2;
-                got = k.keepBelow(arrays, xi, yi, zi, near.data(), m, cut, kept.data());
-              }
-              if (got < want && everything) {
-                // Every particle is a candidate and fewer than count + 2 lie at a finite d²: the others are so
-                // far that d² overflows, so the (count+1)-th distance, and h, are infinite (as the oracle says).
-                hSorted[i] = std::numeric_limits<double>::infinity();
-                continue;
-              }
-              if (got >= want) {
-                const auto mid = kept.begin() + static_cast<std::ptrdiff_t>(count + 1);
-                std::nth_element(kept.begin(), mid, kept.begin() + static_cast<std::ptrdiff_t>(got));
-                const double outer2 = *mid;
-                if (outer2 < reach2 || everything) {  // everything: no nearer particle exists anywhere
-                  // Below position count+1 all values are smaller: the count-th other is their largest.
-                  const double inner2 = *std::max_element(kept.begin(), mid);
-                  const double h = hForNeighbourCount(std::sqrt(inner2), std::sqrt(outer2), support);
-                  hSorted[i] = h;
-                  guess2 = outer2;
-                  clusterMax2 = std::max(clusterMax2, outer2);
-                  if (!(h > 0.0)) degenerate.store(static_cast<long long>(tree.order()[i]));
-                  continue;
-                }
-              }
-              again.push_back(i);
-            }
-            pending.swap(again);
-            if (!pending.empty()) reach *= 1.3;
-            grown = true;
+            dst.resize(pl.begin[c] + m);
+            dst.resize(pl.begin[c] + k.prune(arrays, c, near.data(), m, dst.data() + pl.begin[c]));
           }
-          lastMax2 = clusterMax2;
+          pl.count[c] = static_cast<std::uint32_t>(dst.size() - pl.begin[c]);
         }
       });
     }
@@ -162,7 +144,7 @@ std::vector<double> knnH(const BucketTree& tree, std::size_t count, const WorkCo
     throw std::invalid_argument("cannot choose h for " + std::to_string(count) + " neighbours: more than " +
                                 std::to_string(count + 1) + " particles coincide at particle " +
                                 std::to_string(degenerate.load()));
-  return hSorted;
+  return result;
 }
 
 // h of the η rule for every particle, in curve order: Newton's method inside a bracket (EtaNewton)
@@ -178,7 +160,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
   for (std::size_t s = 0; s < n; ++s)
     if (!(kc.invNorm * tree.m()[s] * eta * eta * eta < kc.f0 * tree.totalMass()))  // S(h → ∞) = f(0) M
       throw std::invalid_argument(etaTooMassiveMessage(static_cast<long long>(tree.order()[s]), kernel));
-  const std::vector<double> start = knnH(tree, etaNeighbourCount(eta, n, kernel), control, z);
+  const std::vector<double> start = knnH(tree, etaNeighbourCount(eta, n, kernel), control, z).h;
   const cluster::Kernels& k = cluster::kernels(static_cast<int>(kernel));
   std::vector<double> ih(np, 0.0), s2(np, 0.0), reachOf(nc, 0.0);
   for (std::size_t c = 0; c < nc; ++c) {
@@ -256,7 +238,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
 
 std::vector<double> fixedNeighbourH(const BucketTree& tree, std::size_t count, const WorkControl& control,
                                     KernelKind kernel) {
-  return engine::toOriginalOrder(tree, knnH(tree, count, control, kernelConstants(kernel).support));
+  return engine::toOriginalOrder(tree, knnH(tree, count, control, kernelConstants(kernel).support).h);
 }
 
 std::vector<double> etaRuleH(const BucketTree& tree, double eta, const WorkControl& control, KernelKind kernel) {
@@ -265,8 +247,8 @@ std::vector<double> etaRuleH(const BucketTree& tree, double eta, const WorkContr
 
 WholeField wholeFieldFixedCount(const BucketTree& tree, const Polytrope& eos, std::size_t count,
                                  const WorkControl& control, KernelKind kernel) {
-  return engine::fieldInCurveOrder(tree, eos, knnH(tree, count, control, kernelConstants(kernel).support), control,
-                                   kernel);
+  KnnResult r = knnH(tree, count, control, kernelConstants(kernel).support, true);
+  return engine::fieldInCurveOrder(tree, eos, r.h, control, kernel, r.hasLists ? &r.lists : nullptr);
 }
 
 WholeField wholeFieldEta(const BucketTree& tree, const Polytrope& eos, double eta, const WorkControl& control,

@@ -48,19 +48,35 @@ class BucketTree {
   // ≥ from.
   void jRangesNear(const Box& b, double radius, std::vector<std::uint32_t>& out, std::uint32_t from = 0) const;
 
+ struct Point;  // the build's scratch: a position and its id
+
+  // The tree's nodes as arrays (for the neighbour search's walk): box lo x, y, z, hi x, y, z; children
+  // (−1 for a leaf); parent (−1 for the root); a node's first j-cluster; and each j-cluster's leaf.
+  struct NodeArrays {
+    std::vector<double> box[6];
+    std::vector<std::int32_t> left, right, parent, leafOf;
+    std::vector<std::uint32_t> first;
+    // The same tree 8 wide: per node its 8 children's boxes (lo x, y, z, hi x, y, z, 8 each) and the
+    // children (≥ 0 a node, < 0 leaf j as −1 − j; empty slots have lo = +∞, hi = −∞).
+    std::vector<double> wideBox;
+    std::vector<std::int32_t> wideChild;
+  };
+  const NodeArrays& nodeArrays() const noexcept { return m_nodeArrays; }
+
  private:
   struct Node {
     Box box;
     std::uint32_t lo, hi;  // j-cluster range
     std::int32_t left, right;  // −1 for a leaf (one j-cluster)
   };
-  std::int32_t build(std::uint32_t lo, std::uint32_t hi, int bit, const std::vector<std::uint64_t>& firstKey,
-                     const std::vector<std::uint64_t>& lastKey);
+  void split(Point* pts, std::size_t n, std::uint32_t lo, std::uint32_t hi, std::size_t id);
+  std::int32_t widen(std::int32_t b);
   std::vector<ParticleId> m_order;
   std::vector<double> m_x, m_y, m_z, m_m;
   std::vector<Box> m_iBox;
   std::vector<double> m_jBoxSoA[6];
   std::vector<Node> m_nodes;
+  NodeArrays m_nodeArrays;
   double m_totalMass = 0.0;
 };
 
