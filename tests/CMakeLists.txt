@@ -34,6 +34,14 @@ foreach(isa avx2 sse2)
   set_tests_properties(core.isa-${isa} PROPERTIES LABELS "core" ENVIRONMENT "SPHX_ISA=${isa}")
 endforeach()
 
+# The usual-SPH pair lists come from the neighbour search; where it cannot vouch for a cluster's list the
+# cluster walks on its own, and beyond 128 neighbours buildPairLists makes them: the estimator tests again
+# with every cluster walking, and with the lists left to buildPairLists.
+foreach(source walk off)
+  add_test(NAME core.search-lists-${source} COMMAND sphx_core_tests --gtest_filter=Estimators.*:Limits.*:Stability.*)
+  set_tests_properties(core.search-lists-${source} PROPERTIES LABELS "core" ENVIRONMENT "SPHX_SEARCH_LISTS=${source}")
+endforeach()
+
 # The command line end to end: it runs the real sphx binary.
 add_executable(sphx_cli_tests
   cli/test_csv.cpp

@@ -4,7 +4,7 @@
 // each with its own target flags, from one body (cluster_kernels_body.inc); this header is all those
 // units share with the rest of the core, so nothing compiled for a wider ISA leaks into it.
 //
-// Layout (BucketTree): particles sorted along a Morton curve and padded to a multiple of kJ with
+// Layout (BucketTree): particles in the order of a k-d split (the "curve order") and padded to a multiple of kJ with
 // lanes at 10³⁰⁰ (d² to them overflows, failing every d² < s² test) and zero mass. An i-cluster is kI consecutive
 // particles, a j-cluster kJ; a pair list holds, per i-cluster, ranges [lo, hi) of j-cluster indices.
 #include <cstddef>

@@ -3,6 +3,7 @@
 // the j-clusters within a reach of the cluster's box, grown until it provably holds what is needed.
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -30,6 +31,21 @@ static_assert(kKnnBlock % (engine::PairLists::kChunk * kI) == 0);
 // walk of buildPairLists costs less than merging each particle's leaves.
 constexpr std::size_t kListsUpTo = 128;
 
+// SPHX_SEARCH_LISTS (for tests and timing): "walk" has every i-cluster take its list from a walk of its
+// own (the search's fallback), "off" leaves the lists to buildPairLists; unset or "search", the search's.
+enum class ListSource { Search, Walk, Off };
+ListSource listSource() {
+  static const ListSource source = [] {
+    const char* env = std::getenv("SPHX_SEARCH_LISTS");
+    const std::string v = env != nullptr ? env : "search";
+    if (v == "search") return ListSource::Search;
+    if (v == "walk") return ListSource::Walk;
+    if (v == "off") return ListSource::Off;
+    throw std::runtime_error("SPHX_SEARCH_LISTS must be search, walk or off, got '" + v + "'");
+  }();
+  return source;
+}
+
 struct KnnResult {
   std::vector<double> h;  // curve order
   engine::PairLists lists;
@@ -52,7 +68,8 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
   const cluster::Kernels& k = cluster::kernels();
   const std::size_t np = tree.padded(), nc = tree.iClusters(), nj = np / kJ;
   KnnResult result;
-  result.hasLists = lists && count <= kListsUpTo;
+  result.hasLists = lists && count <= kListsUpTo && listSource() != ListSource::Off;
+  const bool ownWalks = listSource() == ListSource::Walk;
   std::vector<double> s2(result.hasLists ? np : 0, 0.0);
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
                                nullptr,         nullptr,         result.hasLists ? s2.data() : nullptr};
@@ -108,7 +125,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
         for (std::size_t c = lo / kI; c < (hi + kI - 1) / kI; ++c) {
           auto& dst = pl.js[c / engine::PairLists::kChunk];
           pl.begin[c] = static_cast<std::uint32_t>(dst.size());
-          bool complete = true;
+          bool complete = !ownWalks;
           for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i)
             complete = complete && leaves[i - lo] <= slot && s2[i] <= cut[i - lo];
           if (complete) {

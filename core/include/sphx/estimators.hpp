@@ -33,7 +33,7 @@ class ParticleSet {
   PositionsView positions() const noexcept { return m_index.points(); }
   const Eigen::VectorXd& masses() const noexcept { return m_masses; }
   const NeighbourIndex& index() const noexcept { return m_index; }
-  // The Morton-ordered buckets of the whole-field engine, built on first use (thread-safe), so a set
+  // The k-d-ordered clusters of the whole-field engine, built on first use (thread-safe), so a set
   // that only ever serves probes never pays for them.
   const BucketTree& buckets() const;
 

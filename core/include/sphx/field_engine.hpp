@@ -1,9 +1,10 @@
 #pragma once
 // The whole-field engine: every particle's SPH density, eq. (4), and pressure field, eq. (3), at once,
 // for any h per particle. Its design follows the clustered pair lists of molecular dynamics (GROMACS's
-// NxM scheme): particles sorted along a Morton curve are cut into i-clusters of 4 and j-clusters of 8;
-// each i-cluster keeps a list of the ranges of j-clusters within reach of its bounding box, found once
-// through a bounding-volume tree over the j-clusters; one SIMD kernel computes a whole cluster pair
+// NxM scheme): particles ordered by a k-d split (halved by count along the widest axis) are cut into
+// i-clusters of 4 and j-clusters of 8, the k-d tree's leaves; each i-cluster keeps a list of the
+// j-clusters within reach of its bounding box, found once through that tree (or, for usual SPH, from
+// the neighbour search itself); one SIMD kernel computes a whole cluster pair
 // from registers, with masks for the pairs out of range, and the same lists serve every pass. Each
 // particle sums its own terms (the gather form) in list order, so the results do not depend on the
 // thread count. Kernels for AVX-512, AVX2 and baseline x86-64 are chosen at run time.
