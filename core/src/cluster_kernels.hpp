@@ -63,6 +63,11 @@ struct KnnTree {
   // is the root.
   const double* wideBox;
   const std::int32_t* wideChild;
+  // Per wide node its parent (−1 for the root) and its own box (lo x, y, z, hi x, y, z); per j-cluster
+  // the wide node that holds it as a child.
+  const std::int32_t* wideParent;
+  const double* wideOwnBox;
+  const std::int32_t* wideLeafParent;
 };
 
 // The lanes of v above p, stored at out in lane order, one lane at a time; returns how many.

@@ -33,6 +33,7 @@ inline std::size_t compressAbove(V v, V p, double* out) {
   _mm512_storeu_pd(out, _mm512_maskz_compress_pd(keep, reg(v)));
   return static_cast<std::size_t>(__builtin_popcount(keep));
 }
+inline unsigned lanesBelow(V a, V b) { return _mm512_cmp_pd_mask(reg(a), reg(b), _CMP_LT_OQ); }
 }  // namespace
 
 

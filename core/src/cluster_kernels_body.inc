@@ -6,7 +6,8 @@
 //                          other lanes may give anything, they are masked);
 //   std::size_t compress(V d2, V cut, double* out)  stores the lanes with d2 < cut at out, in lane
 //                          order, and returns how many (out has room for L);
-//   std::size_t compressAbove(V v, V p, double* out)  the same for the lanes with p < v.
+//   std::size_t compressAbove(V v, V p, double* out)  the same for the lanes with p < v;
+//   unsigned lanesBelow(V a, V b)  bit l set where a[l] < b[l].
 // Nothing here may use the standard library: its inline functions would be emitted with this unit's
 // target flags and could be picked by the linker for other units.
 //
@@ -662,14 +663,14 @@ void nearestOne(const Arrays& p, const KnnTree& t, std::size_t i, std::size_t K,
   kthOf(buf, keep.n, K, keep.cap, inner2, outer2);
 }
 
-// Every leaf nearer than the cut to (q0, q1, q2), from the root of the tree's 8-wide form down: each
-// node tests its 8 children's boxes at once, and each leaf is scanned as soon as it is met (so the cut
-// may fall on the way).
-void wideDown(const KnnTree& t, const double q[3], KnnKeep& keep) {
+// Every leaf of subtree `start` of the tree's 8-wide form nearer than the cut to q, but those under
+// child `skip`: each node tests its 8 children's boxes at once, and each leaf is scanned as soon as it is
+// met (so the cut may fall on the way).
+void wideDown(const KnnTree& t, const double q[3], KnnKeep& keep, std::int32_t start, std::int32_t skip) {
   std::int32_t stack[512];
   double gaps[512];
   int top = 0;
-  stack[top] = 0;
+  stack[top] = start;
   gaps[top++] = 0.0;
   const V qv[3] = {splat(q[0]), splat(q[1]), splat(q[2])};
   while (top > 0) {
@@ -679,6 +680,8 @@ void wideDown(const KnnTree& t, const double q[3], KnnKeep& keep) {
     const double* box = t.wideBox + static_cast<std::size_t>(node) * 48;
     const std::int32_t* child = t.wideChild + static_cast<std::size_t>(node) * 8;
     double g[8];
+    unsigned near = 0;
+    const V cut = splat(keep.cut);
     for (int l = 0; l < 8; l += L) {
       V gk[3];
       for (int k = 0; k < 3; ++k) {
@@ -689,20 +692,40 @@ void wideDown(const KnnTree& t, const double q[3], KnnKeep& keep) {
       }
       const V d = (gk[0] * gk[0] + gk[1] * gk[1]) + gk[2] * gk[2];
       __builtin_memcpy(g + l, &d, sizeof d);
+      near |= lanesBelow(d, cut) << static_cast<unsigned>(l);
     }
-    unsigned near = 0;
-    for (unsigned sl = 0; sl < 8; ++sl) near |= (g[sl] < keep.cut ? 1U : 0U) << sl;
     while (near != 0U) {
       const unsigned sl = static_cast<unsigned>(__builtin_ctz(near));
       near &= near - 1U;
       const std::int32_t c = child[sl];
       if (c < 0) {
         if (g[sl] < keep.cut) keep.scan(static_cast<std::size_t>(-1 - c));
-      } else {
+      } else if (c != skip) {
         stack[top] = c;
         gaps[top++] = g[sl];
       }
     }
+  }
+}
+
+// From the wide node above q's own leaf j up: each node's other children in turn, until every point
+// within the cut of q lies inside the subtree searched (a point outside a subtree lies beyond its box's
+// faces).
+void wideUp(const KnnTree& t, const double q[3], std::size_t j, KnnKeep& keep) {
+  std::int32_t at = t.wideLeafParent[j];
+  wideDown(t, q, keep, at, -1);
+  for (;;) {
+    const double* own = t.wideOwnBox + static_cast<std::size_t>(at) * 6;
+    double inside = __builtin_huge_val();
+    for (int k = 0; k < 3; ++k) {
+      const double below = q[k] - own[k], above = own[3 + k] - q[k];
+      const double gap = below < above ? below : above;
+      inside = gap * gap < inside ? gap * gap : inside;
+    }
+    const std::int32_t up = t.wideParent[at];
+    if (inside >= keep.cut || up < 0) return;
+    wideDown(t, q, keep, up, at);
+    at = up;
   }
 }
 
@@ -725,7 +748,7 @@ void nearest(const Arrays& p, const KnnTree& t, std::size_t first, std::size_t l
       double cut = grow * guess2;
       KnnKeep keep{p, splat(q[0]), splat(q[1]), splat(q[2]), buf, 0, K, 2 * K + 2 * kJ, cut, r};
       rec.count = 0;
-      wideDown(t, q, keep);
+      wideUp(t, q, i / kJ, keep);
       if (keep.n >= K) {
         kthOf(buf, keep.n, K, keep.cap, in, o);
         out.cut[at] = cut;

@@ -139,7 +139,7 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
   }
   const std::size_t padded = (n + kJ - 1) / kJ * kJ, nj = padded / kJ;
   m_nodes.resize(2 * nj - 1);
-#pragma omp parallel
+#pragma omp parallel if (n > kTaskGrain)  // below, split makes no tasks
 #pragma omp single
   split(pts.data(), n, 0, static_cast<std::uint32_t>(nj), 0);
   m_order.resize(n);
@@ -151,7 +151,7 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
   m_z.assign(padded, far);
   m_m.assign(padded, 0.0);
   const auto count = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= engine::kThreadsFrom)
   for (std::ptrdiff_t t = 0; t < count; ++t) {
     const auto s = static_cast<std::size_t>(t);
     const Point& p = pts[s];
@@ -197,8 +197,9 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
       na.leafOf[node.lo] = static_cast<std::int32_t>(b);
     }
   }
+  na.wideLeafParent.assign(nj, 0);
   if (nn > 1) {
-    widen(0);
+    widen(0, -1);
   } else {  // one j-cluster: a root with one leaf
     na.wideBox.assign(48, 0.0);
     for (int s = 0; s < 8; ++s)
@@ -207,12 +208,15 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
         na.wideBox[24 + 8 * k + s] = s == 0 ? m_nodes[0].box.hi[k] : -std::numeric_limits<double>::infinity();
       }
     na.wideChild.assign(8, -1);
+    na.wideParent.assign(1, -1);
+    na.wideOwnBox = {m_nodes[0].box.lo[0], m_nodes[0].box.lo[1], m_nodes[0].box.lo[2],
+                     m_nodes[0].box.hi[0], m_nodes[0].box.hi[1], m_nodes[0].box.hi[2]};
   }
 }
 
 // The 8-wide node for binary node b (internal): its descendants three levels down (or the leaves met
 // before), each a wide node of its own or a leaf.
-std::int32_t BucketTree::widen(std::int32_t b) {
+std::int32_t BucketTree::widen(std::int32_t b, std::int32_t parent) {
   NodeArrays& na = m_nodeArrays;
   std::int32_t kids[8];
   int count = 1;
@@ -235,6 +239,9 @@ std::int32_t BucketTree::widen(std::int32_t b) {
   const auto id = static_cast<std::int32_t>(na.wideChild.size() / 8);
   na.wideBox.resize(na.wideBox.size() + 48);
   na.wideChild.resize(na.wideChild.size() + 8);
+  na.wideParent.push_back(parent);
+  const Box& own = m_nodes[static_cast<std::size_t>(b)].box;
+  na.wideOwnBox.insert(na.wideOwnBox.end(), {own.lo[0], own.lo[1], own.lo[2], own.hi[0], own.hi[1], own.hi[2]});
   constexpr double inf = std::numeric_limits<double>::infinity();
   for (int s = 0; s < 8; ++s) {
     const std::size_t at = static_cast<std::size_t>(id) * 48;
@@ -250,7 +257,12 @@ std::int32_t BucketTree::widen(std::int32_t b) {
     std::int32_t c = -1;
     if (s < count) {
       const Node& node = m_nodes[static_cast<std::size_t>(kids[s])];
-      c = node.left < 0 ? -1 - static_cast<std::int32_t>(node.lo) : widen(kids[s]);
+      if (node.left < 0) {
+        c = -1 - static_cast<std::int32_t>(node.lo);
+        na.wideLeafParent[node.lo] = id;
+      } else {
+        c = widen(kids[s], id);
+      }
     }
     na.wideChild[static_cast<std::size_t>(id) * 8 + static_cast<std::size_t>(s)] = c;
   }
@@ -297,7 +309,7 @@ WholeField fromCurveOrder(const BucketTree& tree, const std::vector<double>& hSo
   out.neighbours = toOriginalOrder(tree, count);
   out.field.resize(3, static_cast<Eigen::Index>(n));
   const auto nn = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kThreadsFrom)
   for (std::ptrdiff_t t = 0; t < nn; ++t) {
     const auto s = static_cast<std::size_t>(t);
     out.field.col(tree.order()[s]) = Vec3(gx[s], gy[s], gz[s]);

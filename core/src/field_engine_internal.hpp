@@ -90,13 +90,17 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   return out;
 }
 
+// Loops that only move data run on the threads from this many particles on: below, waking the other
+// threads costs more than the loop (at N = 3000 each such region cost tens of µs on this machine).
+inline constexpr std::size_t kThreadsFrom = std::size_t{1} << 15;
+
 // Back from curve order to the original order. The writes scatter over the whole array (a cache miss
 // each at large N), so the threads share them.
 template <class T>
 std::vector<T> toOriginalOrder(const BucketTree& tree, const std::vector<T>& sorted) {
   std::vector<T> out(tree.size());
   const auto n = static_cast<std::ptrdiff_t>(tree.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (tree.size() >= kThreadsFrom)
   for (std::ptrdiff_t s = 0; s < n; ++s) {
     const auto k = static_cast<std::size_t>(s);
     out[tree.order()[k]] = sorted[k];

@@ -82,7 +82,10 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
                               na.first.data(),
                               na.leafOf.data(),
                               na.wideBox.data(),
-                              na.wideChild.data()};
+                              na.wideChild.data(),
+                              na.wideParent.data(),
+                              na.wideOwnBox.data(),
+                              na.wideLeafParent.data()};
   const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
   const std::size_t want = count + 2, slot = result.hasLists ? 32 + want : 0;

@@ -61,6 +61,11 @@ class BucketTree {
     // children (≥ 0 a node, < 0 leaf j as −1 − j; empty slots have lo = +∞, hi = −∞).
     std::vector<double> wideBox;
     std::vector<std::int32_t> wideChild;
+    // Per wide node its parent (−1 for the root) and own box (lo x, y, z, hi x, y, z); per j-cluster the
+    // wide node holding it.
+    std::vector<std::int32_t> wideParent;
+    std::vector<double> wideOwnBox;
+    std::vector<std::int32_t> wideLeafParent;
   };
   const NodeArrays& nodeArrays() const noexcept { return m_nodeArrays; }
 
@@ -71,7 +76,7 @@ class BucketTree {
     std::int32_t left, right;  // −1 for a leaf (one j-cluster)
   };
   void split(Point* pts, std::size_t n, std::uint32_t lo, std::uint32_t hi, std::size_t id);
-  std::int32_t widen(std::int32_t b);
+  std::int32_t widen(std::int32_t b, std::int32_t parent);
   std::vector<ParticleId> m_order;
   std::vector<double> m_x, m_y, m_z, m_m;
   std::vector<Box> m_iBox;
