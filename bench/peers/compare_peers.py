@@ -169,7 +169,10 @@ def main():
               f"{eta_row['pysph_density_median_s'] * 1e3:.1f} ms ({eta_row['pysph_over_sphx_h']:.1f}x); h agrees to "
               f"{eta_row['h_max_rel_diff_pysph']:.1e} (PySPH's htol 1e-10)")
         engine = {}
-        usual3k = {c: last_json([a.sphx, "bench", "usual", "--N", "3000", "--neighbours", str(c), "--repeat", str(a.repeat)])
+        # A run at 8 neighbours takes about 3 ms: its median over 9 runs is mostly when the shared machine
+        # lets the second thread run, so these two take the median of at least 101.
+        usual3k = {c: last_json([a.sphx, "bench", "usual", "--N", "3000", "--neighbours", str(c), "--repeat",
+                                 str(max(a.repeat, 101))])
                    for c in (8, 600)}
         per_term = {c: usual3k[c]["median_s"] / (3000 * c) for c in usual3k}
         engine["n3000_ns_per_pair_term"] = {str(c): per_term[c] * 1e9 for c in per_term}
