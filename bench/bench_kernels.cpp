@@ -83,7 +83,7 @@ BENCHMARK(BM_WholeFieldFixedNeighbours)->Arg(64)->Arg(1000)->Unit(benchmark::kMi
 }  // namespace
 
 // The (count+1)-th nearest neighbour of every particle, the search of usual SPH: nanoflann's k-d tree
-// (one query per particle) against the engine's bucket search (fixedNeighbourH), on the same particles,
+// (one query per particle) against the engine's search (fixedNeighbourH: Kernels::nearest), on the same particles,
 // both threads, tree builds included.
 void BM_KnnNanoflann(benchmark::State& state) {
   const Positions& x = plummer(static_cast<std::size_t>(state.range(0)));
