@@ -48,6 +48,9 @@ inline std::size_t compressByLane(V d2, V cut, double* out) {
   return k;
 }
 
+// An empty slot of the 8-wide tree (never a leaf: leaves are −1 − j, j < 2³¹ − 1).
+inline constexpr std::int32_t kNoChild = -2147483647 - 1;
+
 // The k-d tree over the j-clusters (BucketTree), its nodes as arrays: box, children (−1 for a leaf),
 // parent (−1 for the root), a leaf's j-cluster; and each j-cluster's leaf.
 struct KnnTree {
@@ -59,8 +62,8 @@ struct KnnTree {
   const std::uint32_t* first;
   const std::int32_t* leafOf;
   // The same tree 8 wide (three levels in one): per node its children's boxes (lo x, y, z then hi x, y,
-  // z, 8 each; empty slots lo = +∞, hi = −∞) and the children (≥ 0 a node, < 0 leaf j as −1 − j). Node 0
-  // is the root.
+  // z, 8 each; empty slots lo = +∞, hi = −∞) and the children (≥ 0 a node, < 0 leaf j as −1 − j,
+  // kNoChild an empty slot). Node 0 is the root.
   const double* wideBox;
   const std::int32_t* wideChild;
   // Per wide node its parent (−1 for the root) and its own box (lo x, y, z, hi x, y, z); per j-cluster

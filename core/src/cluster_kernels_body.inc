@@ -698,6 +698,7 @@ void wideDown(const KnnTree& t, const double q[3], KnnKeep& keep, std::int32_t s
       const unsigned sl = static_cast<unsigned>(__builtin_ctz(near));
       near &= near - 1U;
       const std::int32_t c = child[sl];
+      if (c == kNoChild) continue;  // its +∞ gap never passes; checked anyway, as leaf 0 must not be read twice
       if (c < 0) {
         if (g[sl] < keep.cut) keep.scan(static_cast<std::size_t>(-1 - c));
       } else if (c != skip) {
@@ -730,8 +731,9 @@ void wideUp(const KnnTree& t, const double q[3], std::size_t j, KnnKeep& keep) {
 }
 
 // Particle by particle along the curve: a cut a little above the K-th d² of the particle before
-// (1.5 times it; 3 and 9 times it where fewer than K lie below), the tree walked down from its root; the
-// first particle, and one still short, is searched alone from its own leaf up with no cut.
+// (1.5 times it; 4.5 and 13.5 times it where fewer than K lie below), the 8-wide tree searched from the
+// node above the particle's own leaf up (wideUp); the first particle, and one still short, is searched
+// alone from its own leaf up with no cut.
 void nearest(const Arrays& p, const KnnTree& t, std::size_t first, std::size_t last, std::size_t K, double* scratch,
              const KnnOut& out) {
   double* buf = scratch;

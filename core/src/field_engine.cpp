@@ -132,6 +132,9 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
   const auto n = static_cast<std::size_t>(x.cols());
   if (n == 0) throw std::invalid_argument("there are no particles");
   if (!x.allFinite()) throw std::invalid_argument("particle positions must be finite");
+  // The padding lanes sit at 10³⁰⁰: a particle there would be their neighbour.
+  if (x.size() > 0 && !(x.cwiseAbs().maxCoeff() < 1e299))
+    throw std::invalid_argument("particle coordinates must lie within ±1e299");
   std::vector<Point> pts(n);
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = static_cast<Eigen::Index>(i);
@@ -207,7 +210,8 @@ BucketTree::BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::Vector
         na.wideBox[8 * k + s] = s == 0 ? m_nodes[0].box.lo[k] : std::numeric_limits<double>::infinity();
         na.wideBox[24 + 8 * k + s] = s == 0 ? m_nodes[0].box.hi[k] : -std::numeric_limits<double>::infinity();
       }
-    na.wideChild.assign(8, -1);
+    na.wideChild.assign(8, cluster::kNoChild);
+    na.wideChild[0] = -1;  // leaf 0
     na.wideParent.assign(1, -1);
     na.wideOwnBox = {m_nodes[0].box.lo[0], m_nodes[0].box.lo[1], m_nodes[0].box.lo[2],
                      m_nodes[0].box.hi[0], m_nodes[0].box.hi[1], m_nodes[0].box.hi[2]};
@@ -254,7 +258,7 @@ std::int32_t BucketTree::widen(std::int32_t b, std::int32_t parent) {
     }
   }
   for (int s = 0; s < 8; ++s) {
-    std::int32_t c = -1;
+    std::int32_t c = cluster::kNoChild;
     if (s < count) {
       const Node& node = m_nodes[static_cast<std::size_t>(kids[s])];
       if (node.left < 0) {

@@ -213,6 +213,17 @@ TEST(Estimators, NeighbourSearchEndsWhenDistancesOverflow) {
   EXPECT_TRUE(std::isinf(h[4]));
 }
 
+// The clusters' padding lanes sit at 10³⁰⁰; a particle there would be found at d² = 0 from them (a
+// reviewer's case: h for one neighbour was refused as "coincident"). Such coordinates are refused.
+TEST(Estimators, CoordinatesAtThePaddingAreRefused) {
+  Positions x = Positions::Zero(3, 9);
+  for (Eigen::Index i = 0; i < 9; ++i) x(0, i) = static_cast<double>(i);
+  x.col(0) = Vec3(1e300, 1e300, 1e300);
+  EXPECT_THROW(BucketTree(x, Eigen::VectorXd::Ones(9)), std::invalid_argument);
+  x.col(0) = Vec3(1e298, 0.0, 0.0);  // far, but below the padding's reach: h is the oracle's
+  EXPECT_EQ(fixedNeighbourH(BucketTree(x, Eigen::VectorXd::Ones(9)), 1), oracle::fixedNeighbourH(x, 1));
+}
+
 TEST(Estimators, EtaRuleMatchesABruteForceRootAndTheOracle) {
   Positions x = samplePlummer(PlummerModel(kRc), 400, 31);
   Eigen::VectorXd m(x.cols());

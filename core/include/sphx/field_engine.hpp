@@ -21,7 +21,8 @@ namespace sphx {
 
 class BucketTree {
  public:
-  // Throws std::invalid_argument for no particles or non-finite positions.
+  // Throws std::invalid_argument for no particles, non-finite positions or a coordinate of magnitude
+  // 1e299 or more (the padding lanes sit at 10³⁰⁰).
   BucketTree(const Eigen::Ref<const Positions>& x, const Eigen::VectorXd& m);
 
   std::size_t size() const noexcept { return m_order.size(); }
