@@ -22,6 +22,7 @@ add_library(sphx_core
   src/progress.cpp
   src/stability.cpp
   src/bias.cpp
+  src/bucket_tree.cpp
   src/field_engine.cpp
   src/field_smoothing.cpp
   src/huge_pages.cpp
@@ -44,7 +45,7 @@ set_source_files_properties(src/sampler.cpp PROPERTIES COMPILE_OPTIONS "-ffp-con
 set_source_files_properties(src/sweep_field.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
 # The density pass has AVX clones; without contraction every clone computes the same d² bits as the
 # scalar neighbour lists and the oracle.
-set_source_files_properties(src/sweep_density.cpp src/field_engine.cpp src/field_smoothing.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/sweep_density.cpp src/bucket_tree.cpp src/field_engine.cpp src/field_smoothing.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The cluster-pair kernels: one unit per instruction set, each with its own target flags, chosen at run
 # time (cluster_dispatch.cpp; SPHX_ISA=avx512|avx2|sse2 forces one). SPHX_ISA_DISPATCH=OFF builds the
 # baseline (SSE2) kernels alone. No contraction: d² must have the oracle's bits; the kernels fuse

@@ -36,14 +36,14 @@ struct BoxArrays {
   const double* hi[3];
 };
 
-// The lanes of d2 below cut, stored at out in lane order, one lane at a time (for the ISAs without a
-// compress instruction); returns how many. A template, so each ISA's unit instantiates its own.
+// The lanes of `keep` where lo < hi, stored at out in lane order, one lane at a time (for the ISAs
+// without a compress instruction); returns how many. A template, so each ISA's unit instantiates its own.
 template <class V>
-inline std::size_t compressByLane(V d2, V cut, double* out) {
+inline std::size_t compressWhereBelow(V keep, V lo, V hi, double* out) {
   std::size_t k = 0;
   for (std::size_t l = 0; l < sizeof(V) / sizeof(double); ++l) {
-    out[k] = d2[l];
-    k += d2[l] < cut[l] ? 1 : 0;
+    out[k] = keep[l];
+    k += lo[l] < hi[l] ? 1 : 0;
   }
   return k;
 }
@@ -73,16 +73,6 @@ struct KnnTree {
   const std::int32_t* wideLeafParent;
 };
 
-// The lanes of v above p, stored at out in lane order, one lane at a time; returns how many.
-template <class V>
-inline std::size_t compressAboveByLane(V v, V p, double* out) {
-  std::size_t k = 0;
-  for (std::size_t l = 0; l < sizeof(V) / sizeof(double); ++l) {
-    out[k] = v[l];
-    k += p[l] < v[l] ? 1 : 0;
-  }
-  return k;
-}
 
 // What Kernels::nearest gives for particles first … last − 1, each at its offset from first. With
 // slot > 0 also the leaves its search scanned, with the least d² in each (slot entries per particle from

@@ -23,8 +23,8 @@ inline V rsqrt(V u) {
   }
   return vec(y);
 }
-inline std::size_t compress(V d2, V cut, double* out) { return compressByLane(d2, cut, out); }
-inline std::size_t compressAbove(V v, V p, double* out) { return compressAboveByLane(v, p, out); }
+inline std::size_t compress(V d2, V cut, double* out) { return compressWhereBelow(d2, d2, cut, out); }
+inline std::size_t compressAbove(V v, V p, double* out) { return compressWhereBelow(v, p, v, out); }
 inline unsigned lanesBelow(V a, V b) {
   return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(__builtin_bit_cast(__m256d, a), __builtin_bit_cast(__m256d, b), _CMP_LT_OQ)));
 }
