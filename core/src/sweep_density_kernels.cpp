@@ -81,23 +81,29 @@ using Quad = double __attribute__((vector_size(4 * sizeof(double))));
 // particle's histogram (≈ 530 bins × 96 B for wendland-c6) stays half the size of four copies' (measured at
 // N = 10⁴, one thread: the wendland-c6 sweep 0.79–0.85 s with 2, 0.86–0.91 s with 1, 1.08–1.12 s with 4).
 constexpr std::size_t kCopies = 2;
-__attribute__((target_clones("avx512f", "avx2", "default"))) void binMomentsOf(
-    std::size_t quads, const double* d2buf, const double* rbuf, const std::int32_t* guess, const double* mass,
-    double unitMass, std::size_t n, const double* upper, const double* lowerEdge, std::int32_t nbi, double* copies) {
-  const std::size_t stride = 4 * quads;
+constexpr std::size_t kChunk = 512;  // distances per pass of distancesTo, binGuesses and binMomentsOf
+template <std::size_t kQuads, bool kWeighted>
+__attribute__((always_inline)) inline void binMomentsBody(const double* __restrict d2buf, const double* __restrict rbuf,
+                                                         const std::int32_t* __restrict guess,
+                                                         const double* __restrict mass, double unitMass, std::size_t n,
+                                                         const double* __restrict upper,
+                                                         const double* __restrict lowerEdge, std::int32_t nbi,
+                                                         double* __restrict copies) {
+  constexpr std::size_t kStride = 4 * kQuads;
   for (std::size_t l = 0; l < n; ++l) {
     const double d2 = d2buf[l];
     auto i = static_cast<std::size_t>(std::clamp<std::int32_t>(guess[l] + 1, 0, nbi));
     while (d2 >= upper[i]) ++i;
     if (i == static_cast<std::size_t>(nbi)) continue;  // beyond the largest edge: no piece holds it
-    double* h = copies + (i * kCopies + (l % kCopies)) * stride;
+    double* h = copies + (i * kCopies + (l % kCopies)) * kStride;
     const double x = rbuf[l] - lowerEdge[i];
-    const double w = mass != nullptr ? mass[l] : unitMass;
+    double w = unitMass;
+    if constexpr (kWeighted) w = mass[l];
     const double x2 = x * x, wx = w * x;
     const Quad low = {w, wx, w * x2, wx * x2};
     Quad scale = low;
     const double x4 = x2 * x2;
-    for (std::size_t q = 0; q < quads; ++q) {
+    for (std::size_t q = 0; q < kQuads; ++q) {
       Quad acc;
       __builtin_memcpy(&acc, h + 4 * q, sizeof acc);
       acc += scale;
@@ -105,6 +111,40 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void binMomentsOf(
       scale *= x4;
     }
   }
+}
+// The number of quads a compile-time constant (the loop over them unrolled, no branch per quad); the
+// equal-mass case reads no mass.
+template <std::size_t kQuads>
+__attribute__((always_inline)) inline void binMomentsQuads(const double* d2buf, const double* rbuf,
+                                                          const std::int32_t* guess, const double* mass,
+                                                          double unitMass, std::size_t n, const double* upper,
+                                                          const double* lowerEdge, std::int32_t nbi, double* copies) {
+  if (mass != nullptr)
+    binMomentsBody<kQuads, true>(d2buf, rbuf, guess, mass, unitMass, n, upper, lowerEdge, nbi, copies);
+  else
+    binMomentsBody<kQuads, false>(d2buf, rbuf, guess, mass, unitMass, n, upper, lowerEdge, nbi, copies);
+}
+__attribute__((target_clones("avx512f", "avx2", "default"))) void binMomentsOf(
+    std::size_t quads, const double* d2buf, const double* rbuf, const std::int32_t* guess, const double* mass,
+    double unitMass, std::size_t n, const double* upper, const double* lowerEdge, std::int32_t nbi, double* copies) {
+  switch (quads) {
+    case 1: binMomentsQuads<1>(d2buf, rbuf, guess, mass, unitMass, n, upper, lowerEdge, nbi, copies); break;
+    case 2: binMomentsQuads<2>(d2buf, rbuf, guess, mass, unitMass, n, upper, lowerEdge, nbi, copies); break;
+    case 3: binMomentsQuads<3>(d2buf, rbuf, guess, mass, unitMass, n, upper, lowerEdge, nbi, copies); break;
+    default: throw std::logic_error("density moments: more than 12");
+  }
+}
+
+// hist[i] = Σ_c copies[i·kCopies + c], `stride` doubles per bin, for bins 0 … bins − 1.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void mergeCopies(const double* __restrict copies,
+                                                                              std::size_t bins, std::size_t stride,
+                                                                              double* __restrict hist) {
+  for (std::size_t i = 0; i < bins; ++i)
+    for (std::size_t p = 0; p < stride; ++p) {
+      double sum = 0.0;
+      for (std::size_t c = 0; c < kCopies; ++c) sum += copies[(i * kCopies + c) * stride + p];
+      hist[i * stride + p] = sum;
+    }
 }
 
 // a += sign · b
@@ -145,24 +185,84 @@ MomentsOf<P> shifted(const MomentsOf<P>& in, double delta, const std::array<std:
 // A step matrix, column-major (M[q][p] takes moment q to moment p), zero-padded to kMaxMoments.
 using Matrix = std::array<std::array<double, kMaxMoments>, kMaxMoments>;
 
-// One step of a piece's moments, the first P of them: out = S run + T_in (scale ∘ in) − T_out (scale ∘ leave)
-// (leave may be null: no bin leaves). Columns of 4 doubles at a time; built for AVX-512, AVX2 and baseline.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void slideStep(
-    std::size_t P, const Matrix& S, const Matrix& tIn, const Matrix& tOut, const double* run, const double* in,
-    const double* leave, const double* scale, double* out) {
-  Quad acc[kMaxMoments / 4] = {};
-  const std::size_t blocks = (P + 3) / 4;
-  for (std::size_t q = 0; q < P; ++q) {
-    const double r = run[q], a = in[q] * scale[q], b = leave != nullptr ? leave[q] * scale[q] : 0.0;
-    for (std::size_t k = 0; k < blocks; ++k) {
-      Quad s, ti, to;
-      __builtin_memcpy(&s, &S[q][4 * k], sizeof s);
-      __builtin_memcpy(&ti, &tIn[q][4 * k], sizeof ti);
-      __builtin_memcpy(&to, &tOut[q][4 * k], sizeof to);
-      acc[k] += s * r + ti * a - to * b;
+// A piece's slide over the whole grid: its moments about its centre, in units of h_k, from k − 1 to k by
+// run_k = S run + T_in (scale ∘ in) − T_out (scale ∘ leave), and F_k (+)= cf · run_k, G_k (+)= cg · run_k.
+struct Slide {
+  std::size_t kCount = 0, steps = 0;
+  const Matrix *run = nullptr, *in = nullptr, *out = nullptr;  // per step s = (k − 1) mod m
+  const double* scale = nullptr;  // h_{k−1}^(−q) for the step into k ≥ 1, kMaxMoments per step
+  const double* enter = nullptr;  // the bin entering at k = 1, then the next bin per step
+  const double* leave = nullptr;  // the bin leaving at k = 1, …; null: none leaves
+  std::size_t stride = 0;         // doubles per bin
+  const double *cf = nullptr, *cg = nullptr;  // the coefficients of f and of 3f + v f', P each
+  const double* start = nullptr;  // the moments at k = 0, P of them
+  bool first = false;             // the first piece writes F and G, the others add to them
+  double *F = nullptr, *G = nullptr;
+};
+
+// Columns of 4 doubles, P a compile-time constant: the loops unroll, the lower triangle of each matrix
+// (moment q feeds only the moments p ≥ q) is all that is multiplied, and the run stays in registers; two
+// accumulators halve the chain from one step to the next. Built for AVX-512, AVX2 and baseline.
+template <std::size_t P, bool kLeave>
+__attribute__((always_inline)) inline void slideBody(const Slide& j) {
+  constexpr std::size_t kBlocks = (P + 3) / 4;
+  Quad run[kBlocks], cf[kBlocks] = {}, cg[kBlocks] = {};
+  __builtin_memset(run, 0, sizeof run);
+#pragma GCC unroll 12
+  for (std::size_t q = 0; q < P; ++q) run[q / 4][q % 4] = j.start[q], cf[q / 4][q % 4] = j.cf[q], cg[q / 4][q % 4] = j.cg[q];
+  std::size_t st = 0;
+  for (std::size_t k = 0; k < j.kCount; ++k) {
+    if (k > 0) {
+      const Matrix& S = j.run[st];
+      const Matrix& tIn = j.in[st];
+      const Matrix& tOut = j.out[st];
+      const double* sc = j.scale + (k - 1) * kMaxMoments;
+      const double* e = j.enter + (k - 1) * j.stride;
+      const double* l = kLeave ? j.leave + (k - 1) * j.stride : nullptr;
+      Quad acc[2][kBlocks] = {};
+#pragma GCC unroll 12
+      for (std::size_t q = 0; q < P; ++q) {
+        const double r = run[q / 4][q % 4], a = e[q] * sc[q];
+        double b = 0.0;
+        if constexpr (kLeave) b = l[q] * sc[q];
+#pragma GCC unroll 3
+        for (std::size_t blk = q / 4; blk < kBlocks; ++blk) {
+          Quad s, ti;
+          __builtin_memcpy(&s, &S[q][4 * blk], sizeof s);
+          __builtin_memcpy(&ti, &tIn[q][4 * blk], sizeof ti);
+          Quad t = s * r + ti * a;
+          if constexpr (kLeave) {
+            Quad to;
+            __builtin_memcpy(&to, &tOut[q][4 * blk], sizeof to);
+            t -= to * b;
+          }
+          acc[q % 2][blk] += t;
+        }
+      }
+      for (std::size_t blk = 0; blk < kBlocks; ++blk) run[blk] = acc[0][blk] + acc[1][blk];
+      if (++st == j.steps) st = 0;
     }
+    Quad f = run[0] * cf[0], g = run[0] * cg[0];
+    for (std::size_t blk = 1; blk < kBlocks; ++blk) f += run[blk] * cf[blk], g += run[blk] * cg[blk];
+    const double fp = (f[0] + f[1]) + (f[2] + f[3]), gp = (g[0] + g[1]) + (g[2] + g[3]);
+    j.F[k] = j.first ? fp : j.F[k] + fp;
+    j.G[k] = j.first ? gp : j.G[k] + gp;
   }
-  for (std::size_t p = 0; p < P; ++p) out[p] = acc[p / 4][p % 4];
+}
+template <std::size_t P>
+__attribute__((always_inline)) inline void slideOf(const Slide& j) {
+  if (j.leave != nullptr)
+    slideBody<P, true>(j);
+  else
+    slideBody<P, false>(j);
+}
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void slide(std::size_t P, const Slide& j) {
+  switch (P) {
+    case 6: slideOf<6>(j); break;
+    case 9: slideOf<9>(j); break;
+    case 12: slideOf<12>(j); break;
+    default: throw std::logic_error("density moments: no slide for this degree");
+  }
 }
 
 template <int P>
@@ -208,7 +308,7 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
   t.lnRho.resize(t.layout.size());
   t.slope.resize(t.layout.size());
   struct Buffers {
-    std::vector<MomentsOf<P>> copies;
+    std::vector<std::vector<MomentsOf<P>>> copies;  // per family
     std::vector<std::vector<MomentsOf<P>>> hist;  // per family: bin i's moments about its lower edge
     std::vector<double> rho, lnRho, d2buf, rbuf, F, G;
     std::vector<std::int32_t> guess;
@@ -217,13 +317,13 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
   for (Buffers& b : buffers) {
     b.F.resize(kCount);
     b.G.resize(kCount);
-    b.copies.resize(kCopies * (nBounds + 1));
+    b.copies.assign(fam.phi.size(), std::vector<MomentsOf<P>>(kCopies * (nBounds + 1)));
     b.hist.assign(fam.phi.size(), std::vector<MomentsOf<P>>(nBounds + 1));
     b.rho.resize(kCount);
     b.lnRho.resize(kCount);
-    b.d2buf.resize(n);
-    b.rbuf.resize(n);
-    b.guess.resize(n);
+    b.d2buf.resize(kChunk);
+    b.rbuf.resize(kChunk);
+    b.guess.resize(kChunk);
   }
   // The coefficients of f and of 3f + v f' per piece about its middle, padded to P.
   // f = Σ d_q u^q with u = v − μ, so v f' = (μ + u) Σ q d_q u^(q−1) and 3f + v f' has the coefficients
@@ -266,6 +366,14 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
       stepIn[i].push_back(mat(rho, (pieces[i].hi * h0 - c1) / h1));
       stepOut[i].push_back(mat(rho, (pieces[i].lo * h0 - c1) / h1));
     }
+  // The scale h_{k−1}^(−q) of the bins entering (and leaving) at step k ≥ 1, the same for every row.
+  std::vector<double> binScales(std::max<std::size_t>(kCount, 1) * kMaxMoments, 0.0);
+  for (std::size_t k = 1; k < kCount; ++k) {
+    double* sc = binScales.data() + (k - 1) * kMaxMoments;
+    const double ih = 1.0 / grid.h(k - 1);
+    sc[0] = 1.0;
+    for (std::size_t q = 1; q < static_cast<std::size_t>(P); ++q) sc[q] = sc[q - 1] * ih;
+  }
 #pragma omp parallel
   {
     Buffers& mine = buffers[static_cast<std::size_t>(omp_get_thread_num())];
@@ -274,20 +382,21 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
       if (poll.stop()) continue;
       const std::size_t j = rows != nullptr ? (*rows)[row] : row;
       const auto je = static_cast<Eigen::Index>(j);
-      detail::distancesTo(px[je], py[je], pz[je], px.data(), py.data(), pz.data(), n, mine.d2buf.data(),
-                          mine.rbuf.data());
-      for (std::size_t f = 0; f < fam.phi.size(); ++f) {
-        std::fill(mine.copies.begin(), mine.copies.end(), MomentsOf<P>{});
-        detail::binGuesses(mine.d2buf.data(), n, 1.0 / upper[f][0], halfM, mine.guess.data());
-        binMomentsOf(paddedMoments(P) / 4, mine.d2buf.data(), mine.rbuf.data(), mine.guess.data(), massd, mass[0], n,
-                     upper[f].data(), lowerEdge[f].data(), nbi, mine.copies.data()->s.data());
-        std::vector<MomentsOf<P>>& hist = mine.hist[f];
-        for (std::size_t i = 0; i <= nBounds; ++i) {
-          MomentsOf<P> sum;
-          for (std::size_t c = 0; c < kCopies; ++c) accumulate(sum, mine.copies[i * kCopies + c]);
-          hist[i] = sum;
+      // In chunks of kChunk distances, so that the distance buffers stay in the first-level cache beside the
+      // histograms.
+      for (std::vector<MomentsOf<P>>& c : mine.copies) std::fill(c.begin(), c.end(), MomentsOf<P>{});
+      for (std::size_t from = 0; from < n; from += kChunk) {
+        const std::size_t len = std::min(kChunk, n - from);
+        detail::distancesTo(px[je], py[je], pz[je], px.data() + from, py.data() + from, pz.data() + from, len, mine.d2buf.data(), mine.rbuf.data());
+        for (std::size_t f = 0; f < fam.phi.size(); ++f) {
+          detail::binGuesses(mine.d2buf.data(), len, 1.0 / upper[f][0], halfM, mine.guess.data());
+          binMomentsOf(paddedMoments(P) / 4, mine.d2buf.data(), mine.rbuf.data(), mine.guess.data(),
+                       massd != nullptr ? massd + from : nullptr, mass[0], len, upper[f].data(), lowerEdge[f].data(),
+                       nbi, mine.copies[f].data()->s.data());
         }
       }
+      for (std::size_t f = 0; f < fam.phi.size(); ++f)
+        mergeCopies(mine.copies[f].data()->s.data(), nBounds + 1, paddedMoments(P), mine.hist[f].data()->s.data());
       // The bin index (into hist) just above an edge at grid value k: distances below the edge lie in
       // the bins before it.
       const auto binAt = [&](const Edge& e, std::size_t k) {
@@ -321,28 +430,20 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
           double scale = 1.0;
           for (std::size_t p = 0; p < static_cast<std::size_t>(P); ++p) run.s[p] *= scale, scale *= ih;
         }
-        std::array<double, P> binScale{};  // h_{k−1}^(−q)
-        binScale[0] = 1.0;
-        for (std::size_t k = 0; k < kCount; ++k) {
-          if (k > 0) {
-            const std::size_t st = (k - 1) % steps;
-            const double ih = 1.0 / grid.h(k - 1);
-            for (std::size_t q = 1; q < static_cast<std::size_t>(P); ++q) binScale[q] = binScale[q - 1] * ih;
-            // [hi h_{k−1}, hi h_k) enters, [lo h_{k−1}, lo h_k) leaves
-            const double* leave = lo.zero ? nullptr : mine.hist[lo.family][binAt(lo, k) - 1].s.data();
-            MomentsOf<P> next;
-            slideStep(static_cast<std::size_t>(P), stepRun[i][st], stepIn[i][st], stepOut[i][st], run.s.data(),
-                      hiHist[binAt(hi, k) - 1].s.data(), leave, binScale.data(), next.s.data());
-            run = next;
-          }
-          double fp = 0.0, gp = 0.0;
-          for (std::size_t p = 0; p < static_cast<std::size_t>(P); ++p) {
-            fp += cf[i][p] * run.s[p];
-            gp += cg[i][p] * run.s[p];
-          }
-          mine.F[k] = (i == 0 ? 0.0 : mine.F[k]) + fp;
-          mine.G[k] = (i == 0 ? 0.0 : mine.G[k]) + gp;
-        }
+        Slide sl;
+        sl.kCount = kCount;
+        sl.steps = stepRun[i].size();
+        sl.run = stepRun[i].data(), sl.in = stepIn[i].data(), sl.out = stepOut[i].data();
+        sl.scale = binScales.data();
+        // [hi h_{k−1}, hi h_k) enters, [lo h_{k−1}, lo h_k) leaves, one bin further per step
+        sl.enter = hiHist[binAt(hi, 1) - 1].s.data();
+        sl.leave = lo.zero || kCount < 2 ? nullptr : mine.hist[lo.family][binAt(lo, 1) - 1].s.data();
+        sl.stride = paddedMoments(P);
+        sl.cf = cf[i].data(), sl.cg = cg[i].data();
+        sl.start = run.s.data();
+        sl.first = i == 0;
+        sl.F = mine.F.data(), sl.G = mine.G.data();
+        slide(static_cast<std::size_t>(P), sl);
       }
       for (std::size_t k = 0; k < kCount; ++k) {
         const double ih = 1.0 / grid.h(k);
