@@ -1,6 +1,6 @@
 // The whole-field engine's tree (sphx/field_engine.hpp): the k-d order of the particles, their
-// i- and j-clusters with boxes, the binary tree over the j-clusters with its walk (jRangesNear) and the
-// same tree 8 wide, for the neighbour search (Kernels::nearest).
+// i- and j-clusters with boxes, the binary tree over the j-clusters and the same tree 8 wide, for the
+// neighbour search (Kernels::nearest) and the pair lists' walk (Kernels::rangesNear).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -33,19 +33,6 @@ Box boxOver(std::size_t lo, std::size_t hi, At at) {
   return b;
 }
 
-// Σ_k max(0, a.lo_k − low_k, high_k − a.hi_k)²: how far outside box a the faces low and high lie.
-inline double outside2(const Box& a, const double* low, const double* high) {
-  double d2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    const double gap = std::max(0.0, std::max(a.lo[k] - low[k], high[k] - a.hi[k]));
-    d2 += gap * gap;
-  }
-  return d2;
-}
-// The smallest distance² between boxes a and b: b's near faces.
-inline double boxDistance2(const Box& a, const Box& b) { return outside2(a, b.hi, b.lo); }
-// The largest distance² from box a of any point in box b: per axis the farther of b's two faces.
-inline double farthestGap2(const Box& a, const Box& b) { return outside2(a, b.lo, b.hi); }
 
 }  // namespace
 
@@ -225,6 +212,8 @@ std::int32_t BucketTree::widen(std::int32_t b, std::int32_t parent) {
   const auto id = static_cast<std::int32_t>(na.wideChild.size() / 8);
   na.wideBox.resize(na.wideBox.size() + 48);
   na.wideChild.resize(na.wideChild.size() + 8);
+  na.wideLo.resize(na.wideLo.size() + 8, 0);
+  na.wideHi.resize(na.wideHi.size() + 8, 0);
   na.wideParent.push_back(parent);
   const Box& own = m_nodes[static_cast<std::size_t>(b)].box;
   na.wideOwnBox.insert(na.wideOwnBox.end(), {own.lo[0], own.lo[1], own.lo[2], own.hi[0], own.hi[1], own.hi[2]});
@@ -243,6 +232,8 @@ std::int32_t BucketTree::widen(std::int32_t b, std::int32_t parent) {
     std::int32_t c = cluster::kNoChild;
     if (s < count) {
       const Node& node = m_nodes[static_cast<std::size_t>(kids[s])];
+      na.wideLo[static_cast<std::size_t>(id) * 8 + static_cast<std::size_t>(s)] = node.lo;
+      na.wideHi[static_cast<std::size_t>(id) * 8 + static_cast<std::size_t>(s)] = node.hi;
       if (node.left < 0) {
         c = -1 - static_cast<std::int32_t>(node.lo);
         na.wideLeafParent[node.lo] = id;
@@ -255,29 +246,5 @@ std::int32_t BucketTree::widen(std::int32_t b, std::int32_t parent) {
   return id;
 }
 
-void BucketTree::jRangesNear(const Box& a, double radius, std::vector<std::uint32_t>& out, std::uint32_t from) const {
-  const double r2 = radius * radius;
-  std::int32_t stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = m_nodes[static_cast<std::size_t>(stack[--top])];
-    if (node.hi <= from || !(boxDistance2(a, node.box) < r2)) continue;
-    // A node wholly within reach gives its whole range at once (its leaves would all pass), which spares
-    // the walk through the inside of the reach, where most of the particles are.
-    if (node.left < 0 || farthestGap2(a, node.box) < r2) {
-      const std::uint32_t lo = std::max(node.lo, from);
-      if (!out.empty() && out.back() == lo) {
-        out.back() = node.hi;  // adjacent along the curve: one longer contiguous run
-      } else {
-        out.push_back(lo);
-        out.push_back(node.hi);
-      }
-      continue;
-    }
-    stack[top++] = node.right;  // left first, so ranges come out in curve order
-    stack[top++] = node.left;
-  }
-}
 
 }  // namespace sphx

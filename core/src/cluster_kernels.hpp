@@ -9,6 +9,7 @@
 // particles, a j-cluster kJ; a pair list holds, per i-cluster, ranges [lo, hi) of j-cluster indices.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace sphx::cluster {
 
@@ -48,6 +49,17 @@ inline std::size_t compressWhereBelow(V keep, V lo, V hi, double* out) {
   return k;
 }
 
+// base + l for the lanes l whose bit is set in `keep` (l < lanes), stored at out in lane order (for the
+// ISAs without a compress instruction); returns how many.
+inline std::size_t indicesWhere(unsigned keep, std::uint32_t base, std::size_t lanes, std::uint32_t* out) {
+  std::size_t k = 0;
+  for (std::size_t l = 0; l < lanes; ++l) {
+    out[k] = base + static_cast<std::uint32_t>(l);
+    k += (keep >> l) & 1U;
+  }
+  return k;
+}
+
 // An empty slot of the 8-wide tree (never a leaf: leaves are −1 − j, j < 2³¹ − 1).
 inline constexpr std::int32_t kNoChild = -2147483647 - 1;
 
@@ -66,6 +78,9 @@ struct KnnTree {
   // kNoChild an empty slot). Node 0 is the root.
   const double* wideBox;
   const std::int32_t* wideChild;
+  // Per node its children's j-cluster ranges [wideLo, wideHi), 8 each.
+  const std::uint32_t* wideLo;
+  const std::uint32_t* wideHi;
   // Per wide node its parent (−1 for the root) and its own box (lo x, y, z, hi x, y, z); per j-cluster
   // the wide node that holds it as a child.
   const std::int32_t* wideParent;
@@ -127,6 +142,12 @@ struct Kernels {
   // than K are finite). scratch holds 3 (2K + 3kJ) doubles.
   void (*nearest)(const Arrays& p, const KnnTree& t, std::size_t first, std::size_t last, std::size_t K,
                   double* scratch, const KnnOut& out);
+  // The ranges [lo, hi) of j-cluster indices (pairs of entries appended to `out`, in curve order,
+  // adjacent ranges merged) that hold every particle nearer than √r2 to the box [lo, hi]: a superset, at
+  // the granularity of whole j-clusters and of whole subtrees that lie within reach, from a walk of the
+  // 8-wide tree testing a node's 8 children at once. Only j-clusters ≥ from.
+  void (*rangesNear)(const KnnTree& t, const double lo[3], const double hi[3], double r2, std::uint32_t from,
+                     std::vector<std::uint32_t>& out);
 };
 
 // The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one, for the

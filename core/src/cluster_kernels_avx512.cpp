@@ -34,6 +34,14 @@ inline std::size_t compressAbove(V v, V p, double* out) {
   return static_cast<std::size_t>(__builtin_popcount(keep));
 }
 inline unsigned lanesBelow(V a, V b) { return _mm512_cmp_pd_mask(reg(a), reg(b), _CMP_LT_OQ); }
+// base + l for the set bits l of keep (< 8), compressed in a register; eight slots are written.
+inline std::size_t indices(unsigned keep, std::uint32_t base, std::uint32_t* out) {
+  const __m512i lanes = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(base)),
+                                         _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 0, 0, 0, 0, 0, 0, 0, 0));
+  const __m512i packed = _mm512_maskz_compress_epi32(static_cast<__mmask16>(keep & 0xFFU), lanes);
+  _mm512_mask_storeu_epi32(out, 0x00FF, packed);
+  return static_cast<std::size_t>(__builtin_popcount(keep & 0xFFU));
+}
 }  // namespace
 
 

@@ -348,8 +348,6 @@ std::size_t boxFilter(const BoxArrays& b, const double lo[3], const double hi[3]
     ihi[k] = splat(hi[k]);
   }
   const V vr2 = splat(r2), zero = V{};
-  V lane;
-  for (int l = 0; l < L; ++l) lane[l] = l;
   std::size_t m = 0;
   for (std::size_t r = 0; r < nRanges; ++r) {
     const std::size_t end = ranges[2 * r + 1];
@@ -361,11 +359,8 @@ std::size_t boxFilter(const BoxArrays& b, const double lo[3], const double hi[3]
         gap = gap > zero ? gap : zero;
         d2 += gap * gap;
       }
-      const V valid = lane + static_cast<double>(j);
-      for (int l = 0; l < L; ++l) {
-        out[m] = static_cast<std::uint32_t>(j) + static_cast<std::uint32_t>(l);
-        m += d2[l] < vr2[l] && valid[l] < static_cast<double>(end) ? 1 : 0;
-      }
+      const unsigned valid = end - j >= static_cast<std::size_t>(L) ? (1U << L) - 1U : (1U << (end - j)) - 1U;
+      m += indices(lanesBelow(d2, vr2) & valid, static_cast<std::uint32_t>(j), out + m);
     }
   }
   return m;
@@ -383,18 +378,13 @@ std::size_t prune(const Arrays& p, std::size_t c, const std::uint32_t* cand, std
   std::size_t k = 0;
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t j0 = static_cast<std::size_t>(cand[r]) * kJ;
-    V any = V{};
+    unsigned hits = 0;
     for (std::size_t j = j0; j < j0 + kJ; j += L) {
       const V xj = load(p.x + j), yj = load(p.y + j), zj = load(p.z + j);
-      for (std::size_t q = 0; q < kI; ++q) {
-        const V d2 = dist2(xi[q] - xj, yi[q] - yj, zi[q] - zj);
-        any = d2 < s2[q] ? splat(1.0) : any;
-      }
+      for (std::size_t q = 0; q < kI; ++q) hits |= lanesBelow(dist2(xi[q] - xj, yi[q] - yj, zi[q] - zj), s2[q]);
     }
-    bool hit = false;
-    for (int l = 0; l < L; ++l) hit = hit || any[l] != 0.0;
     out[k] = cand[r];
-    k += hit ? 1 : 0;
+    k += hits != 0 ? 1 : 0;
   }
   return k;
 }
@@ -763,10 +753,67 @@ void nearest(const Arrays& p, const KnnTree& t, std::size_t first, std::size_t l
   }
 }
 
+void rangesNear(const KnnTree& t, const double lo[3], const double hi[3], double r2, std::uint32_t from,
+                std::vector<std::uint32_t>& out) {
+  // A stack of nodes to open (≥ 0) and of ranges to emit (−1, with its ends), pushed in reverse slot
+  // order so that they come off it in curve order.
+  std::int32_t node[512];
+  std::uint32_t rlo[512], rhi[512];
+  int top = 0;
+  node[top++] = 0;
+  V alo[3], ahi[3];
+  for (int k = 0; k < 3; ++k) alo[k] = splat(lo[k]), ahi[k] = splat(hi[k]);
+  const V vr2 = splat(r2), zero = V{};
+  while (top > 0) {
+    --top;
+    if (node[top] < 0) {
+      if (!out.empty() && out.back() == rlo[top]) {
+        out.back() = rhi[top];  // adjacent along the curve: one longer contiguous run
+      } else {
+        out.push_back(rlo[top]);
+        out.push_back(rhi[top]);
+      }
+      continue;
+    }
+    const auto at = static_cast<std::size_t>(node[top]);
+    const double* box = t.wideBox + at * 48;
+    unsigned near = 0, inside = 0;
+    for (int l = 0; l < 8; l += L) {
+      V gap2 = zero, out2 = zero;
+      for (int k = 0; k < 3; ++k) {
+        const V clo = load(box + 8 * k + l), chi = load(box + 24 + 8 * k + l);
+        // the gap between the boxes, and how far the child sticks out of [lo, hi] (every point of it
+        // lies within that of the box)
+        const V a = clo - ahi[k], b = alo[k] - chi, c = alo[k] - clo, d = chi - ahi[k];
+        V g = a > b ? a : b, o = c > d ? c : d;
+        g = g > zero ? g : zero;
+        o = o > zero ? o : zero;
+        gap2 += g * g;
+        out2 += o * o;
+      }
+      near |= lanesBelow(gap2, vr2) << static_cast<unsigned>(l);
+      inside |= lanesBelow(out2, vr2) << static_cast<unsigned>(l);
+    }
+    for (int sl = 7; sl >= 0; --sl) {
+      if (((near >> sl) & 1U) == 0U) continue;
+      const std::size_t slot = at * 8 + static_cast<std::size_t>(sl);
+      const std::int32_t c = t.wideChild[slot];
+      if (c == kNoChild || t.wideHi[slot] <= from) continue;
+      if (c < 0 || ((inside >> sl) & 1U) != 0U) {
+        node[top] = -1;
+        rlo[top] = std::max(t.wideLo[slot], from);
+        rhi[top++] = t.wideHi[slot];
+      } else {
+        node[top++] = c;
+      }
+    }
+  }
+}
+
 template <class Shape>
 constexpr Kernels kTable{kIsaName,      &boxFilter,     &density<Shape>, &force<Shape>, &densitySym<Shape>, &forceSym<Shape>,
                          &etaSums<Shape>,   &prune,         &keepBelow,  &kernelSums<Shape>,
-                         &nearest};
+                         &nearest,       &rangesNear};
 
 // In the order of KernelKind.
 constexpr const Kernels* kTables[kKernelCount] = {&kTable<M4>,         &kTable<M5>,         &kTable<M6>,

@@ -24,6 +24,25 @@ struct PairLists {
   const std::uint32_t* of(std::size_t c) const { return js[c / kChunk].data() + begin[c]; }
 };
 
+// The tree's arrays as the kernels walk them.
+inline cluster::KnnTree walkOf(const BucketTree& tree) {
+  const BucketTree::NodeArrays& na = tree.nodeArrays();
+  return {{na.box[0].data(), na.box[1].data(), na.box[2].data()},
+          {na.box[3].data(), na.box[4].data(), na.box[5].data()},
+          na.left.data(),
+          na.right.data(),
+          na.parent.data(),
+          na.first.data(),
+          na.leafOf.data(),
+          na.wideBox.data(),
+          na.wideChild.data(),
+          na.wideLo.data(),
+          na.wideHi.data(),
+          na.wideParent.data(),
+          na.wideOwnBox.data(),
+          na.wideLeafParent.data()};
+}
+
 // The lists for particles with support² s2 (in arrays.s2), each i-cluster reaching radius(c) ≥ the
 // largest 2h of its particles. One tree walk per chunk (around the union of its boxes, to the largest
 // reach) gives the candidates; each i-cluster keeps those whose box lies within its reach and that hold
@@ -38,6 +57,7 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   const std::size_t chunks = (nc + PairLists::kChunk - 1) / PairLists::kChunk;
   const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
+  const cluster::KnnTree walk = walkOf(tree);
   out.js.resize(chunks);
   out.begin.resize(nc);
   out.count.resize(nc);
@@ -58,7 +78,8 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
           reach = std::max(reach, radius(c));
         }
         ranges.clear();
-        tree.jRangesNear(box, reach, ranges, half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U);
+        k.rangesNear(walk, box.lo, box.hi, reach * reach,
+                     half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U, ranges);
         std::size_t lanes = 0;
         for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
         near.resize(lanes + cluster::kJ);

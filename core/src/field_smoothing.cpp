@@ -73,19 +73,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
   std::vector<double> s2(result.hasLists ? np : 0, 0.0);
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
                                nullptr,         nullptr,         result.hasLists ? s2.data() : nullptr};
-  const BucketTree::NodeArrays& na = tree.nodeArrays();
-  const cluster::KnnTree walk{{na.box[0].data(), na.box[1].data(), na.box[2].data()},
-                              {na.box[3].data(), na.box[4].data(), na.box[5].data()},
-                              na.left.data(),
-                              na.right.data(),
-                              na.parent.data(),
-                              na.first.data(),
-                              na.leafOf.data(),
-                              na.wideBox.data(),
-                              na.wideChild.data(),
-                              na.wideParent.data(),
-                              na.wideOwnBox.data(),
-                              na.wideLeafParent.data()};
+  const cluster::KnnTree walk = engine::walkOf(tree);
   const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
                                  {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
   const std::size_t want = count + 2, slot = result.hasLists ? 32 + want : 0;
@@ -145,7 +133,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
             double reach = 0.0;
             for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i) reach = std::max(reach, support * hSorted[i]);
             ranges.clear();
-            tree.jRangesNear(tree.iBox(c), reach, ranges);
+            k.rangesNear(walk, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, 0, ranges);
             std::size_t lanes = 0;
             for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
             near.resize(lanes + kJ);
@@ -190,6 +178,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
                                nullptr,         ih.data(),       s2.data()};
   const engine::PairLists lists = engine::buildPairLists(tree, arrays, [&](std::size_t c) { return reachOf[c]; }, false, control);
+  const cluster::KnnTree walk = engine::walkOf(tree);
   std::vector<double> hSorted(n);
   std::atomic<long long> coincident{-1};
   const auto nClusters = static_cast<std::ptrdiff_t>(nc);
@@ -230,7 +219,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
           EtaNewton& e = lane[s - lo];
           for (double reach = 1.5 * reachOf[c]; !e.done; reach *= 1.6) {
             ranges.clear();
-            tree.jRangesNear(tree.iBox(c), reach, ranges);
+            k.rangesNear(walk, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, 0, ranges);
             wide.clear();
             for (std::size_t t = 0; t < ranges.size(); t += 2)
               for (std::uint32_t j = ranges[t]; j < ranges[t + 1]; ++j) wide.push_back(j);

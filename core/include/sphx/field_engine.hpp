@@ -44,11 +44,6 @@ class BucketTree {
   static Box merged(const Box& a, const Box& b);
   // The j-clusters' boxes as arrays, padded by 8 entries: lo x, y, z then hi x, y, z.
   const std::vector<double>& jBoxArray(int k) const { return m_jBoxSoA[static_cast<std::size_t>(k)]; }
-  // The ranges [lo, hi) of j-cluster indices (pairs of entries appended to `out`, in curve order,
-  // adjacent ranges merged) that hold every particle within `radius` of box b: a superset, at the
-  // granularity of whole j-clusters and of whole tree nodes that lie within reach. Only j-clusters
-  // ≥ from.
-  void jRangesNear(const Box& b, double radius, std::vector<std::uint32_t>& out, std::uint32_t from = 0) const;
 
  struct Point;  // the build's scratch: a position and its id
 
@@ -62,6 +57,8 @@ class BucketTree {
     // children (≥ 0 a node, < 0 leaf j as −1 − j; empty slots have lo = +∞, hi = −∞).
     std::vector<double> wideBox;
     std::vector<std::int32_t> wideChild;
+    // Per node its 8 children's j-cluster ranges [wideLo, wideHi) (empty slots 0, 0).
+    std::vector<std::uint32_t> wideLo, wideHi;
     // Per wide node its parent (−1 for the root) and own box (lo x, y, z, hi x, y, z); per j-cluster the
     // wide node holding it.
     std::vector<std::int32_t> wideParent;
