@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "field_engine_internal.hpp"
+#include "vector_math.hpp"
 
 namespace sphx {
 
@@ -165,16 +166,23 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
         }
       });
     }
+    // In blocks, so that P/ρ² = K ρ^(γ−2) = K exp((γ − 2) ln ρ) goes through the vector exp and log.
+    constexpr std::size_t kBlock = 256;
 #pragma omp for schedule(static)
-    for (std::size_t s = 0; s < n; ++s) {
-      double r = arrays.m[s] * kc.f0, cnt = 0.0;  // the self term m f(0) (× 1 for eq. (2): exact)
-      for (std::size_t p = 0; p < kParts; ++p) {
-        r += part(p, 0)[s];
-        cnt += part(p, 1)[s];
+    for (std::size_t b = 0; b < n; b += kBlock) {
+      const std::size_t e = std::min(n, b + kBlock);
+      for (std::size_t s = b; s < e; ++s) {
+        double r = arrays.m[s] * kc.f0, cnt = 0.0;  // the self term m f(0) (× 1 for eq. (2): exact)
+        for (std::size_t p = 0; p < kParts; ++p) {
+          r += part(p, 0)[s];
+          cnt += part(p, 1)[s];
+        }
+        rho[s] = r * invPi * ih * ih * ih;  // eq. (4)
+        count[s] = static_cast<std::uint32_t>(cnt);
       }
-      rho[s] = r * invPi * ih * ih * ih;  // eq. (4)
-      a[s] = eos.pressureOverRhoSquared(rho[s]);
-      count[s] = static_cast<std::uint32_t>(cnt);
+      double lnRho[kBlock];
+      detail::logOf(rho.data() + b, lnRho, e - b);
+      detail::scaledExp(lnRho, a.data() + b, e - b, eos.gamma - 2.0, eos.K);
     }
   }
   density.finish();
