@@ -3,24 +3,40 @@
 // so nothing comes from a cache of an earlier value. build/release/bench/sphx_bench_scenes
 #include <benchmark/benchmark.h>
 
+#include <omp.h>
+
+#include <string>
+#include <string_view>
+
 #include "scene.hpp"
+#include "sphx/cost.hpp"
 
 namespace {
 
 using namespace sphx::scenes;
 
+// With `asWindow`, the control the explorer passes (app/gui/computer.cpp): a cancel check, progress, the
+// work estimate and the memory check before any work.
 template <class Change>
-void sliderMove(benchmark::State& state, Change change, sphx::KernelKind kernel = sphx::KernelKind::M4) {
+void sliderMove(benchmark::State& state, Change change, sphx::KernelKind kernel = sphx::KernelKind::M4,
+                bool asWindow = false) {
   Workbench bench;
   const auto scene = makeScene("overlay");
   SceneParams p;
   p.kernel = kernel;
-  state.SetLabel(sphx::kernelName(kernel));
-  (void)runScene(*scene, p, bench);  // warm: the sample, tree and densities exist
+  state.SetLabel(std::string(sphx::kernelName(kernel)) + (asWindow ? ", as the window" : ""));
+  Control control;
+  if (asWindow) {
+    control.cancelled = [] { return false; };
+    control.progress = [](std::string_view, double) {};
+    control.started = [](const WorkEstimate&) {};
+    control.memoryLimit = [] { return sphx::availableMemory(omp_get_max_threads()); };
+  }
+  (void)runScene(*scene, p, bench, "", control);  // warm: the sample, tree and densities exist
   int i = 0;
   for (auto _ : state) {
     change(p, ++i);
-    benchmark::DoNotOptimize(runScene(*scene, p, bench));
+    benchmark::DoNotOptimize(runScene(*scene, p, bench, "", control));
   }
 }
 
@@ -40,7 +56,16 @@ void BM_OverlayN(benchmark::State& s) {
 void BM_OverlayGammaKernel(benchmark::State& s) {
   sliderMove(s, [](SceneParams& p, int i) { p.gamma = 5.0 / 3.0 + 1e-3 * i; }, static_cast<sphx::KernelKind>(s.range(0)));
 }
+// γ and k as the window computes them (the estimate and the memory check included).
+void BM_OverlayGammaAsWindow(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.gamma = 5.0 / 3.0 + 1e-3 * i; }, static_cast<sphx::KernelKind>(s.range(0)), true);
+}
+void BM_OverlayRatioAsWindow(benchmark::State& s) {
+  sliderMove(s, [](SceneParams& p, int i) { p.ratio = 2.0 + 1e-3 * i; }, sphx::KernelKind::M4, true);
+}
 BENCHMARK(BM_OverlayGamma)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_OverlayGammaAsWindow)->Arg(0)->Arg(5)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_OverlayRatioAsWindow)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_OverlayGammaKernel)->DenseRange(1, 5)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_OverlayRatio)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_OverlayRc)->Unit(benchmark::kMillisecond)->MinTime(3.0);
