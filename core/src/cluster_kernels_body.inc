@@ -2,12 +2,14 @@
 // defined, inside namespace sphx::cluster::<isa>:
 //   V                      a GCC vector of L doubles (one register of the ISA);
 //   V fmadd(V a, V b, V c) a·b + c, fused where the ISA has it;
-//   V rsqrt(V u)           1/√u to about 1 ulp for u in [1e-30, 9] (an estimate refined by Newton steps;
-//                          other lanes may give anything, they are masked);
+//   V sqrtOf(V u)          √u, correctly rounded (the ISA's square root);
 //   std::size_t compress(V d2, V cut, double* out)  stores the lanes with d2 < cut at out, in lane
 //                          order, and returns how many (out has room for L);
 //   std::size_t compressAbove(V v, V p, double* out)  the same for the lanes with p < v;
-//   unsigned lanesBelow(V a, V b)  bit l set where a[l] < b[l].
+//   unsigned lanesBelow(V a, V b)  bit l set where a[l] < b[l];
+//   std::size_t indices(unsigned keep, std::uint32_t base, std::uint32_t* out)  stores base + l for the
+//                          set bits l < L of keep at out, in order, and returns how many (out has room
+//                          for 8).
 // Nothing here may use the standard library: its inline functions would be emitted with this unit's
 // target flags and could be picked by the linker for other units.
 //
@@ -38,16 +40,18 @@ inline double hsum(V v) {
 // -ffp-contract=off; fmadd is the only fused operation).
 inline V dist2(V dx, V dy, V dz) { return (dx * dx + dy * dy) + dz * dz; }
 
-// v and 1/v from u = d²/h². 10⁻³⁰ is added so that the particle itself (u = 0, whose terms do not
-// depend on v) gets a finite estimate; it moves v by at most 10⁻¹⁵ of the support's smallest scale.
-// Lanes outside the support may get anything: every use of them is masked by a select.
+// v and 1/v from u = d²/h²: v as an exact square root and 1/v as a division, both on the divider, which
+// runs beside the vector pipes (a reciprocal square root with Newton steps costs 8 to 10 operations on
+// them; where only v is used the division is never computed). 10⁻³⁰ is added so that the particle
+// itself (u = 0, whose terms do not depend on v) gets a finite 1/v; it moves v by at most 10⁻¹⁵ of the
+// support's smallest scale. Lanes outside the support may get anything: every use of them is masked by a
+// select.
 struct Scaled {
   V v, inv;
 };
 inline Scaled scaled(V u) {
-  const V uc = u + 1e-30;
-  const V inv = rsqrt(uc);
-  return {uc * inv, inv};
+  const V v = sqrtOf(u + 1e-30);
+  return {v, 1.0 / v};
 }
 
 // The kernels' shapes (kernel.hpp), each f(u, v) and g = f'(v)/v from u = v², v and 1/v, the piece
