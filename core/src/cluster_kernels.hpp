@@ -9,7 +9,6 @@
 // particles, a j-cluster kJ; a pair list holds, per i-cluster, ranges [lo, hi) of j-cluster indices.
 #include <cstddef>
 #include <cstdint>
-#include <vector>
 
 namespace sphx::cluster {
 
@@ -49,11 +48,13 @@ inline std::size_t compressWhereBelow(V keep, V lo, V hi, double* out) {
   return k;
 }
 
-// base + l for the lanes l whose bit is set in `keep` (l < lanes), stored at out in lane order (for the
-// ISAs without a compress instruction); returns how many.
-inline std::size_t indicesWhere(unsigned keep, std::uint32_t base, std::size_t lanes, std::uint32_t* out) {
+// base + l for the lanes l of a vector V whose bit is set in `keep`, stored at out in lane order (for the
+// ISAs without a compress instruction); returns how many. A template, so each ISA's unit instantiates its
+// own (an inline function shared by the units could be linked from one built with wider flags).
+template <class V>
+inline std::size_t indicesWhere(unsigned keep, std::uint32_t base, std::uint32_t* out) {
   std::size_t k = 0;
-  for (std::size_t l = 0; l < lanes; ++l) {
+  for (std::size_t l = 0; l < sizeof(V) / sizeof(double); ++l) {
     out[k] = base + static_cast<std::uint32_t>(l);
     k += (keep >> l) & 1U;
   }
@@ -142,12 +143,13 @@ struct Kernels {
   // than K are finite). scratch holds 3 (2K + 3kJ) doubles.
   void (*nearest)(const Arrays& p, const KnnTree& t, std::size_t first, std::size_t last, std::size_t K,
                   double* scratch, const KnnOut& out);
-  // The ranges [lo, hi) of j-cluster indices (pairs of entries appended to `out`, in curve order,
-  // adjacent ranges merged) that hold every particle nearer than √r2 to the box [lo, hi]: a superset, at
-  // the granularity of whole j-clusters and of whole subtrees that lie within reach, from a walk of the
-  // 8-wide tree testing a node's 8 children at once. Only j-clusters ≥ from.
-  void (*rangesNear)(const KnnTree& t, const double lo[3], const double hi[3], double r2, std::uint32_t from,
-                     std::vector<std::uint32_t>& out);
+  // The ranges [lo, hi) of j-cluster indices (pairs of entries written to out, in curve order, adjacent
+  // ranges merged; returns how many entries) that hold every particle nearer than √r2 to the box
+  // [lo, hi]: a superset, at the granularity of whole j-clusters and of whole subtrees that lie within
+  // reach, from a walk of the 8-wide tree testing a node's 8 children at once. Only j-clusters ≥ from.
+  // out needs room for two entries per j-cluster.
+  std::size_t (*rangesNear)(const KnnTree& t, const double lo[3], const double hi[3], double r2, std::uint32_t from,
+                            std::uint32_t* out);
 };
 
 // The widest set this CPU runs, unless SPHX_ISA (avx512, avx2, sse2) asks for a narrower one, for the

@@ -20,7 +20,7 @@ inline unsigned lanesBelow(V a, V b) {
   return static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(__builtin_bit_cast(__m256d, a), __builtin_bit_cast(__m256d, b), _CMP_LT_OQ)));
 }
 inline std::size_t indices(unsigned keep, std::uint32_t base, std::uint32_t* out) {
-  return indicesWhere(keep, base, 4, out);
+  return indicesWhere<V>(keep, base, out);
 }
 }  // namespace
 

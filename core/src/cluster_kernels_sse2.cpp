@@ -20,7 +20,7 @@ inline unsigned lanesBelow(V a, V b) {
   return static_cast<unsigned>(_mm_movemask_pd(_mm_cmplt_pd(__builtin_bit_cast(__m128d, a), __builtin_bit_cast(__m128d, b))));
 }
 inline std::size_t indices(unsigned keep, std::uint32_t base, std::uint32_t* out) {
-  return indicesWhere(keep, base, 2, out);
+  return indicesWhere<V>(keep, base, out);
 }
 }  // namespace
 

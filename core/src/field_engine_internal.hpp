@@ -43,6 +43,18 @@ inline cluster::KnnTree walkOf(const BucketTree& tree) {
           na.wideLeafParent.data()};
 }
 
+// Kernels::rangesNear into `ranges` (its contents replaced): the walk writes into `scratch`, sized once
+// to the most any walk can give (two entries per j-cluster), since the kernels' units may not run
+// standard-library code compiled with their ISA's flags.
+inline void rangesNear(const cluster::Kernels& k, const cluster::KnnTree& walk, const BucketTree& tree,
+                       const BucketTree::Box& box, double r2, std::uint32_t from, std::vector<std::uint32_t>& scratch,
+                       std::vector<std::uint32_t>& ranges) {
+  const std::size_t most = 2 * (tree.padded() / cluster::kJ) + 2;
+  if (scratch.size() < most) scratch.resize(most);
+  const std::size_t m = k.rangesNear(walk, box.lo, box.hi, r2, from, scratch.data());
+  ranges.assign(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(m));
+}
+
 // The lists for particles with support² s2 (in arrays.s2), each i-cluster reaching radius(c) ≥ the
 // largest 2h of its particles. One tree walk per chunk (around the union of its boxes, to the largest
 // reach) gives the candidates; each i-cluster keeps those whose box lies within its reach and that hold
@@ -65,7 +77,7 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   CancelPoll poll(control, "pair lists", chunks);
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, near, clipped;
+    std::vector<std::uint32_t> ranges, scratch, near, clipped;
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
       poll.run([&] {
@@ -77,9 +89,8 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
           box = BucketTree::merged(box, tree.iBox(c));
           reach = std::max(reach, radius(c));
         }
-        ranges.clear();
-        k.rangesNear(walk, box.lo, box.hi, reach * reach,
-                     half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U, ranges);
+        rangesNear(k, walk, tree, box, reach * reach,
+                   half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U, scratch, ranges);
         std::size_t lanes = 0;
         for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
         near.resize(lanes + cluster::kJ);

@@ -93,7 +93,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
     std::vector<double> scratch(3 * (2 * want + 3 * kJ)), inner2(kKnnBlock), outer2(kKnnBlock), cut(kKnnBlock),
         least(kKnnBlock * slot);
     std::vector<std::uint32_t> leaf(kKnnBlock * slot), leaves(kKnnBlock), stamp(result.hasLists ? nj : 0, ~0U), mine,
-        ranges, near;
+        ranges, rangeScratch, near;
     const cluster::KnnOut out{inner2.data(), outer2.data(), cut.data(), slot, leaf.data(), least.data(), leaves.data()};
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < blocks; ++q) {
@@ -132,8 +132,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
           } else {  // a walk of its own, to the support of its largest h
             double reach = 0.0;
             for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i) reach = std::max(reach, support * hSorted[i]);
-            ranges.clear();
-            k.rangesNear(walk, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, 0, ranges);
+            engine::rangesNear(k, walk, tree, tree.iBox(c), reach * reach, 0, rangeScratch, ranges);
             std::size_t lanes = 0;
             for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
             near.resize(lanes + kJ);
@@ -185,7 +184,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
   CancelPoll poll(control, "eta rule", nc);
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, wide;
+    std::vector<std::uint32_t> ranges, scratch, wide;
 #pragma omp for schedule(dynamic, 16)
     for (std::ptrdiff_t q = 0; q < nClusters; ++q) {
       poll.run([&] {
@@ -218,8 +217,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
         for (std::size_t s = lo; s < hi; ++s) {
           EtaNewton& e = lane[s - lo];
           for (double reach = 1.5 * reachOf[c]; !e.done; reach *= 1.6) {
-            ranges.clear();
-            k.rangesNear(walk, tree.iBox(c).lo, tree.iBox(c).hi, reach * reach, 0, ranges);
+            engine::rangesNear(k, walk, tree, tree.iBox(c), reach * reach, 0, scratch, ranges);
             wide.clear();
             for (std::size_t t = 0; t < ranges.size(); t += 2)
               for (std::uint32_t j = ranges[t]; j < ranges[t + 1]; ++j) wide.push_back(j);
