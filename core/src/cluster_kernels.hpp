@@ -50,7 +50,8 @@ inline std::size_t compressWhereBelow(V keep, V lo, V hi, double* out) {
 
 // base + l for the lanes l of a vector V whose bit is set in `keep`, stored at out in lane order (for the
 // ISAs without a compress instruction); returns how many. A template, so each ISA's unit instantiates its
-// own (an inline function shared by the units could be linked from one built with wider flags).
+// own: the V types differ per ISA (an inline function shared by the units could be linked from one built
+// with wider flags).
 template <class V>
 inline std::size_t indicesWhere(unsigned keep, std::uint32_t base, std::uint32_t* out) {
   std::size_t k = 0;

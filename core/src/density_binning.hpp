@@ -26,21 +26,14 @@ inline std::int32_t binGuess(double scaled2, double halfM) {
 }
 
 // |x_j − x_l|² and |x_j − x_l| from (xj, yj, zj) to every particle l, for AVX-512, AVX2 and baseline x86-64.
-__attribute__((target_clones("avx512f", "avx2", "default"))) inline void distancesTo(
-    double xj, double yj, double zj, const double* px, const double* py, const double* pz, std::size_t n,
-    double* d2buf, double* rbuf) {
-  for (std::size_t l = 0; l < n; ++l) {
-    const double dx = xj - px[l], dy = yj - py[l], dz = zj - pz[l];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    d2buf[l] = d2;
-    rbuf[l] = std::sqrt(d2);
-  }
-}
+// Defined once, in sweep_density.cpp, which is built without contraction: every clone and every caller
+// gets the oracle's d² bits (an inline definition here would be compiled in each including unit with its
+// own flags, and the linker would keep one of them for all).
+void distancesTo(double xj, double yj, double zj, const double* px, const double* py, const double* pz, std::size_t n,
+                 double* d2buf, double* rbuf);
 
-// binGuess of every d² on the grid whose first boundary is 1/√inv0 (m = 2·halfM per octave).
-__attribute__((target_clones("avx512f", "avx2", "default"))) inline void binGuesses(
-    const double* d2buf, std::size_t n, double inv0, double halfM, std::int32_t* guess) {
-  for (std::size_t l = 0; l < n; ++l) guess[l] = binGuess(d2buf[l] * inv0, halfM);
-}
+// binGuess of every d² on the grid whose first boundary is 1/√inv0 (m = 2·halfM per octave); in
+// sweep_density.cpp as well.
+void binGuesses(const double* d2buf, std::size_t n, double inv0, double halfM, std::int32_t* guess);
 
 }  // namespace sphx::detail

@@ -180,9 +180,13 @@ void symmetricPasses(const BucketTree& tree, const Polytrope& eos, const cluster
         rho[s] = r * invPi * ih * ih * ih;  // eq. (4)
         count[s] = static_cast<std::uint32_t>(cnt);
       }
-      double lnRho[kBlock];
-      detail::logOf(rho.data() + b, lnRho, e - b);
-      detail::scaledExp(lnRho, a.data() + b, e - b, eos.gamma - 2.0, eos.K);
+      if (eos.gamma == 2.0) {  // ρ⁰ = 1 as pow has it for every ρ (exp(0 · ln 0) would be NaN)
+        std::fill(a.begin() + static_cast<std::ptrdiff_t>(b), a.begin() + static_cast<std::ptrdiff_t>(e), eos.K);
+      } else {
+        double lnRho[kBlock];
+        detail::logOf(rho.data() + b, lnRho, e - b);
+        detail::scaledExp(lnRho, a.data() + b, e - b, eos.gamma - 2.0, eos.K);
+      }
     }
   }
   density.finish();

@@ -387,7 +387,8 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
       for (std::vector<MomentsOf<P>>& c : mine.copies) std::fill(c.begin(), c.end(), MomentsOf<P>{});
       for (std::size_t from = 0; from < n; from += kChunk) {
         const std::size_t len = std::min(kChunk, n - from);
-        detail::distancesTo(px[je], py[je], pz[je], px.data() + from, py.data() + from, pz.data() + from, len, mine.d2buf.data(), mine.rbuf.data());
+        detail::distancesTo(px[je], py[je], pz[je], px.data() + from, py.data() + from, pz.data() + from, len,
+                            mine.d2buf.data(), mine.rbuf.data());
         for (std::size_t f = 0; f < fam.phi.size(); ++f) {
           detail::binGuesses(mine.d2buf.data(), len, 1.0 / upper[f][0], halfM, mine.guess.data());
           binMomentsOf(paddedMoments(P) / 4, mine.d2buf.data(), mine.rbuf.data(), mine.guess.data(),
