@@ -4,6 +4,7 @@
 // back from curve order.
 #include <algorithm>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "cluster_kernels.hpp"
@@ -43,16 +44,21 @@ inline cluster::KnnTree walkOf(const BucketTree& tree) {
           na.wideLeafParent.data()};
 }
 
-// Kernels::rangesNear into `ranges` (its contents replaced): the walk writes into `scratch`, sized once
-// to the most any walk can give (two entries per j-cluster), since the kernels' units may not run
-// standard-library code compiled with their ISA's flags.
-inline void rangesNear(const cluster::Kernels& k, const cluster::KnnTree& walk, const BucketTree& tree,
-                       const BucketTree::Box& box, double r2, std::uint32_t from, std::vector<std::uint32_t>& scratch,
-                       std::vector<std::uint32_t>& ranges) {
+// The j-clusters' boxes as the kernels read them.
+inline cluster::BoxArrays boxesOf(const BucketTree& tree) {
+  return {{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
+          {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
+}
+
+// Kernels::rangesNear: its ranges (pairs of entries) in `buffer`, which is sized once to the most any walk
+// can give (two entries per j-cluster). The kernels' units may not run standard-library code compiled
+// with their ISA's flags, so they write to the raw array.
+inline std::span<const std::uint32_t> rangesNear(const cluster::Kernels& k, const cluster::KnnTree& walk,
+                                                 const BucketTree& tree, const BucketTree::Box& box, double r2,
+                                                 std::uint32_t from, std::vector<std::uint32_t>& buffer) {
   const std::size_t most = 2 * (tree.padded() / cluster::kJ) + 2;
-  if (scratch.size() < most) scratch.resize(most);
-  const std::size_t m = k.rangesNear(walk, box.lo, box.hi, r2, from, scratch.data());
-  ranges.assign(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(m));
+  if (buffer.size() < most) buffer.resize(most);
+  return {buffer.data(), k.rangesNear(walk, box.lo, box.hi, r2, from, buffer.data())};
 }
 
 // The lists for particles with support² s2 (in arrays.s2), each i-cluster reaching radius(c) ≥ the
@@ -67,8 +73,7 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   const cluster::Kernels& k = cluster::kernels();
   const std::size_t nc = tree.iClusters();
   const std::size_t chunks = (nc + PairLists::kChunk - 1) / PairLists::kChunk;
-  const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
-                                 {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
+  const cluster::BoxArrays boxes = boxesOf(tree);
   const cluster::KnnTree walk = walkOf(tree);
   out.js.resize(chunks);
   out.begin.resize(nc);
@@ -77,7 +82,7 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
   CancelPoll poll(control, "pair lists", chunks);
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, scratch, near, clipped;
+    std::vector<std::uint32_t> rangeBuffer, near, clipped;
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < nChunks; ++q) {
       poll.run([&] {
@@ -89,14 +94,15 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
           box = BucketTree::merged(box, tree.iBox(c));
           reach = std::max(reach, radius(c));
         }
-        rangesNear(k, walk, tree, box, reach * reach,
-                   half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U, scratch, ranges);
+        const std::span<const std::uint32_t> ranges =
+            rangesNear(k, walk, tree, box, reach * reach,
+                       half ? static_cast<std::uint32_t>(c0 * cluster::kI / cluster::kJ) : 0U, rangeBuffer);
         std::size_t lanes = 0;
         for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
         near.resize(lanes + cluster::kJ);
         for (std::size_t c = c0; c < c1; ++c) {
           const double r = radius(c);
-          const std::vector<std::uint32_t>* use = &ranges;
+          std::span<const std::uint32_t> use = ranges;
           if (half) {
             const auto own = static_cast<std::uint32_t>(c * cluster::kI / cluster::kJ);
             clipped.clear();
@@ -105,10 +111,10 @@ PairLists buildPairLists(const BucketTree& tree, const cluster::Arrays& arrays, 
                 clipped.push_back(std::max(ranges[t], own));
                 clipped.push_back(ranges[t + 1]);
               }
-            use = &clipped;
+            use = clipped;
           }
-          const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, r * r, use->data(),
-                                            use->size() / 2, near.data());
+          const std::size_t m = k.boxFilter(boxes, tree.iBox(c).lo, tree.iBox(c).hi, r * r, use.data(),
+                                            use.size() / 2, near.data());
           out.begin[c] = static_cast<std::uint32_t>(dst.size());
           dst.resize(dst.size() + m);
           const std::size_t kept = k.prune(arrays, c, near.data(), m, dst.data() + out.begin[c]);

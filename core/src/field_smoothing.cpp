@@ -74,8 +74,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
   const cluster::Arrays arrays{tree.x().data(), tree.y().data(), tree.z().data(), tree.m().data(),
                                nullptr,         nullptr,         result.hasLists ? s2.data() : nullptr};
   const cluster::KnnTree walk = engine::walkOf(tree);
-  const cluster::BoxArrays boxes{{tree.jBoxArray(0).data(), tree.jBoxArray(1).data(), tree.jBoxArray(2).data()},
-                                 {tree.jBoxArray(3).data(), tree.jBoxArray(4).data(), tree.jBoxArray(5).data()}};
+  const cluster::BoxArrays boxes = engine::boxesOf(tree);
   const std::size_t want = count + 2, slot = result.hasLists ? 32 + want : 0;
   std::vector<double>& hSorted = result.h;
   hSorted.assign(n, 0.0);
@@ -93,7 +92,7 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
     std::vector<double> scratch(3 * (2 * want + 3 * kJ)), inner2(kKnnBlock), outer2(kKnnBlock), cut(kKnnBlock),
         least(kKnnBlock * slot);
     std::vector<std::uint32_t> leaf(kKnnBlock * slot), leaves(kKnnBlock), stamp(result.hasLists ? nj : 0, ~0U), mine,
-        ranges, rangeScratch, near;
+        rangeBuffer, near;
     const cluster::KnnOut out{inner2.data(), outer2.data(), cut.data(), slot, leaf.data(), least.data(), leaves.data()};
 #pragma omp for schedule(dynamic, 2)
     for (std::ptrdiff_t q = 0; q < blocks; ++q) {
@@ -132,7 +131,8 @@ KnnResult knnH(const BucketTree& tree, std::size_t count, const WorkControl& con
           } else {  // a walk of its own, to the support of its largest h
             double reach = 0.0;
             for (std::size_t i = c * kI; i < std::min(n, (c + 1) * kI); ++i) reach = std::max(reach, support * hSorted[i]);
-            engine::rangesNear(k, walk, tree, tree.iBox(c), reach * reach, 0, rangeScratch, ranges);
+            const std::span<const std::uint32_t> ranges =
+                engine::rangesNear(k, walk, tree, tree.iBox(c), reach * reach, 0, rangeBuffer);
             std::size_t lanes = 0;
             for (std::size_t r = 0; r < ranges.size(); r += 2) lanes += ranges[r + 1] - ranges[r];
             near.resize(lanes + kJ);
@@ -184,7 +184,7 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
   CancelPoll poll(control, "eta rule", nc);
 #pragma omp parallel
   {
-    std::vector<std::uint32_t> ranges, scratch, wide;
+    std::vector<std::uint32_t> rangeBuffer, wide;
 #pragma omp for schedule(dynamic, 16)
     for (std::ptrdiff_t q = 0; q < nClusters; ++q) {
       poll.run([&] {
@@ -217,7 +217,8 @@ std::vector<double> etaH(const BucketTree& tree, double eta, const WorkControl& 
         for (std::size_t s = lo; s < hi; ++s) {
           EtaNewton& e = lane[s - lo];
           for (double reach = 1.5 * reachOf[c]; !e.done; reach *= 1.6) {
-            engine::rangesNear(k, walk, tree, tree.iBox(c), reach * reach, 0, scratch, ranges);
+            const std::span<const std::uint32_t> ranges =
+                engine::rangesNear(k, walk, tree, tree.iBox(c), reach * reach, 0, rangeBuffer);
             wide.clear();
             for (std::size_t t = 0; t < ranges.size(); t += 2)
               for (std::uint32_t j = ranges[t]; j < ranges[t + 1]; ++j) wide.push_back(j);

@@ -438,7 +438,7 @@ DensityTable buildWithMoments(const ParticleSet& particles, const HGrid& grid, c
         sl.scale = binScales.data();
         // [hi h_{k−1}, hi h_k) enters, [lo h_{k−1}, lo h_k) leaves, one bin further per step
         sl.enter = hiHist[binAt(hi, 1) - 1].s.data();
-        sl.leave = lo.zero || kCount < 2 ? nullptr : mine.hist[lo.family][binAt(lo, 1) - 1].s.data();
+        sl.leave = lo.zero ? nullptr : mine.hist[lo.family][binAt(lo, 1) - 1].s.data();  // the grid has ≥ 2 values
         sl.stride = paddedMoments(P);
         sl.cf = cf[i].data(), sl.cg = cg[i].data();
         sl.start = run.s.data();
