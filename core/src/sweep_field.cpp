@@ -12,6 +12,7 @@
 #include "sphx/kernel.hpp"
 #include "sphx/sweep.hpp"
 #include "sweep_internal.hpp"
+#include "sweep_slopes.hpp"
 #include "vector_math.hpp"
 
 #include <omp.h>
@@ -57,69 +58,11 @@ PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, 
 
 namespace {
 
-// One vector of kSweepBlock doubles: GCC lowers it to one AVX-512, two AVX2 or four SSE2 registers.
-using Block = double __attribute__((vector_size(kSweepBlock * sizeof(double))));
+using detail::Block;
+using detail::withSlope;
 
-// f'(v) of each kernel (kernel.hpp) on the lanes of a Block, inside the support (the callers mask the
-// rest), the piece chosen by v against its boundaries. M4's inner piece is chosen by d² < h² instead
-// (`inner`, the test its grid boundaries h_k make exactly); f' is continuous at every boundary, so either
-// test gives the same value to rounding.
-// They and the lambdas over them pass Blocks by value, always inlined into the ISA clones of their callers
-// (pressureBlock, cellSum), so no call has the ABI that -Wpsabi warns of.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-struct SlopeM4 {  // eq. (2)
-  [[gnu::always_inline]] static Block fp(Block v, auto inner) {
-    const Block t = 2.0 - v;
-    return inner ? v * (-3.0 + 2.25 * v) : -0.75 * t * t;
-  }
-};
-struct SlopeM5 {  // (5/2 − v)⁴ − 5(3/2 − v)⁴ + 10(1/2 − v)⁴
-  [[gnu::always_inline]] static Block fp(Block v, auto) {
-    const Block a = 2.5 - v, b = 1.5 - v;
-    const Block outer = -4.0 * (a * a * a);
-    return v < 0.5 ? v * (-30.0 + 24.0 * v * v) : v < 1.5 ? outer + 20.0 * (b * b * b) : outer;
-  }
-};
-struct SlopeM6 {  // (3 − v)⁵ − 6(2 − v)⁵ + 15(1 − v)⁵
-  [[gnu::always_inline]] static Block fp(Block v, auto) {
-    const Block a = 3.0 - v, b = 2.0 - v, a2 = a * a, b2 = b * b;
-    const Block outer = -5.0 * (a2 * a2);
-    return v < 1.0 ? v * (-120.0 + v * v * (120.0 - 50.0 * v)) : v < 2.0 ? outer + 30.0 * (b2 * b2) : outer;
-  }
-};
-struct SlopeC2 {  // t⁴(1 + 2v), t = 1 − v/2: f' = −5 v t³
-  [[gnu::always_inline]] static Block fp(Block v, auto) {
-    const Block t = 1.0 - 0.5 * v;
-    return -5.0 * v * (t * t * t);
-  }
-};
-struct SlopeC4 {  // t⁶(1 + 3v + 35v²/12): f' = −(7/3) v t⁵ (2 + 5v)
-  [[gnu::always_inline]] static Block fp(Block v, auto) {
-    const Block t = 1.0 - 0.5 * v, t2 = t * t;
-    return (-7.0 / 3.0) * v * (t2 * t2 * t) * (2.0 + 5.0 * v);
-  }
-};
-struct SlopeC6 {  // t⁸(1 + 4v + 25v²/4 + 4v³): f' = −(11/4) v t⁷ (2 + 7v + 8v²)
-  [[gnu::always_inline]] static Block fp(Block v, auto) {
-    const Block t = 1.0 - 0.5 * v, t2 = t * t, t4 = t2 * t2;
-    return -2.75 * v * (t4 * t2 * t) * (2.0 + v * (7.0 + 8.0 * v));
-  }
-};
-
-// f(Slope{}) for the slope of a run-time kernel: inlined into each ISA clone of its caller.
-template <class F>
-[[gnu::always_inline]] inline void withSlope(KernelKind k, F&& f) {
-  switch (k) {
-    case KernelKind::M5: f(SlopeM5{}); return;
-    case KernelKind::M6: f(SlopeM6{}); return;
-    case KernelKind::WendlandC2: f(SlopeC2{}); return;
-    case KernelKind::WendlandC4: f(SlopeC4{}); return;
-    case KernelKind::WendlandC6: f(SlopeC6{}); return;
-    case KernelKind::M4: break;
-  }
-  f(SlopeM4{});
-}
 
 // eq. (3)'s sum Σ_q (A_i + A_j) f'(r_q/h) m_j u_q at the kSweepBlock grid values k0 … k0 + 7 at once, one
 // lane per grid value, over the neighbours q < end of a probe. Each lane adds its terms in the order of
@@ -330,8 +273,8 @@ class WholeSums final : public CurveSums {
     for (std::size_t i = 0; i < probes.size(); ++i)
       poll.capture([&] { fieldsOnGridBlock(m_c, probes[i], k0, 0, width, out + i * kSweepBlock); });
   }
-  void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, double* out,
-             CancelPoll& poll) override {
+  void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, const Vec3* along,
+             double* out, CancelPoll& poll) override {
     const double totalMass = m_c.particles.masses().sum();
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::size_t i = 0; i < probes.size(); ++i)
@@ -340,7 +283,7 @@ class WholeSums final : public CurveSums {
         std::vector<double>& powR = m_powR[static_cast<std::size_t>(omp_get_thread_num())];
         powR.resize(nb.lnR.size());
         scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * m_c.eos.gamma, 1.0);
-        out[i] = tailBoundAt(m_c, probes[i], k, t, powR.data(), totalMass);
+        out[i] = tailBound(tailSumsAt(m_c, probes[i], k, t, powR.data(), totalMass, along[i]));
       });
   }
   std::uint32_t count(std::size_t p, std::size_t k) const override { return m_c.geometry.probes[p].inside[k]; }
@@ -389,6 +332,7 @@ std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vec
   std::vector<std::size_t> active, checking;
   std::vector<Vec3> fields;
   std::vector<double> bound;
+  std::vector<Vec3> along;  // each checked probe's e/|e|, the tail bound's first axis
   for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
     const std::size_t width = std::min(kSweepBlock, total - k0);
     active.clear();
@@ -444,7 +388,9 @@ std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vec
     if (!checking.empty()) {
       const std::size_t k = k0 + width - 1;
       bound.resize(checking.size());
-      sums.tails(checking, k, shape, bound.data(), poll);
+      along.resize(checking.size());
+      for (std::size_t i = 0; i < checking.size(); ++i) along[i] = out[checking[i]].exact.normalized();
+      sums.tails(checking, k, shape, along.data(), bound.data(), poll);
       poll.check();
       for (std::size_t i = 0; i < checking.size(); ++i) {
         const std::size_t p = checking[i];

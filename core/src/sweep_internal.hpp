@@ -87,16 +87,29 @@ class ProbeFieldAt {
 //  - Each term of eq. (3) is then at most c_j h^(2−3γ) φ(r_j/h) = c_j r_j^(2−3γ) ψ(r_j/h), with φ = |f'|,
 //    ψ(v) = v^(3γ−2) φ(v) and c_j = m_j (A_i(H) + A_j(H)) H^(3γ−6) σ (γ < 2) or 2 m_j K (σ f(0) M)^(γ−2) σ.
 //  - For γ > 1/3, ψ → 0 at v → 0 and vanishes from v = ζ; it rises to one maximum at v* and then falls.
-//    Over h ≥ H, v ≤ r/H, so the term is at most c_j r^(2−3γ) ψ(min(r/H, v*)).
-// So |a(h)| ≤ U(H) for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|.
+//    Over h ≥ H, v ≤ r/H, so the term is at most c_j r^(2−3γ) ψ(min(r/H, v*)) =: B_j.
+//  - Term j points along −(x_i − x_j) at every h (f' ≤ 0, every factor before it positive), so along any
+//    axis w its share of a(h)·w keeps one sign: a(h)·w ≤ S⁺_w = Σ_j B_j max(û_j·w, 0) and
+//    a(h)·w ≥ −S⁻_w = −Σ_j B_j max(−û_j·w, 0), û_j = (x_i − x_j)/r_j (both signs kept, so the bound needs
+//    no sign convention). For three orthonormal axes, |a|² = Σ_w (a·w)² ≤ Σ_w max(S⁺_w, S⁻_w)².
+// So |a(h)| ≤ U(H) = (Σ_w max(S⁺_w, S⁻_w)²)^½ for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|. With the
+// first axis along e, the sums see the cancellation of opposite neighbours that Σ_j B_j (never smaller,
+// by Minkowski) ignores: at N = 10⁴ the curves stop 19 % (M4) to 27 % (Wendland C6) sooner in pair terms.
 struct TailShape {
   bool usable = false;               // γ > 1/3
   double vStar = 0.0, psiMax = 0.0;  // v* and ψ(v*)
 };
 TailShape tailShape(KernelKind kernel, double gamma);
-// U(h_k) of probe p; powR[q] = r_q^(2−3γ); totalMass M.
-double tailBoundAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
-                   double totalMass);
+// The sums S⁺_w, S⁻_w of probe p at h_k over the neighbours its context holds (additive over the chunks of a
+// shared sweep) for the axes `along` (unit), then two orthogonal to it; powR[q] = r_q^(2−3γ); totalMass M.
+struct TailSums {
+  // Σ_j B_j |û_j·w| and Σ_j B_j û_j·w of each axis in turn (S± = (first ± second)/2)
+  double s[6] = {};
+};
+TailSums tailSumsAt(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
+                    double totalMass, const Vec3& along);
+// U = (Σ_w max(S⁺_w, S⁻_w)²)^½.
+double tailBound(const TailSums& s);
 
 // How the curves' sums are taken: in one process over each probe's whole neighbourhood (computeCurves);
 // in a share of the particles per chunk, exchanged among the ranks (sweep_shared.cpp). Every call is made
@@ -107,9 +120,9 @@ class CurveSums {
   // The fields of `probes` at the grid values k0 … k0 + width − 1: out[i·kSweepBlock + l].
   virtual void fields(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, Vec3* out,
                       CancelPoll& poll) = 0;
-  // The tail bound U(h_k) of each of `probes`: out[i].
-  virtual void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, double* out,
-                     CancelPoll& poll) = 0;
+  // The tail bound U(h_k) of each of `probes`, its first axis along[i] (unit): out[i].
+  virtual void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, const Vec3* along,
+                     double* out, CancelPoll& poll) = 0;
   // N_n of probe p at grid value k (of the whole sample), and its interval of a neighbour window.
   virtual std::uint32_t count(std::size_t p, std::size_t k) const = 0;
   virtual HInterval window(std::size_t p, const NeighbourWindow& w) const = 0;

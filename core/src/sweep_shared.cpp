@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <chrono>
 #include <stdexcept>
@@ -185,10 +186,11 @@ class SharedSums final : public detail::CurveSums {
     });
   }
 
-  void tails(const std::vector<std::size_t>& probes, std::size_t k, const detail::TailShape& t, double* out,
-             CancelPoll& poll) override {
+  void tails(const std::vector<std::size_t>& probes, std::size_t k, const detail::TailShape& t, const Vec3* along,
+             double* out, CancelPoll& poll) override {
     const std::size_t owned = m_ctx.size();
-    m_mine.assign(probes.size() * owned, 0.0);
+    constexpr std::size_t kPer = std::size(detail::TailSums{}.s);
+    m_mine.assign(probes.size() * owned * kPer, 0.0);
 #pragma omp parallel for schedule(dynamic, 1) collapse(2)
     for (std::size_t i = 0; i < probes.size(); ++i)
       for (std::size_t c = 0; c < owned; ++c)
@@ -197,11 +199,16 @@ class SharedSums final : public detail::CurveSums {
           std::vector<double>& powR = m_powR[static_cast<std::size_t>(omp_get_thread_num())];
           powR.resize(nb.lnR.size());
           detail::scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * m_ctx[c].eos.gamma, 1.0);
-          m_mine[i * owned + c] = detail::tailBoundAt(m_ctx[c], probes[i], k, t, powR.data(), m_totalMass);
+          const detail::TailSums s = detail::tailSumsAt(m_ctx[c], probes[i], k, t, powR.data(), m_totalMass, along[i]);
+          std::copy(std::begin(s.s), std::end(s.s), m_mine.begin() + static_cast<std::ptrdiff_t>((i * owned + c) * kPer));
         });
     poll.check();
-    std::fill(out, out + probes.size(), 0.0);
-    gatherChunks(m_comm, m_s, m_mine, probes.size(), 1, m_all, [&](std::size_t i, const double* v) { out[i] += *v; });
+    // Each chunk's sums, added in chunk order (the same on every rank), then U.
+    std::vector<detail::TailSums> whole(probes.size());
+    gatherChunks(m_comm, m_s, m_mine, probes.size(), kPer, m_all, [&](std::size_t i, const double* v) {
+      for (std::size_t a = 0; a < kPer; ++a) whole[i].s[a] += v[a];
+    });
+    for (std::size_t i = 0; i < probes.size(); ++i) out[i] = detail::tailBound(whole[i]);
   }
 
   std::uint32_t count(std::size_t p, std::size_t k) const override { return m_s.counts[p][k]; }
