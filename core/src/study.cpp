@@ -24,10 +24,16 @@ struct Stage {
 
   template <class Compute>
   const Value& get(const Key& k, int& counter, Compute&& compute) {
+    return getReusing(k, counter, [&](std::optional<Value>&&) { return compute(); });
+  }
+  // get() whose compute is handed the stale value (moved out, or empty) to build in its memory.
+  template <class Compute>
+  const Value& getReusing(const Key& k, int& counter, Compute&& compute) {
     if (!key || !(*key == k)) {
       key.reset();  // a compute that throws (Cancelled) leaves the stage empty, never stale
+      std::optional<Value> stale = std::move(value);
       value.reset();
-      value.emplace(compute());
+      value.emplace(compute(std::move(stale)));
       key = k;
       ++generation;
       ++counter;
@@ -333,8 +339,12 @@ const DensityTable& Study::densities() {
 
 const PressureTable& Study::pressure() {
   const DensityTable& d = densities();
-  return m_stages->pressure.get(m_stages->pressureKey(m_params), m_counts.pressure,
-                                [&] { return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control); });
+  // A new γ writes its table over the last one's memory.
+  return m_stages->pressure.getReusing(m_stages->pressureKey(m_params), m_counts.pressure,
+                                       [&](std::optional<PressureTable>&& stale) {
+                                         return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control,
+                                                                   stale ? std::move(*stale) : PressureTable{});
+                                       });
 }
 
 SweepContext Study::context() {

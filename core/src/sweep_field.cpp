@@ -37,7 +37,12 @@ std::string optimumFlagNames(std::uint32_t flags) {
 }
 
 PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control) {
-  PressureTable t;
+  return buildPressureTable(rho, eos, control, PressureTable{});
+}
+
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control,
+                                 PressureTable&& spare) {
+  PressureTable t = std::move(spare);
   t.layout = rho.layout;
   t.a.resize(t.layout.size());  // every entry is written below
   const std::size_t size = t.layout.size();

@@ -132,6 +132,10 @@ struct PressureTable {
   double at(std::size_t k, std::size_t j) const noexcept { return a[layout.index(k, j)]; }
 };
 PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control = {});
+// The same in the memory of `spare` (a table no longer needed, e.g. the last γ's), so a change of γ does not
+// fault in and zero a new table (40 MB at N = 10⁴ with 499 h values); every entry is written again.
+PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control,
+                                 PressureTable&& spare);
 
 // Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
