@@ -109,7 +109,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void tailBlock(
   }
 }
 
-// S⁺_w, S⁻_w of probe p at h_k; powR[q] = r_q^(2−3γ).
+// The TailSums of probe p at h_k (from which S± = (Σ b|x| ± Σ b x)/2); powR[q] = r_q^(2−3γ).
 template <class K>
 TailSums tailSumsOf(const SweepContext& c, std::size_t p, std::size_t k, const TailShape& t, const double* powR,
                     double totalMass, const Vec3& along) {
