@@ -340,11 +340,9 @@ const DensityTable& Study::densities() {
 const PressureTable& Study::pressure() {
   const DensityTable& d = densities();
   // A new γ writes its table over the last one's memory.
-  return m_stages->pressure.getReusing(m_stages->pressureKey(m_params), m_counts.pressure,
-                                       [&](std::optional<PressureTable>&& stale) {
-                                         return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control,
-                                                                   stale ? std::move(*stale) : PressureTable{});
-                                       });
+  return m_stages->pressure.getReusing(m_stages->pressureKey(m_params), m_counts.pressure, [&](auto&& stale) {
+    return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control, std::move(stale).value_or(PressureTable{}));
+  });
 }
 
 SweepContext Study::context() {

@@ -132,10 +132,23 @@ Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k) {
   return f[lane];
 }
 
-std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
+namespace {
+
+// N_n = #{d² < (ζh)²} of a probe at h, found among its counts at the ends of h's cell k (h_k ≤ h < h_{k+1}:
+// rounding is monotone, so inside[k] ≤ N_n ≤ inside[k+1]), or among all its distances where k is npos.
+std::uint32_t neighboursAt(const SweepGeometry& g, std::size_t p, double h, std::size_t k) {
   const ProbeNeighbourhood& nb = g.probes[p];
   const double s = kernelConstants(g.kernel).support * h, s2 = s * s;
-  return static_cast<std::uint32_t>(std::lower_bound(nb.d2.begin(), nb.d2.end(), s2) - nb.d2.begin());
+  const auto first = nb.d2.begin();
+  const auto lo = k == HGrid::npos ? first : first + nb.inside[k];
+  const auto hi = k == HGrid::npos ? nb.d2.end() : first + nb.inside[k + 1];
+  return static_cast<std::uint32_t>(std::lower_bound(lo, hi, s2) - first);
+}
+
+}  // namespace
+
+std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h) {
+  return neighboursAt(g, p, h, g.grid.cellOf(h));
 }
 
 namespace detail {
@@ -235,17 +248,8 @@ Vec3 fieldInCell(const SweepContext& c, std::size_t p, const CellTerms& cell, do
   const double ih = 1.0 / h;
   const double scale = kernelConstants(c.geometry.kernel).norm * ih * ih * ih * ih;
   const double ai = w[0] * cell.self[0] + w[1] * cell.self[1] + w[2] * cell.self[2] + w[3] * cell.self[3];
-  // N_n at h: between the counts at the cell's ends (inside[k] ≤ N_n ≤ inside[k+1] for h_k ≤ h < h_{k+1}),
-  // found among them; the whole neighbourhood's search where h lies outside the cell.
-  const ProbeNeighbourhood& nb = c.geometry.probes[p];
-  const double support = kernelConstants(c.geometry.kernel).support * h, s2 = support * support;
-  const auto first = nb.d2.begin();
-  const auto lo = first + nb.inside[cell.k], hi = first + nb.inside[cell.k + 1];
-  const bool within = (lo == first || lo[-1] < s2) && (hi == nb.d2.end() || !(*hi < s2));
-  const auto count = within ? static_cast<std::size_t>(std::lower_bound(lo, hi, s2) - first)
-                            : std::size_t{sweepNeighbours(c.geometry, p, h)};
   double s[3];
-  cellSum(c.geometry.kernel, nb, cell, count, ai, w, ih, s);
+  cellSum(c.geometry.kernel, c.geometry.probes[p], cell, neighboursAt(c.geometry, p, h, cell.k), ai, w, ih, s);
   return scale * Vec3(s[0], s[1], s[2]);
 }
 

@@ -94,14 +94,15 @@ class ProbeFieldAt {
 //    no sign convention). For three orthonormal axes, |a|² = Σ_w (a·w)² ≤ Σ_w max(S⁺_w, S⁻_w)².
 // So |a(h)| ≤ U(H) = (Σ_w max(S⁺_w, S⁻_w)²)^½ for every h ≥ H, and there E_r ≥ E_mod ≥ 1 − U/|e|. With the
 // first axis along e, the sums see the cancellation of opposite neighbours that Σ_j B_j (never smaller,
-// by Minkowski) ignores: at N = 10⁴ the curves stop 19 % (M4) to 27 % (Wendland C6) sooner in pair terms.
+// by Minkowski) ignores: at N = 10⁴ the curves stop 12 % (Wendland C2) to 22 % (Wendland C4) sooner in pair terms.
 struct TailShape {
   bool usable = false;               // γ > 1/3
   double vStar = 0.0, psiMax = 0.0;  // v* and ψ(v*)
 };
 TailShape tailShape(KernelKind kernel, double gamma);
-// The sums S⁺_w, S⁻_w of probe p at h_k over the neighbours its context holds (additive over the chunks of a
-// shared sweep) for the axes `along` (unit), then two orthogonal to it; powR[q] = r_q^(2−3γ); totalMass M.
+// The sums of probe p at h_k from which S⁺_w and S⁻_w follow, over the neighbours its context holds (additive
+// over the chunks of a shared sweep), for the axis `along` (unit) and two orthogonal to it; powR[q] =
+// r_q^(2−3γ); totalMass M.
 struct TailSums {
   // Σ_j B_j |û_j·w| and Σ_j B_j û_j·w of each axis in turn (S± = (first ± second)/2)
   double s[6] = {};
