@@ -66,9 +66,9 @@ class ProbeFieldAt {
     CellTerms* cell = m_cells[0].k == k ? &m_cells[0] : m_cells[1].k == k ? &m_cells[1] : nullptr;
     if (cell == nullptr) {
       cell = &m_cells[m_next];
-      m_next ^= 1U;
       fillCellTerms(m_c, m_p, k, m_c.geometry.probes[m_p].inside[k + 1], *cell);
     }
+    m_next = cell == &m_cells[0] ? 1U : 0U;  // the other slot is the least recently used
     return fieldInCell(m_c, m_p, *cell, h);
   }
 

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "sphx/sweep.hpp"
@@ -82,6 +83,7 @@ class ProbeSearch {
     }
     if (best == s.size()) return kNan;
     double bestH = s[best].h, bestV = v[best];
+    Vec3 bestA = s[best].a;  // the field at bestH, kept for the optimum's own evaluation (evalKept)
     struct Candidate {
       double a, b, prio;
       bool always;
@@ -105,16 +107,26 @@ class ProbeSearch {
     for (const Candidate& k : cand) {
       if (!k.always && k.prio > kCandidateFactor * bestV) continue;
       if (!(k.a < k.b)) continue;
+      double runU = kNan, runE = kInf;  // the lowest value this run has seen, and its field
+      Vec3 runA;
       const auto f = [&](double u) {
-        const double e = value(obj, eval(u * k.a));
+        const Vec3 a = eval(u * k.a);
+        const double e = value(obj, a);
+        if (e < runE) {
+          runU = u;
+          runE = e;
+          runA = a;
+        }
         return std::isnan(e) ? kInf : e;
       };
       const auto [u, e] = boost::math::tools::brent_find_minima(f, 1.0, k.b / k.a, kBrentBits);
       if (e < bestV) {
         bestV = e;
         bestH = std::clamp(u * k.a, k.a, k.b);
+        bestA = u == runU && bestH == u * k.a ? runA : eval(bestH);
       }
     }
+    m_kept.emplace_back(bestH, bestA);
     return bestH;
   }
 
@@ -147,7 +159,10 @@ class ProbeSearch {
       std::uintmax_t iterations = 80;
       const auto [r0, r1] = boost::math::tools::toms748_solve(
           f, br.a, br.b, br.fa, br.fb, boost::math::tools::eps_tolerance<double>(kRootBits), iterations);
-      roots.push_back(std::fabs(f(r0)) <= std::fabs(f(r1)) ? r0 : r1);
+      const Vec3 a0 = eval(r0), a1 = eval(r1);
+      const bool first = std::fabs(sigma(a0)) <= std::fabs(sigma(a1));
+      roots.push_back(first ? r0 : r1);
+      m_kept.emplace_back(roots.back(), first ? a0 : a1);  // asked again by evalKept while its cell is held
     }
     std::sort(roots.begin(), roots.end());
     roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
@@ -160,6 +175,16 @@ class ProbeSearch {
     const std::size_t k = m_grid.cellOf(h);
     if (k != HGrid::npos && k < m_n && m_grid.h(k) == h) return m_pc.curve.field[k];
     return m_fieldAt(h);
+  }
+
+  // eval(h), or the value kept for h by the crossings and the minima (and by an earlier evalKept): the
+  // optimum at a crossing or a minimum asks for its field again when that cell's terms are no longer held,
+  // and they would be gathered again (a third of the search's gathers before, 40 % of its P/ρ² reads).
+  Vec3 evalKept(double h) {
+    for (const auto& [x, a] : m_kept)
+      if (x == h) return a;
+    m_kept.emplace_back(h, eval(h));
+    return m_kept.back().second;
   }
 
   double low() const { return m_grid.h(0); }
@@ -242,6 +267,7 @@ class ProbeSearch {
   std::vector<double> m_breaks;
   std::vector<Sample> m_samples;
   std::vector<CellModel> m_models;
+  std::vector<std::pair<double, Vec3>> m_kept;  // evalKept's values
 };
 
 Optimum undefinedOptimum(const ProbeCurves& pc) {
@@ -256,7 +282,7 @@ Optimum optimumAt(ProbeSearch& search, const SweepContext& c, std::size_t p, con
   if (!std::isfinite(h)) return undefinedOptimum(pc);  // nothing defined in the range
   Optimum o;
   o.h = h;
-  o.field = search.eval(h);
+  o.field = search.evalKept(h);
   o.errors = decomposeError(pc.exact, o.field);
   o.nNgb = sweepNeighbours(c.geometry, p, h);
   o.flags = o.errors.flags;
@@ -349,7 +375,7 @@ std::vector<ProbeOptima> findOptima(const SweepContext& c, const std::vector<Pro
       }
       ProbeSearch search(c, p, pc, cells);
       for (const double h : search.crossings()) {
-        const ErrorTerms t = decomposeError(pc.exact, search.eval(h));
+        const ErrorTerms t = decomposeError(pc.exact, search.evalKept(h));
         o.crossings.push_back({h, sweepNeighbours(c.geometry, p, h), t.eR, t.eDir});
       }
       o.globalEr = optimumAt(search, c, p, pc, search.minimise(Objective::Er, search.low(), search.high()));
