@@ -296,25 +296,62 @@ class WholeSums final : public CurveSums {
     const double totalMass = m_c.particles.masses().sum();
 #pragma omp parallel for schedule(dynamic, 1)
     for (std::size_t i = 0; i < probes.size(); ++i)
-      poll.capture([&] {
-        const ProbeNeighbourhood& nb = m_c.geometry.probes[probes[i]];
-        std::vector<double>& powR = m_powR[static_cast<std::size_t>(omp_get_thread_num())];
-        powR.resize(nb.lnR.size());
-        scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * m_c.eos.gamma, 1.0);
-        out[i] = tailBound(tailSumsAt(m_c, probes[i], k, t, powR.data(), totalMass, along[i]));
-      });
+      poll.capture([&] { out[i] = boundOf(probes[i], k, t, totalMass, along[i]); });
   }
   std::uint32_t count(std::size_t p, std::size_t k) const override { return m_c.geometry.probes[p].inside[k]; }
   HInterval window(std::size_t p, const NeighbourWindow& w) const override {
     return windowInterval(m_c.geometry, p, m_c.particles.size(), w);
   }
+  void block(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, const TailShape& t,
+             const Record& record, const Settle& settle, CancelPoll& poll) override {
+    const double totalMass = m_c.particles.masses().sum();
+#pragma omp parallel for schedule(dynamic, 1)
+    for (std::size_t i = 0; i < probes.size(); ++i)
+      poll.capture([&] {
+        Vec3 field[kSweepBlock], along;
+        fieldsOnGridBlock(m_c, probes[i], k0, 0, width, field);
+        if (record(i, field, along)) settle(i, boundOf(probes[i], k0 + width - 1, t, totalMass, along));
+      });
+    poll.check();
+  }
 
  private:
+  double boundOf(std::size_t p, std::size_t k, const TailShape& t, double totalMass, const Vec3& along) {
+    const ProbeNeighbourhood& nb = m_c.geometry.probes[p];
+    std::vector<double>& powR = m_powR[static_cast<std::size_t>(omp_get_thread_num())];
+    powR.resize(nb.lnR.size());
+    scaledExp(nb.lnR.data(), powR.data(), powR.size(), 2.0 - 3.0 * m_c.eos.gamma, 1.0);
+    return tailBound(tailSumsAt(m_c, p, k, t, powR.data(), totalMass, along));
+  }
+
   const SweepContext& m_c;
   std::vector<std::vector<double>> m_powR;  // r^(2−3γ) of a probe's neighbours, per thread
 };
 
 }  // namespace
+
+void CurveSums::block(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, const TailShape& t,
+                      const Record& record, const Settle& settle, CancelPoll& poll) {
+  std::vector<Vec3> f(probes.size() * kSweepBlock), along(probes.size());
+  fields(probes, k0, width, f.data(), poll);
+  poll.check();
+  std::vector<char> due(probes.size(), 0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < probes.size(); ++i) due[i] = record(i, &f[i * kSweepBlock], along[i]) ? 1 : 0;
+  std::vector<std::size_t> checking, index;
+  std::vector<Vec3> axes;
+  for (std::size_t i = 0; i < probes.size(); ++i)
+    if (due[i] != 0) {
+      checking.push_back(probes[i]);
+      index.push_back(i);
+      axes.push_back(along[i]);
+    }
+  if (checking.empty()) return;
+  std::vector<double> bound(checking.size());
+  tails(checking, k0 + width - 1, t, axes.data(), bound.data(), poll);
+  poll.check();
+  for (std::size_t i = 0; i < checking.size(); ++i) settle(index[i], bound[i]);
+}
 
 std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vector<Vec3>& exact,
                                            const NeighbourWindow& window, const WorkControl& control,
@@ -334,7 +371,7 @@ std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vec
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<double> bestR(probes, kInf), bestWindow(probes, kInf), nextCheck(probes, 0.0), target(probes, 0.0);
   std::vector<HInterval> win(probes);
-  std::vector<char> done(probes, 0), check(probes, 0);
+  std::vector<char> done(probes, 0);
   for (std::size_t p = 0; p < probes; ++p) {
     out[p].exact = exact[p];
     win[p] = window.whole() ? HInterval{0.0, kInf} : sums.window(p, window);
@@ -345,84 +382,68 @@ std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vec
     cv.field.reserve(total);
   }
   // Block by block, every probe still running: a block's slab of P/ρ² stays in cache while all probes read
-  // it. First the fields, then each probe's errors and whether its tail bound is due, then the bounds due.
-  // A probe stops once past the main grid where the tail bound holds.
-  std::vector<std::size_t> active, checking;
-  std::vector<Vec3> fields;
-  std::vector<double> bound;
-  std::vector<Vec3> along;  // each checked probe's e/|e|, the tail bound's first axis
-  for (std::size_t k0 = 0; k0 < total; k0 += kSweepBlock) {
-    const std::size_t width = std::min(kSweepBlock, total - k0);
+  // it. First the fields, then each probe's errors and whether its tail bound is due, then the bounds due
+  // (CurveSums::block). A probe stops once past the main grid where the tail bound holds.
+  std::vector<std::size_t> active;
+  // Probe active[i]'s share of a block: its errors at the block's grid values and whether its tail bound is
+  // due (then its first axis, e/|e|), and what the bound says.
+  std::size_t k0 = 0, width = 0;
+  const CurveSums::Record record = [&](std::size_t i, const Vec3* field, Vec3& along) {
+    const std::size_t p = active[i];
+    ErrorCurve& cv = out[p].curve;
+    const double ne = out[p].exact.norm();
+    for (std::size_t l = 0; l < width; ++l) {
+      const std::size_t k = k0 + l;
+      const ErrorTerms t = decomposeError(out[p].exact, field[l]);
+      cv.eR.push_back(t.eR);
+      cv.eMod.push_back(t.eMod);
+      cv.eDir.push_back(t.eDir);
+      cv.cosTheta.push_back(t.cosTheta);
+      cv.nNgb.push_back(sums.count(p, k));
+      cv.flags.push_back(t.flags);
+      cv.field.push_back(field[l]);
+      cv.computed = k + 1;
+      const double h = c.geometry.grid.h(k);
+      if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
+      if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
+    }
+    const double h = c.geometry.grid.h(cv.computed - 1);
+    if (cv.computed < c.geometry.grid.mainSize()) return false;
+    if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
+      done[p] = 1;
+      return false;
+    }
+    // The last grid value is always checked; before it, a check waits for nextCheck.
+    const bool last = cv.computed == total;
+    if (!shape.usable || (h < nextCheck[p] && !last)) return false;
+    // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
+    // window that ends later (and that some h reaches), above the window's lowest value too.
+    double goal = (1.0 - bestR[p]) * ne;
+    if (h < win[p].to && win[p].from < kInf) goal = std::min(goal, (1.0 - bestWindow[p]) * ne);
+    // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
+    if (!(goal > 0.0) || cv.field.back().norm() > goal) return false;
+    target[p] = goal;
+    along = out[p].exact.normalized();
+    return true;
+  };
+  const CurveSums::Settle settle = [&](std::size_t i, double u) {
+    const std::size_t p = active[i];
+    if (u <= target[p] * (1.0 - 1e-12)) {
+      done[p] = 1;
+      out[p].curve.proven = true;
+      out[p].curve.tailBound = u;
+    } else {
+      // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
+      nextCheck[p] = c.geometry.grid.h(k0 + width - 1) * std::pow(u / target[p], 0.5 / (3.0 * c.eos.gamma - 1.0));
+    }
+  };
+  for (k0 = 0; k0 < total; k0 += kSweepBlock) {
+    width = std::min(kSweepBlock, total - k0);
     active.clear();
     for (std::size_t p = 0; p < probes; ++p)
       if (done[p] == 0) active.push_back(p);
     if (active.empty()) break;
-    fields.resize(active.size() * kSweepBlock);
-    sums.fields(active, k0, width, fields.data(), poll);
-    poll.check();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < active.size(); ++i) {
-      const std::size_t p = active[i];
-      const Vec3* field = &fields[i * kSweepBlock];
-      check[p] = 0;
-      ErrorCurve& cv = out[p].curve;
-      const double ne = out[p].exact.norm();
-      for (std::size_t l = 0; l < width; ++l) {
-        const std::size_t k = k0 + l;
-        const ErrorTerms t = decomposeError(out[p].exact, field[l]);
-        cv.eR.push_back(t.eR);
-        cv.eMod.push_back(t.eMod);
-        cv.eDir.push_back(t.eDir);
-        cv.cosTheta.push_back(t.cosTheta);
-        cv.nNgb.push_back(sums.count(p, k));
-        cv.flags.push_back(t.flags);
-        cv.field.push_back(field[l]);
-        cv.computed = k + 1;
-        const double h = c.geometry.grid.h(k);
-        if (t.eR < bestR[p]) bestR[p] = t.eR;  // NaN compares false
-        if (t.eR < bestWindow[p] && win[p].contains(h)) bestWindow[p] = t.eR;
-      }
-      const double h = c.geometry.grid.h(cv.computed - 1);
-      if (cv.computed < c.geometry.grid.mainSize()) continue;
-      if (!(ne > 0.0)) {  // the centre: nothing is defined at any h
-        done[p] = 1;
-        continue;
-      }
-      // The last grid value is always checked; before it, a check waits for nextCheck.
-      const bool last = cv.computed == total;
-      if (!shape.usable || (h < nextCheck[p] && !last)) continue;
-      // E_r (and E_mod ≤ E_r) beyond h stays above the lowest value so far where U ≤ (1 − E)|e|; within a
-      // window that ends later (and that some h reaches), above the window's lowest value too.
-      double goal = (1.0 - bestR[p]) * ne;
-      if (h < win[p].to && win[p].from < kInf) goal = std::min(goal, (1.0 - bestWindow[p]) * ne);
-      // U(h) ≥ |a(h)|: no bound is summed while |a| itself is above the target.
-      if (!(goal > 0.0) || cv.field.back().norm() > goal) continue;
-      target[p] = goal;
-      check[p] = 1;
-    }
-    checking.clear();
-    for (const std::size_t p : active)
-      if (check[p] != 0) checking.push_back(p);
-    if (!checking.empty()) {
-      const std::size_t k = k0 + width - 1;
-      bound.resize(checking.size());
-      along.resize(checking.size());
-      for (std::size_t i = 0; i < checking.size(); ++i) along[i] = out[checking[i]].exact.normalized();
-      sums.tails(checking, k, shape, along.data(), bound.data(), poll);
-      poll.check();
-      for (std::size_t i = 0; i < checking.size(); ++i) {
-        const std::size_t p = checking[i];
-        const double u = bound[i];
-        if (u <= target[p] * (1.0 - 1e-12)) {
-          done[p] = 1;
-          out[p].curve.proven = true;
-          out[p].curve.tailBound = u;
-        } else {
-          // U falls about as h^(1−3γ): look again half way (in ln h) to where it would hold.
-          nextCheck[p] = c.geometry.grid.h(k) * std::pow(u / target[p], 0.5 / (3.0 * c.eos.gamma - 1.0));
-        }
-      }
-    }
+    sums.block(active, k0, width, shape, record, settle, poll);
     for (const std::size_t p : active) poll.advance(done[p] != 0 ? blocks - k0 / kSweepBlock : 1);
   }
   poll.finish();
