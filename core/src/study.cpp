@@ -2,6 +2,8 @@
 #include "sphx/sweep_shared.hpp"
 
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -89,7 +91,10 @@ struct Study::Stages {
   Stage<std::uint64_t, SweepGeometry> geometry;
   std::uint64_t neighbourhoodsFor = 0;  // the probes generation whose sorted neighbourhoods the geometry holds
   Stage<std::uint64_t, DensityTable> densities;
+  // Built over the main grid, which every curve covers; the curves, fieldAt and the double kernel extend it
+  // as far as they read (needPressure), pressure() to the end.
   Stage<std::tuple<std::uint64_t, double>, PressureTable> pressure;
+  std::function<void(std::size_t)> needPressure;
   // A user's exact field need not scale with M and K: then they are in the key (else 0).
   Stage<std::tuple<std::uint64_t, double, NeighbourWindow, std::uint64_t, double, double>, std::vector<ProbeCurves>> curves;
   Stage<std::tuple<std::uint64_t, OptimumOptions>, std::vector<ProbeOptima>> optima;
@@ -337,22 +342,43 @@ const DensityTable& Study::densities() {
   });
 }
 
-const PressureTable& Study::pressure() {
+const PressureTable& Study::partialPressure() {
   const DensityTable& d = densities();
+  Stages& s = *m_stages;
   // A new γ writes its table over the last one's memory.
-  return m_stages->pressure.getReusing(m_stages->pressureKey(m_params), m_counts.pressure, [&](auto&& stale) {
-    return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control, std::move(stale).value_or(PressureTable{}));
+  const PressureTable& t = s.pressure.getReusing(s.pressureKey(m_params), m_counts.pressure, [&](auto&& stale) {
+    return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control, std::move(stale).value_or(PressureTable{}),
+                              grid().mainSize());
   });
+  s.needPressure = [this](std::size_t k) {
+    Stages& st = *m_stages;
+    // Cancellable, but silent: it runs inside the stage that reads the table (the curves report progress).
+    extendPressureTable(*st.pressure.value, *st.densities.value, Polytrope{m_params.gamma, 1.0}, k,
+                        WorkControl{m_control.cancelled, {}});
+  };
+  return t;
+}
+
+const PressureTable& Study::pressure() {
+  partialPressure();
+  m_stages->needPressure(std::numeric_limits<std::size_t>::max());
+  return *m_stages->pressure.value;
 }
 
 SweepContext Study::context() {
-  pressure();
+  partialPressure();
   Stages& s = *m_stages;
-  return SweepContext{*s.particles.value, *s.geometry.value, *s.densities.value, *s.pressure.value,
-                      Polytrope{m_params.gamma, 1.0}};
+  SweepContext c{*s.particles.value, *s.geometry.value, *s.densities.value, *s.pressure.value,
+                 Polytrope{m_params.gamma, 1.0}};
+  c.needPressure = &s.needPressure;
+  return c;
 }
 
-Vec3 Study::fieldAt(std::size_t p, double h) { return normalisation().field() * sweepFieldAt(context(), p, h); }
+Vec3 Study::fieldAt(std::size_t p, double h) {
+  const SweepContext c = context();
+  if (const std::size_t k = c.geometry.grid.cellOf(h); k != HGrid::npos) m_stages->needPressure(k + 2);
+  return normalisation().field() * sweepFieldAt(c, p, h);
+}
 
 void Study::setShare(Collective* comm) {
   if (comm == m_share) return;
@@ -473,6 +499,7 @@ const std::vector<DoubleKernelEstimate>& Study::doubleKernel() {
   const std::vector<DoubleKernelEstimate>& unit = m_stages->doubleKernel.get(
       std::make_tuple(upstream, m_params.ratio, m_params.modulus, m_params.modulusScale), m_counts.doubleKernel,
       [&] {
+        m_stages->needPressure(std::numeric_limits<std::size_t>::max());  // h_dir = k·h_mod may lie past the curves
         const auto& cv = *m_stages->curves.value;
         std::vector<DoubleKernelEstimate> out(cv.size());
         LoopErrors errors;  // the η rule's refusals (coincident particles), allocation failures

@@ -41,24 +41,35 @@ PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, 
 }
 
 PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control,
-                                 PressureTable&& spare) {
+                                 PressureTable&& spare, std::size_t upTo) {
   PressureTable t = std::move(spare);
   t.layout = rho.layout;
-  t.a.resize(t.layout.size());  // every entry is written below
-  const std::size_t size = t.layout.size();
+  t.a.resize(t.layout.size());  // every entry below `filled` is written
+  t.filled = 0;
+  extendPressureTable(t, rho, eos, upTo, control);
+  return t;
+}
+
+void extendPressureTable(PressureTable& t, const DensityTable& rho, const Polytrope& eos, std::size_t upTo,
+                         const WorkControl& control) {
+  const std::size_t have = (t.filled + kSweepBlock - 1) / kSweepBlock;  // blocks of grid values held
+  const std::size_t want = std::min(t.layout.blocks(), (std::min(upTo, t.layout.k) + kSweepBlock - 1) / kSweepBlock);
+  if (want <= have) return;
+  const std::size_t first = have * t.layout.n * kSweepBlock, last = want * t.layout.n * kSweepBlock;
   // Every element through the vector body of exp, none through a scalar remainder (whose last bits could
-  // differ): the size is a multiple of 8 lanes and so is each chunk, and the table is 64-byte aligned. So an
-  // element's value does not depend on where it lies, which a share of the particles relies on.
+  // differ): each block's slab and each chunk is a multiple of 8 lanes, and the table is 64-byte aligned. So
+  // an element's value does not depend on where it lies, which a share of the particles and a table
+  // filled in parts rely on.
   constexpr std::size_t kChunk = std::size_t{1} << 16U;  // 512 KB of each table per iteration
   static_assert(kChunk % kSweepBlock == 0);
-  CancelPoll poll(control, "pressure", (size + kChunk - 1) / kChunk);
+  CancelPoll poll(control, "pressure", (last - first + kChunk - 1) / kChunk);
 #pragma omp parallel for schedule(static)
-  for (std::size_t from = 0; from < size; from += kChunk) {
+  for (std::size_t from = first; from < last; from += kChunk) {
     if (poll.stop()) continue;
-    detail::scaledExp(&rho.lnRho[from], &t.a[from], std::min(kChunk, size - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
+    detail::scaledExp(&rho.lnRho[from], &t.a[from], std::min(kChunk, last - from), eos.gamma - 2.0, eos.K);  // P/ρ² = K ρ^(γ−2)
   }
   poll.finish();
-  return t;
+  t.filled = std::min(t.layout.k, want * kSweepBlock);
 }
 
 namespace {
@@ -126,6 +137,9 @@ void fieldsOnGridBlock(const SweepContext& c, std::size_t p, std::size_t k0, std
 }  // namespace
 
 Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k) {
+  if (k >= c.pressure.filled)
+    throw std::logic_error("P/rho^2 is not computed at grid value " + std::to_string(k) + " (the table holds " +
+                           std::to_string(c.pressure.filled) + ")");
   Vec3 f[kSweepBlock];
   const std::size_t lane = k % kSweepBlock;
   fieldsOnGridBlock(c, p, k - lane, lane, lane + 1, f);
@@ -263,6 +277,9 @@ Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h) {
   const std::size_t k = c.geometry.grid.cellOf(h);
   if (k == HGrid::npos) return Vec3::Constant(kNan);
   if (c.cells != nullptr) return c.cells->fieldAt(h);
+  if (k + 1 >= c.pressure.filled)
+    throw std::logic_error("P/rho^2 is not computed at h = " + std::to_string(h) + " (grid value " +
+                           std::to_string(k + 1) + "; the table holds " + std::to_string(c.pressure.filled) + ")");
   CellTerms cell;
   fillCellTerms(c, p, k, sweepNeighbours(c.geometry, p, h), cell);
   return fieldInCell(c, p, cell, h);
@@ -443,6 +460,7 @@ std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vec
     for (std::size_t p = 0; p < probes; ++p)
       if (done[p] == 0) active.push_back(p);
     if (active.empty()) break;
+    if (c.needPressure != nullptr) (*c.needPressure)(k0 + width);
     sums.block(active, k0, width, shape, record, settle, poll);
     for (const std::size_t p : active) poll.advance(done[p] != 0 ? blocks - k0 / kSweepBlock : 1);
   }

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <stdexcept>
 
 #include "oracle/brute_force.hpp"
 #include "sphx/sampler.hpp"
@@ -169,6 +171,75 @@ TEST(Sweep, FieldOnGridMatchesOracle) {
       EXPECT_EQ(g.probes[p].inside[k], o.neighbours[i]);
     }
   }
+}
+
+// A table built in parts (a Study's: the main grid, then as far as something reads) has the whole table's
+// bits wherever it is filled, and nothing reads past its end.
+// The small study's tables: its P/ρ² whole, and built over the grid values below `upTo` only.
+struct PartTables {
+  explicit PartTables(std::size_t upTo)
+      : g(s.geometry()), d(s.densities()), whole(buildPressureTable(d, eos)),
+        part(buildPressureTable(d, eos, {}, PressureTable{}, upTo)) {}
+  Study s{smallStudy()};
+  const SweepGeometry& g;
+  const DensityTable& d;
+  const Polytrope eos{5.0 / 3.0};
+  const PressureTable whole;
+  PressureTable part;
+};
+
+TEST(Sweep, PressureTableBuiltInPartsHasTheWholeTablesBits) {
+  PartTables t(13);
+  auto& [s, g, d, eos, whole, part] = t;
+  ASSERT_EQ(whole.filled, g.grid.size());
+  const auto sameAsWhole = [&] {
+    const std::size_t n = part.layout.index(part.filled - 1, part.layout.n - 1) + 1;
+    return std::equal(part.a.begin(), part.a.begin() + static_cast<std::ptrdiff_t>(n), whole.a.begin());
+  };
+  EXPECT_EQ(part.filled, 16U);  // whole blocks of kSweepBlock grid values
+  EXPECT_TRUE(sameAsWhole());
+  const SweepContext c{s.particles(), g, d, part, eos};
+  const SweepContext w{s.particles(), g, d, whole, eos};
+  EXPECT_THROW((void)sweepFieldOnGrid(c, 0, 16), std::logic_error);
+  EXPECT_THROW((void)sweepFieldAt(c, 0, std::sqrt(g.grid.h(15) * g.grid.h(16))), std::logic_error);  // reads h_16
+  const double inside = std::sqrt(g.grid.h(14) * g.grid.h(15));
+  for (std::size_t p = 0; p < g.probes.size(); ++p) {
+    EXPECT_EQ(sweepFieldAt(c, p, inside), sweepFieldAt(w, p, inside)) << p;
+    EXPECT_EQ(sweepFieldOnGrid(c, p, 15), sweepFieldOnGrid(w, p, 15)) << p;
+  }
+  for (const std::size_t upTo : {40UL, 41UL, 40UL, 1000000UL}) {
+    const std::size_t before = part.filled;
+    extendPressureTable(part, d, eos, upTo);
+    EXPECT_EQ(part.filled, std::max(before, std::min<std::size_t>(g.grid.size(), (upTo + 7) / 8 * 8))) << upTo;
+    EXPECT_TRUE(sameAsWhole()) << upTo;
+  }
+}
+
+// The curves ask for P/ρ² block by block as they run, and for nothing past their last block; their bits are
+// those of the whole table's.
+TEST(Sweep, CurvesReadThePressureTableOnlyAsFarAsTheyRun) {
+  PartTables t(smallStudy().hValues);  // the main grid
+  auto& [s, g, d, eos, whole, part] = t;
+  ASSERT_EQ(part.filled, (g.grid.mainSize() + 7) / 8 * 8);
+  std::size_t asked = 0;
+  const std::function<void(std::size_t)> need = [&](std::size_t k) {
+    asked = std::max(asked, k);
+    extendPressureTable(part, d, eos, k);
+  };
+  SweepContext c{s.particles(), g, d, part, eos};
+  c.needPressure = &need;
+  const PlummerModel model(0.25);
+  const std::vector<ProbeCurves> got = computeCurves(c, model);
+  const std::vector<ProbeCurves> want = computeCurves(SweepContext{s.particles(), g, d, whole, eos}, model);
+  std::size_t longest = 0;
+  for (std::size_t p = 0; p < want.size(); ++p) {
+    ASSERT_EQ(got[p].curve.computed, want[p].curve.computed) << p;
+    EXPECT_EQ(got[p].curve.eR, want[p].curve.eR) << p;
+    EXPECT_EQ(got[p].curve.tailBound, want[p].curve.tailBound) << p;
+    longest = std::max(longest, want[p].curve.computed);
+  }
+  EXPECT_EQ(asked, std::min(g.grid.size(), (longest + 7) / 8 * 8));
+  EXPECT_LT(part.filled, g.grid.size()) << "every curve ends before the grid does here";
 }
 
 // Between grid values ρ is interpolated; the field there is checked against direct evaluation.

@@ -173,6 +173,7 @@ class Study {
   const SharedSweep& unitShared();
   std::vector<Vec3> unitExact();  // the exact field at the probes, at M = 1 and K = 1
   SweepContext context();
+  const PressureTable& partialPressure();  // the pressure stage, filled as far as it has been read
   Rescaling normalisation() const noexcept;
   StudyParams m_params;
   StageCounts m_counts;

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -129,13 +130,22 @@ DensityTable buildDensityTable(const ParticleSet& particles, const HGrid& grid, 
 struct PressureTable {
   SweepTableLayout layout;
   HugeVector<double> a;
+  // The grid values [0, filled) hold P/ρ² (a multiple of kSweepBlock, or layout.k): all of them in a table
+  // built whole; a table built in part is extended by extendPressureTable, and nothing reads past `filled`.
+  std::size_t filled = 0;
   double at(std::size_t k, std::size_t j) const noexcept { return a[layout.index(k, j)]; }
 };
 PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control = {});
 // The same in the memory of `spare` (a table no longer needed, e.g. the last γ's), so a change of γ does not
-// fault in and zero a new table (40 MB at N = 10⁴ with 499 h values); every entry is written again.
+// fault in and zero a new table (40 MB at N = 10⁴ with 499 h values), for the grid values below `upTo`
+// (rounded up to a block; all by default): a Study computes the rest only when something reads it (the
+// curves of fig. 3 end about half way along the grid).
 PressureTable buildPressureTable(const DensityTable& rho, const Polytrope& eos, const WorkControl& control,
-                                 PressureTable&& spare);
+                                 PressureTable&& spare, std::size_t upTo = std::numeric_limits<std::size_t>::max());
+// Computes the grid values [t.filled, upTo) of a table built in part from `rho` and `eos` (the same bits as
+// the whole table: every entry goes through the same vector exp). Not to be called inside a parallel region.
+void extendPressureTable(PressureTable& t, const DensityTable& rho, const Polytrope& eos, std::size_t upTo,
+                         const WorkControl& control = {});
 
 // Optimum flags, beside the ErrorFlag bits of the errors at the optimum.
 inline constexpr std::uint32_t kOptimumAtLowEdge = 1U << 8U;   // the minimum is the smallest grid value
@@ -226,6 +236,9 @@ struct SweepContext {
   // The field between grid values when the tables hold only a share of the particles (sweep_shared.cpp);
   // null: from `density` and `pressure`.
   detail::CellSource* cells = nullptr;
+  // With a pressure table built in part: called with k (outside any parallel region) before the curves read
+  // P/ρ² at grid values below k, to extend the table that far.
+  const std::function<void(std::size_t)>* needPressure = nullptr;
 };
 
 // eq. (3) at probe p and grid value k, with ρ exact on the grid.
@@ -233,7 +246,7 @@ Vec3 sweepFieldOnGrid(const SweepContext& c, std::size_t p, std::size_t k);
 // eq. (3) at probe p and any h inside the grid: between grid values P_j/ρ_j² = K ρ_j^(γ−2) is
 // interpolated in ln h by cubic Hermite polynomials from its exact values and slopes (γ − 2)·A·d ln ρ/d ln h
 // at the nodes (error bounded in the tests).
-// NaN outside [h_0, h_{size−1}).
+// NaN outside [h_0, h_{size−1}); std::logic_error where the pressure table is not yet filled.
 Vec3 sweepFieldAt(const SweepContext& c, std::size_t p, double h);
 // N_n: other particles within the support ζh of probe p.
 std::uint32_t sweepNeighbours(const SweepGeometry& g, std::size_t p, double h);
