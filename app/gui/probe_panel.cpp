@@ -90,8 +90,11 @@ void ProbePanel::showProbe(const scenes::ProbeInfo* p, std::size_t n) {
   lo = std::pow(10.0, std::floor(std::log10(std::max(lo, 1e-4))));
   m_y->setRange(lo, 3.0);
   m_mark->replace(QList<QPointF>{{p->h, lo}, {p->h, 3.0}});
-  if (!p->hGrid.empty()) m_x->setRange(p->hGrid.front(), p->hGrid.back());
-  m_chart->setTitle(tr("Probe %1: errors against h").arg(p->id));
+  // A new range or title lays the chart out again and paints it a second time, after the first paint (each
+  // γ step painted it twice, ~2.5 ms of the GUI thread while the next step computes): set only on a change.
+  if (!p->hGrid.empty() && (m_x->min() != p->hGrid.front() || m_x->max() != p->hGrid.back()))
+    m_x->setRange(p->hGrid.front(), p->hGrid.back());
+  if (const QString title = tr("Probe %1: errors against h").arg(p->id); m_chart->title() != title) m_chart->setTitle(title);
   const double pct = n > 0 ? 100.0 * p->nNgb / static_cast<double>(n) : 0.0;
   m_numbers->setText(tr("<b>particle %1</b> %2<br>r/r_c = %3<br>h = %4 (h_opt: E_r %5, E_mod %6)<br>"
                         "N_n = %7 (%8 % of N)<br>E_r = %9 %, E_mod = %10 %, E_dir = %11")
