@@ -83,7 +83,9 @@ class ProbeSearch {
     }
     if (best == s.size()) return kNan;
     double bestH = s[best].h, bestV = v[best];
-    Vec3 bestA = s[best].a;  // the field at bestH, kept for the optimum's own evaluation (evalKept)
+    // The field at bestH, kept for the optimum's own evaluation (evalKept): eval's, which for a sample that
+    // rounds onto a grid value is that node's stored field, not the sample's own sum.
+    Vec3 bestA = eval(bestH);
     struct Candidate {
       double a, b, prio;
       bool always;
