@@ -29,6 +29,8 @@ void buildApp(CLI::App& app) {
 int reportError(const std::exception_ptr& error, const std::string& who) {
   try {
     std::rethrow_exception(error);
+  } catch (const ReportedError& e) {
+    return e.code;
   } catch (const UsageError& e) {
     std::cerr << who << ": error: " << e.what() << '\n';
     return 2;

@@ -179,6 +179,18 @@ struct StudyArgs {
   RunOptions run;
 };
 
+// Whether any rank failed. A rank with an `error` says why first and then throws ReportedError; a rank without
+// one learns of the failure only from the collective, so it cannot exit (which makes mpirun end the job)
+// before that message is written. (Rethrown after the collective, the failing rank's message was sometimes
+// lost to the others' earlier exit.) False, and nothing said, where no rank failed.
+bool failedEverywhere(const MpiSession& mpi, const std::exception_ptr& error) {
+  const std::string who = mpi.on() ? "sphx (rank " + std::to_string(mpi.rank()) + ")" : "sphx";
+  const int code = error != nullptr ? reportError(error, who) : 0;
+  if (!mpi.anyFailed(error != nullptr)) return false;
+  if (error != nullptr) throw ReportedError(code);
+  return true;
+}
+
 void runStudy(const StudyArgs& a) {
   const MpiSession mpi;  // MPI only under a launcher (mpirun); a plain `sphx study` never touches it
   const StudyConfig c = readConfig(a.config);  // every rank reads it; a bad config fails before any work
@@ -207,10 +219,7 @@ void runStudy(const StudyArgs& a) {
       error = std::current_exception();
     }
   }
-  if (mpi.anyFailed(error != nullptr)) {
-    if (error) std::rethrow_exception(error);  // rank 0 says why; the others stop with it
-    throw OutputError("rank 0 could not prepare " + a.out);
-  }
+  if (failedEverywhere(mpi, error)) throw OutputError("rank 0 could not prepare " + a.out);
   // My share: every K-th task not already checkpointed.
   std::vector<Task> mine;
   for (const Task& t : tasks)
@@ -242,11 +251,9 @@ void runStudy(const StudyArgs& a) {
     error = std::current_exception();
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (mpi.anyFailed(error != nullptr)) {
-    if (error) std::rethrow_exception(error);
+  if (failedEverywhere(mpi, error))
     throw OutputError("another rank's task failed; the tasks finished so far are kept in " + (dir / "tasks").string() +
                       " (--resume finishes them)");
-  }
   meter.finish();
   if (mpi.rank() == 0) assembleStudy(c, tasks, dir, seconds);
   if (mpi.rank() == 0 && !a.run.quiet)

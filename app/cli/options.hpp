@@ -17,6 +17,13 @@ struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A failure whose message is on stderr already: exit with `code` and print nothing more (a rank of an MPI
+// run says why before the collective that tells the others to stop).
+struct ReportedError : std::runtime_error {
+  explicit ReportedError(int c) : std::runtime_error("reported"), code(c) {}
+  int code;
+};
+
 // "1.5", "1e-3" or a fraction "5/3"; nullopt-like failure is reported by throwing UsageError.
 double parseReal(const std::string& text);
 
