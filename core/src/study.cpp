@@ -132,7 +132,16 @@ bool servesProbes(const Stages& holder, const Stages& s) {
 }
 }  // namespace
 
-Study::Study(StudyParams params) : m_stages(std::make_unique<Stages>()) { setParams(params); }
+Study::Study(StudyParams params) : m_stages(std::make_unique<Stages>()) {
+  // Called only after partialPressure(), which holds the table for the current γ.
+  m_stages->needPressure = [this](std::size_t k) {
+    Stages& s = *m_stages;
+    // Cancellable, but silent: it runs inside the stage that reads the table (the curves report progress).
+    extendPressureTable(*s.pressure.value, *s.densities.value, Polytrope{m_params.gamma, 1.0}, k,
+                        WorkControl{m_control.cancelled, {}});
+  };
+  setParams(params);
+}
 Study::~Study() {
   if (m_stages->baton && m_stages->baton->holder == m_stages.get()) m_stages->baton->holder = nullptr;
 }
@@ -346,17 +355,10 @@ const PressureTable& Study::partialPressure() {
   const DensityTable& d = densities();
   Stages& s = *m_stages;
   // A new γ writes its table over the last one's memory.
-  const PressureTable& t = s.pressure.getReusing(s.pressureKey(m_params), m_counts.pressure, [&](auto&& stale) {
+  return s.pressure.getReusing(s.pressureKey(m_params), m_counts.pressure, [&](auto&& stale) {
     return buildPressureTable(d, Polytrope{m_params.gamma, 1.0}, m_control, std::move(stale).value_or(PressureTable{}),
                               grid().mainSize());
   });
-  s.needPressure = [this](std::size_t k) {
-    Stages& st = *m_stages;
-    // Cancellable, but silent: it runs inside the stage that reads the table (the curves report progress).
-    extendPressureTable(*st.pressure.value, *st.densities.value, Polytrope{m_params.gamma, 1.0}, k,
-                        WorkControl{m_control.cancelled, {}});
-  };
-  return t;
 }
 
 const PressureTable& Study::pressure() {

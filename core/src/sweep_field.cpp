@@ -302,19 +302,6 @@ namespace {
 class WholeSums final : public CurveSums {
  public:
   explicit WholeSums(const SweepContext& c) : m_c(c), m_powR(static_cast<std::size_t>(omp_get_max_threads())) {}
-  void fields(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, Vec3* out,
-              CancelPoll& poll) override {
-#pragma omp parallel for schedule(dynamic, 1)
-    for (std::size_t i = 0; i < probes.size(); ++i)
-      poll.capture([&] { fieldsOnGridBlock(m_c, probes[i], k0, 0, width, out + i * kSweepBlock); });
-  }
-  void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, const Vec3* along,
-             double* out, CancelPoll& poll) override {
-    const double totalMass = m_c.particles.masses().sum();
-#pragma omp parallel for schedule(dynamic, 1)
-    for (std::size_t i = 0; i < probes.size(); ++i)
-      poll.capture([&] { out[i] = boundOf(probes[i], k, t, totalMass, along[i]); });
-  }
   std::uint32_t count(std::size_t p, std::size_t k) const override { return m_c.geometry.probes[p].inside[k]; }
   HInterval window(std::size_t p, const NeighbourWindow& w) const override {
     return windowInterval(m_c.geometry, p, m_c.particles.size(), w);
@@ -346,29 +333,6 @@ class WholeSums final : public CurveSums {
 };
 
 }  // namespace
-
-void CurveSums::block(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, const TailShape& t,
-                      const Record& record, const Settle& settle, CancelPoll& poll) {
-  std::vector<Vec3> f(probes.size() * kSweepBlock), along(probes.size());
-  fields(probes, k0, width, f.data(), poll);
-  poll.check();
-  std::vector<char> due(probes.size(), 0);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < probes.size(); ++i) due[i] = record(i, &f[i * kSweepBlock], along[i]) ? 1 : 0;
-  std::vector<std::size_t> checking, index;
-  std::vector<Vec3> axes;
-  for (std::size_t i = 0; i < probes.size(); ++i)
-    if (due[i] != 0) {
-      checking.push_back(probes[i]);
-      index.push_back(i);
-      axes.push_back(along[i]);
-    }
-  if (checking.empty()) return;
-  std::vector<double> bound(checking.size());
-  tails(checking, k0 + width - 1, t, axes.data(), bound.data(), poll);
-  poll.check();
-  for (std::size_t i = 0; i < checking.size(); ++i) settle(index[i], bound[i]);
-}
 
 std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vector<Vec3>& exact,
                                            const NeighbourWindow& window, const WorkControl& control,

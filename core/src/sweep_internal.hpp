@@ -118,24 +118,18 @@ double tailBound(const TailSums& s);
 class CurveSums {
  public:
   virtual ~CurveSums() = default;
-  // The fields of `probes` at the grid values k0 … k0 + width − 1: out[i·kSweepBlock + l].
-  virtual void fields(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, Vec3* out,
-                      CancelPoll& poll) = 0;
-  // The tail bound U(h_k) of each of `probes`, its first axis along[i] (unit): out[i].
-  virtual void tails(const std::vector<std::size_t>& probes, std::size_t k, const TailShape& t, const Vec3* along,
-                     double* out, CancelPoll& poll) = 0;
   // N_n of probe p at grid value k (of the whole sample), and its interval of a neighbour window.
   virtual std::uint32_t count(std::size_t p, std::size_t k) const = 0;
   virtual HInterval window(std::size_t p, const NeighbourWindow& w) const = 0;
-  // One block of the curves: the fields of `probes` (as fields()), then record(i, field) for each, which
-  // says whether probe i's tail bound is due at grid value k0 + width − 1 and with which first axis, then
-  // settle(i, U) for those due. Here in three collective steps over all the probes (each step one
-  // parallel loop); a process that holds every neighbourhood (WholeSums) does each probe's three at once,
-  // in one loop over the probes: a probe's steps read only its own sums.
+  // One block of the curves: the fields of `probes` at the grid values k0 … k0 + width − 1, then
+  // record(i, field) for each, which says whether probe i's tail bound is due at grid value k0 + width − 1 and
+  // with which first axis (unit), then settle(i, U) for those due. One process (WholeSums) does each probe's
+  // three steps at once, in one loop over the probes (a probe's steps read only its own sums); a shared
+  // sweep (SharedSums) in three collective steps over all of them.
   using Record = std::function<bool(std::size_t i, const Vec3* field, Vec3& along)>;
   using Settle = std::function<void(std::size_t i, double u)>;
   virtual void block(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, const TailShape& t,
-                     const Record& record, const Settle& settle, CancelPoll& poll);
+                     const Record& record, const Settle& settle, CancelPoll& poll) = 0;
 };
 // computeCurves with the sums of `sums`; c gives the grid, the kernel, the probes' count and γ.
 std::vector<ProbeCurves> computeCurvesWith(const SweepContext& c, const std::vector<Vec3>& exact,

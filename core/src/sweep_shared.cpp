@@ -164,8 +164,35 @@ class SharedSums final : public detail::CurveSums {
       : m_s(s), m_ctx(std::move(contexts)), m_comm(comm), m_totalMass(totalMass),
         m_powR(static_cast<std::size_t>(omp_get_max_threads())) {}
 
+  // The three steps of a block, each a collective over all the probes (every rank calls it alike).
+  void block(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, const detail::TailShape& t,
+             const Record& record, const Settle& settle, CancelPoll& poll) override {
+    std::vector<Vec3> f(probes.size() * kSweepBlock), along(probes.size());
+    fields(probes, k0, width, f.data(), poll);  // each step checks the poll before its exchange
+    std::vector<char> due(probes.size(), 0);
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < probes.size(); ++i) due[i] = record(i, &f[i * kSweepBlock], along[i]) ? 1 : 0;
+    std::vector<std::size_t> checking, index;
+    std::vector<Vec3> axes;
+    for (std::size_t i = 0; i < probes.size(); ++i)
+      if (due[i] != 0) {
+        checking.push_back(probes[i]);
+        index.push_back(i);
+        axes.push_back(along[i]);
+      }
+    if (checking.empty()) return;
+    std::vector<double> bound(checking.size());
+    tails(checking, k0 + width - 1, t, axes.data(), bound.data(), poll);
+    for (std::size_t i = 0; i < checking.size(); ++i) settle(index[i], bound[i]);
+  }
+
+  std::uint32_t count(std::size_t p, std::size_t k) const override { return m_s.counts[p][k]; }
+  HInterval window(std::size_t p, const NeighbourWindow&) const override { return m_s.windows[p]; }
+
+ private:
+  // The fields of `probes` at the grid values k0 … k0 + width − 1: out[i·kSweepBlock + l].
   void fields(const std::vector<std::size_t>& probes, std::size_t k0, std::size_t width, Vec3* out,
-              CancelPoll& poll) override {
+              CancelPoll& poll) {
     constexpr std::size_t kPer = 3 * kSweepBlock;
     const std::size_t owned = m_ctx.size();
     m_mine.assign(probes.size() * owned * kPer, 0.0);
@@ -186,8 +213,9 @@ class SharedSums final : public detail::CurveSums {
     });
   }
 
+  // The tail bound U(h_k) of each of `probes`, its first axis along[i]: out[i].
   void tails(const std::vector<std::size_t>& probes, std::size_t k, const detail::TailShape& t, const Vec3* along,
-             double* out, CancelPoll& poll) override {
+             double* out, CancelPoll& poll) {
     const std::size_t owned = m_ctx.size();
     constexpr std::size_t kPer = std::size(detail::TailSums{}.s);
     m_mine.assign(probes.size() * owned * kPer, 0.0);
@@ -211,10 +239,6 @@ class SharedSums final : public detail::CurveSums {
     for (std::size_t i = 0; i < probes.size(); ++i) out[i] = detail::tailBound(whole[i]);
   }
 
-  std::uint32_t count(std::size_t p, std::size_t k) const override { return m_s.counts[p][k]; }
-  HInterval window(std::size_t p, const NeighbourWindow&) const override { return m_s.windows[p]; }
-
- private:
   const Share& m_s;
   std::vector<SweepContext> m_ctx;  // one per owned chunk
   Collective& m_comm;
